@@ -1,0 +1,29 @@
+"""tens_ocp: minimum-time reconfiguration and control of tendon-driven structures.
+
+The data flow follows the package layout: ``problem`` (TOML files) → ``model``
+(symbolic CasADi bars and tendons) → ``path`` (q(s) and path-following dynamics) →
+``allocation`` (tensions in the null space of G) → min-time solvers → ``Solution``.
+"""
+
+from __future__ import annotations
+
+from .errors import (
+    InfeasibleError,
+    ModelError,
+    PathError,
+    ProblemFileError,
+    SolverError,
+    TensOcpError,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "__version__",
+    "TensOcpError",
+    "ProblemFileError",
+    "ModelError",
+    "PathError",
+    "InfeasibleError",
+    "SolverError",
+]
