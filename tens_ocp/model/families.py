@@ -98,7 +98,8 @@ class Family:
     build : callable
         Keyword-only builder returning a ``ModelSpec``.
     parameters : dict
-        Parameter name -> (default, description); the names carry their unit.
+        Parameter name -> (default, description); the names carry their unit. The yield
+        force is not a family parameter: problem files give it in ``[limits]``.
     """
 
     name: str
@@ -109,7 +110,6 @@ class Family:
 _LINK_COMMON = {
     "bar_length_m": (math.sqrt(3) / 2, "bar length a (seed: √3/2)"),
     "mass_kg": (1.0, "bar mass"),
-    "yield_force_n": (10.0, "yield force of both tendons"),
     "stiffness_n_per_m": (1.0e4, "tendon spring constant (Hooke's law, eq. 7)"),
     "plane": ("horizontal", "'horizontal' (no gravity) or 'vertical' (gravity along −y)"),
 }

@@ -1,0 +1,1 @@
+"""Named problem definitions (TOML), shipped with the package as tens_ocp.problems."""

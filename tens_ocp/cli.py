@@ -1,0 +1,213 @@
+"""Command line: ``tens-ocp`` (also ``python -m tens_ocp``).
+
+The CLI only parses arguments, calls the library and prints; everything it shows is
+available from Python. Exit status: 0 success, 1 an infeasible problem or a failed
+solve, 2 bad input (unknown name, malformed problem file, bad option).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import __version__
+from .errors import ProblemFileError, TensOcpError
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _print_json(obj: Any) -> None:
+    print(json.dumps(_jsonable(obj), indent=2))
+
+
+# ---------------------------------------------------------------------------------------
+def _cmd_list(args: argparse.Namespace) -> int:
+    from .problem import list_problems, load_problem
+
+    rows = []
+    for name, path in list_problems().items():
+        try:
+            desc = load_problem(str(path)).description
+        except ProblemFileError as exc:
+            desc = f"INVALID: {exc}"
+        rows.append({"name": name, "file": str(path), "description": desc})
+    if args.json:
+        _print_json({"problems": rows})
+    else:
+        width = max((len(r["name"]) for r in rows), default=4)
+        for r in rows:
+            print(f"{r['name']:<{width}}  {r['description']}")
+    return EXIT_OK
+
+
+def show_data(name: str, samples: int = 101) -> dict[str, Any]:
+    """The data ``tens-ocp show`` prints, as a dictionary."""
+    from .model.analysis import network_report
+    from .problem import load_problem
+
+    prob = load_problem(name)
+    model, path = prob.model, prob.path
+    rep = network_report(model, path, samples)
+    lo, hi = prob.tension_bounds()
+    spec = prob.model_spec
+    return {
+        "problem": prob.name,
+        "file": prob.source,
+        "description": prob.description,
+        "family": prob.family,
+        "dimension": model.dimension,
+        "dof": model.n,
+        "coordinates": [f"{n} [{u}]" for n, u in zip(model.coordinate_names, model.coordinate_units)],
+        "bars": [
+            {"name": b.name, "kind": b.kind, "length_m": b.length_m, "mass_kg": b.mass_kg, "base": b.base}
+            for b in spec.bars
+        ],
+        "tendons": [
+            {
+                "name": t.name,
+                "kind": t.kind,
+                "between": [t.from_node, t.to_node] if t.kind == "cable" else f"pulley on {t.bar}.{t.angle}",
+                "yield_force_n": t.yield_force_n,
+                "min_tension_n": float(lo[i]),
+                "max_tension_n": float(hi[i]),
+            }
+            for i, t in enumerate(spec.tendons)
+        ],
+        "limits": {"delta": prob.limits.delta, "allocation": prob.limits.allocation,
+                   "min_tension_n": prob.limits.min_tension_n},
+        "path": {"kind": prob.path_spec.kind, "samples": samples},
+        "boundary": {"start_speed_per_s": prob.boundary.start_speed_per_s,
+                     "end_speed_per_s": prob.boundary.end_speed_per_s},
+        "rank_G": {"min": int(rep.rank.min()), "max": int(rep.rank.max())},
+        "nullity_G": {"min": int(rep.nullity.min()), "max": int(rep.nullity.max())},
+        "full_row_rank_along_path": rep.full_row_rank,
+        "positive_self_stress": {
+            k: {"exists": v.exists, "margin": v.margin} for k, v in rep.self_stress.items()
+        },
+    }
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    data = show_data(args.problem, args.samples)
+    if args.json:
+        _print_json(data)
+        return EXIT_OK
+    print(f"problem      {data['problem']}  ({data['file']})")
+    if data["description"]:
+        print(f"             {data['description']}")
+    plural = "s" if data["dof"] != 1 else ""
+    print(f"model        {data['dimension']}-D, {data['dof']} degree{plural} of freedom"
+          + (f", family {data['family']}" if data["family"] else ""))
+    print(f"coordinates  {', '.join(data['coordinates'])}")
+    print(f"bars ({len(data['bars'])})")
+    for b in data["bars"]:
+        base = f", base {b['base']}" if b["base"] else ""
+        print(f"  {b['name']:<10} {b['kind']:<6} a = {b['length_m']:.4g} m, m = {b['mass_kg']:.4g} kg{base}")
+    print(f"tendons ({len(data['tendons'])})")
+    for t in data["tendons"]:
+        between = " - ".join(t["between"]) if isinstance(t["between"], list) else t["between"]
+        print(f"  {t['name']:<10} {t['kind']:<6} {between:<28} f_y = {t['yield_force_n']:.4g} N, "
+              f"t in [{t['min_tension_n']:.4g}, {t['max_tension_n']:.4g}] N")
+    lim = data["limits"]
+    print(f"limits       delta = {lim['delta']:g}, allocation = {lim['allocation']!r}")
+    r, nu = data["rank_G"], data["nullity_G"]
+    rank_txt = f"{r['min']}" if r["min"] == r["max"] else f"{r['min']}..{r['max']}"
+    nul_txt = f"{nu['min']}" if nu["min"] == nu["max"] else f"{nu['min']}..{nu['max']}"
+    print(f"rank G       {rank_txt} along the path ({data['path']['samples']} samples); "
+          f"null-space dimension rho(G) = {nul_txt}; "
+          + ("full row rank everywhere" if data["full_row_rank_along_path"] else "NOT full row rank everywhere"))
+    ss = data["positive_self_stress"]
+    print("self-stress  " + "; ".join(
+        f"{k}: {'yes' if v['exists'] else 'no'} (margin {v['margin']:.3g})" for k, v in ss.items()))
+    return EXIT_OK
+
+
+def _cmd_figure(args: argparse.Namespace) -> int:
+    from .figures import make_figure
+
+    out = make_figure(args.name, args.out, progress=not args.json and not args.no_progress)
+    if args.json:
+        _print_json(out.data)
+    else:
+        for line in out.summary:
+            print(line)
+        for f in out.files:
+            print(f"wrote {f}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``tens-ocp``."""
+    from .figures import FIGURES
+
+    p = argparse.ArgumentParser(
+        prog="tens-ocp",
+        description="Minimum-time reconfiguration and control of tendon-driven structures.",
+    )
+    p.add_argument("--version", action="version", version=f"tens-ocp {__version__}")
+    p.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    sp = sub.add_parser("list", help="list the named problems")
+    sp.add_argument("--json", action="store_true", help="print one JSON object")
+    sp.set_defaults(func=_cmd_list)
+
+    sp = sub.add_parser("show", help="describe a problem: model, tendons, rank of G, self-stress")
+    sp.add_argument("problem", metavar="NAME|FILE")
+    sp.add_argument("--samples", type=int, default=101, help="path samples for the rank check (default 101)")
+    sp.add_argument("--json", action="store_true", help="print one JSON object")
+    sp.set_defaults(func=_cmd_show)
+
+    sp = sub.add_parser("figure", help="make a figure: " + ", ".join(sorted(FIGURES)))
+    sp.add_argument("name", choices=sorted(FIGURES), metavar="NAME",
+                    help="; ".join(f"{k}: {v[1]}" for k, v in sorted(FIGURES.items())))
+    sp.add_argument("--out", default="results", help="output folder (default: results)")
+    sp.add_argument("--json", action="store_true", help="print the figure's data as one JSON object")
+    sp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sp.set_defaults(func=_cmd_figure)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args))
+    except ProblemFileError as exc:
+        print(f"tens-ocp: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except (TensOcpError, ValueError) as exc:
+        print(f"tens-ocp: error: {exc}", file=sys.stderr)
+        return EXIT_FAIL
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        print("tens-ocp: interrupted", file=sys.stderr)
+        return 130

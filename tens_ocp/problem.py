@@ -1,0 +1,511 @@
+"""Named problems: parse and validate TOML problem files into :class:`Problem` objects.
+
+A problem is a model (a built-in family with parameters, or the generic description of
+anchors, bars and tendons), tendon limits, a path, boundary path speeds and solver
+defaults. Every key is documented in ``problems/README.md``. Angles are in degrees with
+keys that say so (``start_deg``); everything else is SI with the unit in the key name.
+
+Bad input raises :class:`~tens_ocp.errors.ProblemFileError` with one line naming the file,
+the table and key, and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import ModelError, PathError, ProblemFileError
+from .model.families import FAMILIES
+from .model.spec import Anchor, Bar, ModelSpec, Tendon
+from .model.tendon_model import TendonModel
+from .path.base import GeometricPath
+from .path.joint import joint_line
+
+__all__ = [
+    "Problem",
+    "Limits",
+    "Boundary",
+    "SolverDefaults",
+    "PathSpec",
+    "ALLOCATIONS",
+    "PATH_KINDS",
+    "load_problem",
+    "problem_from_dict",
+    "list_problems",
+    "problem_dirs",
+]
+
+ALLOCATIONS = ("inf", "2")
+PATH_KINDS = ("joint-line",)
+_REQUIRED = object()
+
+
+# ---------------------------------------------------------------------------------------
+# result types
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Limits:
+    """Tendon limits (seed Theorem 1).
+
+    Attributes
+    ----------
+    delta : float
+        Saturation level δ ∈ (0, 1]: tensions must lie in
+        ``[(1 − δ) f_y/2, (1 + δ) f_y/2]`` (δ = 1 is the whole admissible set A).
+    allocation : {"inf", "2"}
+        ``"inf"``: η free (η∞*, Theorem 2); ``"2"``: η = η₂* fixed (Corollary 2).
+    min_tension_n : float or None
+        Optional extra lower bound on every tension (keeps tendons taut), newtons.
+    """
+
+    delta: float = 1.0
+    allocation: str = "inf"
+    min_tension_n: float | None = None
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Path speeds ṡ at the start and end of the path, in 1/s (s is dimensionless)."""
+
+    start_speed_per_s: float = 0.0
+    end_speed_per_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class SolverDefaults:
+    """Solver defaults of a problem: grid size and the methods ``compare`` runs."""
+
+    grid: int = 1000
+    methods: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class PathSpec:
+    """Validated path description: its kind and parameters in SI units (radians, metres)."""
+
+    kind: str
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A named minimum-time reconfiguration problem.
+
+    Attributes
+    ----------
+    name : str
+        File stem (or the ``name`` given to :func:`problem_from_dict`).
+    description : str
+    source : str
+        Where it came from (a file path or ``"<dict>"``), used in messages.
+    model_spec : ModelSpec
+    family : str or None
+        Family name when the model is a built-in family.
+    limits : Limits
+    path_spec : PathSpec
+    boundary : Boundary
+    solver : SolverDefaults
+    """
+
+    name: str
+    description: str
+    source: str
+    model_spec: ModelSpec
+    family: str | None
+    limits: Limits
+    path_spec: PathSpec
+    boundary: Boundary
+    solver: SolverDefaults
+
+    @cached_property
+    def model(self) -> TendonModel:
+        """The symbolic model, built once and cached."""
+        return TendonModel(self.model_spec)
+
+    @cached_property
+    def path(self) -> GeometricPath:
+        """The path ``q(s)``, built once and cached."""
+        return build_path(self.path_spec)
+
+    def tension_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper tension limits (N), shape (m,) each.
+
+        ``lower = max((1 − δ) f_y/2, min_tension_n)``, ``upper = (1 + δ) f_y/2``.
+        """
+        fy = self.model.yield_forces
+        lo = (1.0 - self.limits.delta) * fy / 2.0
+        if self.limits.min_tension_n is not None:
+            lo = np.maximum(lo, self.limits.min_tension_n)
+        return lo, (1.0 + self.limits.delta) * fy / 2.0
+
+
+# ---------------------------------------------------------------------------------------
+# table reader with precise messages
+# ---------------------------------------------------------------------------------------
+class _Table:
+    """Reads keys from one TOML table, remembering which were used."""
+
+    def __init__(self, data: Any, where: str, source: str) -> None:
+        self.source = source
+        self.where = where
+        if not isinstance(data, dict):
+            raise ProblemFileError(f"{source}: {where} must be a table, got {_tname(data)}")
+        self.data = data
+        self.used: set[str] = set()
+
+    def error(self, key: str | None, msg: str) -> ProblemFileError:
+        loc = f"{self.where} key '{key}'" if key else self.where
+        return ProblemFileError(f"{self.source}: {loc}: {msg}")
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def get(
+        self,
+        key: str,
+        kind: str,
+        default: Any = _REQUIRED,
+        *,
+        check: Callable[[Any], str | None] | None = None,
+        choices: tuple[str, ...] | None = None,
+        length: int | None = None,
+    ) -> Any:
+        self.used.add(key)
+        if key not in self.data:
+            if default is _REQUIRED:
+                raise self.error(key, f"missing required key (expected {_KIND_TEXT[kind]})")
+            return default
+        value = self.data[key]
+        value = _convert(value, kind, lambda m: self.error(key, m))
+        if choices is not None and value not in choices:
+            raise self.error(key, f"must be one of {', '.join(repr(c) for c in choices)}; got {value!r}")
+        if length is not None and len(value) != length:
+            raise self.error(key, f"must have {length} entries, got {len(value)}")
+        if check is not None:
+            msg = check(value)
+            if msg:
+                raise self.error(key, f"{msg} (got {value!r})")
+        return value
+
+    def table(self, key: str, where: str | None = None) -> "_Table":
+        self.used.add(key)
+        return _Table(self.data.get(key, {}), where or f"[{key}]", self.source)
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            allowed = ", ".join(sorted(self.used)) or "none"
+            raise self.error(unknown[0], f"unknown key; allowed keys here: {allowed}")
+
+
+_KIND_TEXT = {
+    "float": "a number",
+    "int": "an integer",
+    "str": "a string",
+    "bool": "true or false",
+    "floats": "a list of numbers",
+    "strs": "a list of strings",
+    "tables": "an array of tables",
+}
+
+
+def _tname(v: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "a list", dict: "a table"}.get(type(v), type(v).__name__)
+
+
+def _convert(value: Any, kind: str, err: Callable[[str], ProblemFileError]) -> Any:
+    def num(v: Any) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise err(f"expected {_KIND_TEXT[kind]}, got {_tname(v)} {v!r}")
+        if not math.isfinite(v):
+            raise err(f"must be finite, got {v!r}")
+        return float(v)
+
+    if kind == "float":
+        return num(value)
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise err(f"expected an integer, got {_tname(value)} {value!r}")
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise err(f"expected a string, got {_tname(value)} {value!r}")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise err(f"expected true or false, got {_tname(value)} {value!r}")
+        return value
+    if kind == "floats":
+        if not isinstance(value, list):
+            raise err(f"expected a list of numbers, got {_tname(value)} {value!r}")
+        return tuple(num(v) for v in value)
+    if kind == "strs":
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise err(f"expected a list of strings, got {value!r}")
+        return tuple(value)
+    if kind == "tables":
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise err("expected an array of tables ([[...]])")
+        return value
+    raise AssertionError(kind)  # pragma: no cover - programming error
+
+
+def _positive(v: float) -> str | None:
+    return None if v > 0 else "must be > 0"
+
+
+def _nonnegative(v: float) -> str | None:
+    return None if v >= 0 else "must be >= 0"
+
+
+# ---------------------------------------------------------------------------------------
+# sections
+# ---------------------------------------------------------------------------------------
+def _parse_limits(tab: _Table) -> tuple[Limits, float | None]:
+    fy = tab.get("yield_force_n", "float", None, check=_positive)
+    delta = tab.get("delta", "float", 1.0, check=lambda v: None if 0 < v <= 1 else "must lie in (0, 1]")
+    alloc = tab.get("allocation", "str", "inf", choices=ALLOCATIONS)
+    tmin = tab.get("min_tension_n", "float", None, check=_nonnegative)
+    tab.finish()
+    return Limits(delta=delta, allocation=alloc, min_tension_n=tmin), fy
+
+
+def _parse_family(tab: _Table, family: str, yield_force: float | None) -> ModelSpec:
+    fam = FAMILIES[family]
+    ptab = tab.table("parameters", "[model.parameters]")
+    kwargs: dict[str, Any] = {}
+    for pname, (default, _doc) in fam.parameters.items():
+        kind = "str" if isinstance(default, str) else "float"
+        check = None if kind == "str" else _positive
+        val = ptab.get(pname, kind, default, check=check)
+        kwargs[pname] = val
+    ptab.finish()
+    tab.finish()
+    if yield_force is None:
+        raise ProblemFileError(f"{tab.source}: [limits] key 'yield_force_n': missing required key (a number)")
+    try:
+        return fam.build(yield_force_n=yield_force, **kwargs)
+    except ModelError as exc:
+        raise ProblemFileError(f"{tab.source}: [model.parameters]: {exc}") from None
+
+
+def _parse_generic(tab: _Table, yield_force: float | None) -> ModelSpec:
+    dim = tab.get("dimension", "int", check=lambda v: None if v in (2, 3) else "must be 2 or 3")
+    grav = tab.get("gravity_m_per_s2", "floats", tuple([0.0] * dim), length=dim)
+    anchors = []
+    for i, raw in enumerate(tab.get("anchors", "tables", [])):
+        at = _Table(raw, f"[[model.anchors]] #{i + 1}", tab.source)
+        name = at.get("name", "str")
+        at.where += f" '{name}'"
+        pos = at.get("position_m", "floats", length=dim)
+        at.finish()
+        anchors.append(Anchor(name, pos))
+    bars = []
+    raw_bars = tab.get("bars", "tables")
+    for i, raw in enumerate(raw_bars):
+        bt = _Table(raw, f"[[model.bars]] #{i + 1}", tab.source)
+        name = bt.get("name", "str")
+        bt.where += f" '{name}'"
+        kind = bt.get("kind", "str", "serial", choices=("serial", "free"))
+        length = bt.get("length_m", "float", check=_positive)
+        mass = bt.get("mass_kg", "float", check=_positive)
+        base = bt.get("base", "str", None)
+        if kind == "serial" and base is None:
+            raise bt.error("base", "missing required key: a serial bar needs the node its base sits on")
+        if kind == "free" and base is not None:
+            raise bt.error("base", "a free bar has no base (its centre position is a coordinate)")
+        bt.finish()
+        bars.append(Bar(name, kind, length, mass, base))
+    tendons = []
+    for i, raw in enumerate(tab.get("tendons", "tables")):
+        tt = _Table(raw, f"[[model.tendons]] #{i + 1}", tab.source)
+        name = tt.get("name", "str")
+        tt.where += f" '{name}'"
+        kind = tt.get("kind", "str", "cable", choices=("cable", "joint"))
+        fy = tt.get("yield_force_n", "float", yield_force, check=_positive)
+        if fy is None:
+            raise tt.error("yield_force_n", "missing: give it here or as [limits] yield_force_n")
+        k = tt.get("stiffness_n_per_m", "float", 1.0e4, check=_positive)
+        if kind == "cable":
+            t = Tendon(name, "cable", fy, k, from_node=tt.get("from", "str"), to_node=tt.get("to", "str"))
+        else:
+            t = Tendon(
+                name, "joint", fy, k,
+                bar=tt.get("bar", "str"),
+                angle=tt.get("angle", "str", "theta", choices=("theta", "phi")),
+                radius_m=tt.get("radius_m", "float", check=_positive),
+                sign=tt.get("sign", "int", 1, check=lambda v: None if v in (1, -1) else "must be 1 or -1"),
+                relative_to=tt.get("relative_to", "str", None),
+                length_at_zero_m=tt.get("length_at_zero_m", "float", 1.0),
+            )
+        tt.finish()
+        tendons.append(t)
+    tab.finish()
+    try:
+        return ModelSpec(dim, grav, tuple(anchors), tuple(bars), tuple(tendons))
+    except ModelError as exc:
+        raise ProblemFileError(f"{tab.source}: [model]: {exc}") from None
+
+
+def _parse_model(tab: _Table, yield_force: float | None) -> tuple[ModelSpec, str | None]:
+    family = tab.get("family", "str", None)
+    if family is not None:
+        if family not in FAMILIES:
+            raise tab.error(
+                "family", f"unknown family {family!r}; families: {', '.join(sorted(FAMILIES))} "
+                "(or omit 'family' and describe anchors, bars and tendons)"
+            )
+        generic = [k for k in ("dimension", "gravity_m_per_s2", "anchors", "bars", "tendons") if tab.has(k)]
+        if generic:
+            raise tab.error(generic[0], f"not allowed together with family = {family!r}")
+        return _parse_family(tab, family, yield_force), family
+    if tab.has("parameters"):
+        raise tab.error("parameters", "only allowed with a 'family'")
+    return _parse_generic(tab, yield_force), None
+
+
+def _coordinates(tab: _Table, prefix: str, model: TendonModel) -> np.ndarray:
+    """Read ``{prefix}_deg`` (angles, degrees) and ``{prefix}_m`` (positions, metres)."""
+    mask = model.angle_mask
+    n_ang, n_len = int(mask.sum()), int((~mask).sum())
+    ang_names = [nm for nm, a in zip(model.coordinate_names, mask) if a]
+    len_names = [nm for nm, a in zip(model.coordinate_names, mask) if not a]
+    q = np.zeros(model.n)
+    deg = tab.get(f"{prefix}_deg", "floats", _REQUIRED if n_ang else None)
+    if deg is not None:
+        if len(deg) != n_ang:
+            raise tab.error(f"{prefix}_deg", f"must list {n_ang} angles in degrees, one per angle "
+                            f"coordinate ({', '.join(ang_names)}); got {len(deg)}")
+        q[mask] = np.radians(deg)
+    if n_len:
+        pos = tab.get(f"{prefix}_m", "floats")
+        if len(pos) != n_len:
+            raise tab.error(f"{prefix}_m", f"must list {n_len} positions in metres "
+                            f"({', '.join(len_names)}); got {len(pos)}")
+        q[~mask] = pos
+    elif tab.has(f"{prefix}_m"):
+        raise tab.error(f"{prefix}_m", "this model has no position coordinates (only angles)")
+    return q
+
+
+def _parse_path(tab: _Table, model: TendonModel) -> PathSpec:
+    kind = tab.get("kind", "str", choices=PATH_KINDS)
+    if kind == "joint-line":
+        q0 = _coordinates(tab, "start", model)
+        q1 = _coordinates(tab, "end", model)
+        tab.finish()
+        if np.allclose(q0, q1):
+            raise tab.error(None, "start and end are the same configuration (zero-length path)")
+        return PathSpec(kind, {"start": q0, "end": q1})
+    raise AssertionError(kind)  # pragma: no cover - guarded by choices
+
+
+def build_path(spec: PathSpec) -> GeometricPath:
+    """Build the :class:`GeometricPath` of a validated :class:`PathSpec`."""
+    if spec.kind == "joint-line":
+        return joint_line(spec.params["start"], spec.params["end"])
+    raise PathError(f"unknown path kind {spec.kind!r}; kinds: {', '.join(PATH_KINDS)}")
+
+
+# ---------------------------------------------------------------------------------------
+# entry points
+# ---------------------------------------------------------------------------------------
+def problem_from_dict(data: dict[str, Any], name: str = "problem", source: str = "<dict>") -> Problem:
+    """Validate a problem given as a dictionary (the parsed TOML) and build it.
+
+    Raises
+    ------
+    ProblemFileError
+        With a one-line message naming ``source``, the table, the key and what is allowed.
+    """
+    top = _Table(data, "top level", source)
+    description = top.get("description", "str", "")
+    for required in ("model", "path"):
+        if required not in data:
+            raise top.error(required, f"missing required table [{required}]")
+    limits, fy = _parse_limits(top.table("limits"))
+    spec, family = _parse_model(top.table("model"), fy)
+    model = TendonModel(spec)
+    path_spec = _parse_path(top.table("path"), model)
+    bt = top.table("boundary")
+    boundary = Boundary(
+        bt.get("start_speed_per_s", "float", 0.0, check=_nonnegative),
+        bt.get("end_speed_per_s", "float", 0.0, check=_nonnegative),
+    )
+    bt.finish()
+    st = top.table("solver")
+    solver = SolverDefaults(
+        grid=st.get("grid", "int", 1000, check=lambda v: None if v >= 2 else "must be >= 2"),
+        methods=st.get("methods", "strs", ()),
+    )
+    st.finish()
+    top.finish()
+    prob = Problem(name, description, source, spec, family, limits, path_spec, boundary, solver)
+    prob.__dict__["model"] = model  # reuse the model built for validation
+    return prob
+
+
+def problem_dirs() -> list[Path]:
+    """Folders searched for named problems, in order.
+
+    ``$TENS_OCP_PROBLEMS`` (``os.pathsep``-separated), ``./problems`` in the working
+    directory, then the problems shipped with the package.
+    """
+    dirs = [Path(p) for p in os.environ.get("TENS_OCP_PROBLEMS", "").split(os.pathsep) if p]
+    dirs.append(Path.cwd() / "problems")
+    try:
+        dirs.append(Path(str(resources.files("tens_ocp.problems"))))
+    except ModuleNotFoundError:  # pragma: no cover - broken install
+        pass
+    seen: list[Path] = []
+    for d in dirs:
+        if d.is_dir() and d.resolve() not in [s.resolve() for s in seen]:
+            seen.append(d)
+    return seen
+
+
+def list_problems() -> dict[str, Path]:
+    """Named problems: name -> file, first folder of :func:`problem_dirs` winning."""
+    found: dict[str, Path] = {}
+    for d in problem_dirs():
+        for f in sorted(d.glob("*.toml")):
+            found.setdefault(f.stem, f)
+    return dict(sorted(found.items()))
+
+
+def load_problem(name_or_path: str | os.PathLike[str]) -> Problem:
+    """Load a named problem (see :func:`list_problems`) or any TOML problem file.
+
+    Raises
+    ------
+    ProblemFileError
+        If the name is unknown, the file cannot be read or parsed, or a key is invalid.
+    """
+    text = os.fspath(name_or_path)
+    path = Path(text)
+    if not (path.suffix == ".toml" or os.sep in text or path.is_file()):
+        named = list_problems()
+        if text not in named:
+            raise ProblemFileError(
+                f"unknown problem {text!r}; named problems: {', '.join(named) or 'none'} "
+                "(or give the path of a .toml file)"
+            )
+        path = named[text]
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot read problem file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
+    return problem_from_dict(data, name=path.stem, source=str(path))
