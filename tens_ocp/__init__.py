@@ -16,6 +16,10 @@ from .errors import (
     TensOcpError,
 )
 
+from .model import LinearizedModel, ModelSpec, TendonModel
+from .path import GeometricPath
+from .problem import Problem, list_problems, load_problem, problem_from_dict
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -26,4 +30,12 @@ __all__ = [
     "PathError",
     "InfeasibleError",
     "SolverError",
+    "ModelSpec",
+    "TendonModel",
+    "LinearizedModel",
+    "GeometricPath",
+    "Problem",
+    "load_problem",
+    "problem_from_dict",
+    "list_problems",
 ]
