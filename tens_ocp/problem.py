@@ -284,8 +284,15 @@ def _parse_family(tab: _Table, family: str, yield_force: float | None) -> ModelS
     ptab = tab.table("parameters", "[model.parameters]")
     kwargs: dict[str, Any] = {}
     for pname, (default, _doc) in fam.parameters.items():
-        kind = "str" if isinstance(default, str) else "float"
-        check = None if kind == "str" else _positive
+        if isinstance(default, bool):
+            kind = "bool"
+        elif isinstance(default, int):
+            kind = "int"
+        elif isinstance(default, str):
+            kind = "str"
+        else:
+            kind = "float"
+        check = _positive if kind in ("int", "float") else None
         val = ptab.get(pname, kind, default, check=check)
         kwargs[pname] = val
     ptab.finish()
