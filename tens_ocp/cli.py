@@ -146,6 +146,39 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from .mintime import solve
+    from .problem import load_problem
+
+    prob = load_problem(args.problem)
+    if args.allocation:
+        prob = prob.with_limits(allocation=args.allocation)
+    options = {}
+    if args.grid is not None:
+        options["grid"] = args.grid
+    sol = solve(prob, method=args.method, **options)
+    files = []
+    if args.plot and sol.s.size and sol.sd.size:
+        from .plots import plot_solution
+
+        files = plot_solution(sol, Path(args.out) / prob.name, prob.model.tendon_names)
+    if args.json:
+        data = sol.summary()
+        data["files"] = [str(f) for f in files]
+        _print_json(data)
+    else:
+        print(f"{prob.name}: {sol.method}, allocation '{sol.allocation}', grid {sol.grid}: {sol.status}")
+        print(f"  {sol.message}")
+        if sol.ok:
+            print(f"  T = {sol.T:.9g} s, largest tension-limit violation {sol.max_violation:.3g} N, "
+                  f"wall {sol.stats.get('wall_s', float('nan')):.3g} s")
+            for p in sol.switching_points:
+                print(f"  switch at s = {p.s:.6f} (sd = {np.sqrt(max(p.b, 0)):.6g} 1/s): {p.kind}")
+        for f in files:
+            print(f"  wrote {f}")
+    return EXIT_OK if sol.ok else EXIT_FAIL
+
+
 def _cmd_figure(args: argparse.Namespace) -> int:
     from .figures import make_figure
 
@@ -184,6 +217,19 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print one JSON object")
     sp.set_defaults(func=_cmd_show)
 
+    from .mintime import METHODS
+
+    sp = sub.add_parser("solve", help="minimum-time maneuver of a problem by one method")
+    sp.add_argument("problem", metavar="NAME|FILE")
+    sp.add_argument("--method", default="phase-plane", choices=list(METHODS), help="default: phase-plane")
+    sp.add_argument("--grid", type=int, default=None, help="path grid points (default: the problem's)")
+    sp.add_argument("--allocation", choices=["inf", "2"], default=None,
+                    help="override the problem's allocation ('inf': eta free, '2': eta = eta_2*)")
+    sp.add_argument("--json", action="store_true", help="print one JSON object")
+    sp.add_argument("--plot", action="store_true", help="write the phase plane and tension plots")
+    sp.add_argument("--out", default="results", help="folder for plots (default: results; files go to OUT/NAME/)")
+    sp.set_defaults(func=_cmd_solve)
+
     sp = sub.add_parser("figure", help="make a figure: " + ", ".join(sorted(FIGURES)))
     sp.add_argument("name", choices=sorted(FIGURES), metavar="NAME",
                     help="; ".join(f"{k}: {v[1]}" for k, v in sorted(FIGURES.items())))
@@ -208,6 +254,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (TensOcpError, ValueError) as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_FAIL
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return EXIT_OK
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("tens-ocp: interrupted", file=sys.stderr)
         return 130

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import os
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
@@ -134,6 +134,26 @@ class Problem:
     def path(self) -> GeometricPath:
         """The path ``q(s)``, built once and cached."""
         return build_path(self.path_spec)
+
+    def with_limits(self, **changes: Any) -> "Problem":
+        """A copy with some :class:`Limits` fields changed (the model is shared).
+
+        Raises
+        ------
+        ProblemFileError
+            If a changed value is not allowed (same rules as the ``[limits]`` table).
+        """
+        current = {"delta": self.limits.delta, "allocation": self.limits.allocation,
+                   "min_tension_n": self.limits.min_tension_n}
+        unknown = set(changes) - set(current)
+        if unknown:
+            raise TypeError(f"unknown limit(s) {sorted(unknown)}; limits: {sorted(current)}")
+        current.update(changes)
+        tab = _Table({k: v for k, v in current.items() if v is not None}, "[limits]", self.source)
+        limits, _ = _parse_limits(tab)
+        new = replace(self, limits=limits)
+        new.__dict__["model"] = self.model
+        return new
 
     def tension_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper tension limits (N), shape (m,) each.

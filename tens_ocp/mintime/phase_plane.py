@@ -1,0 +1,443 @@
+"""Phase-plane switching-point minimum-time solver (seed §5, Theorem 2, Corollary 2).
+
+The profile ``b(s) = ṡ²`` is built in the (s, b) plane from curves of maximum
+acceleration ``b′ = 2 a_max(s, b)`` and maximum deceleration ``b′ = 2 a_min(s, b)``
+(Bobrow et al. 1985; Shin & McKay 1985), integrated by an adaptive Runge–Kutta method
+(DOP853) on the continuous path, with the admissible region evaluated exactly at every
+stage point:
+
+1. **Backward pass.** From the end state, integrate ``a_min`` backwards. Where the curve
+   reaches the maximum velocity curve (MVC), follow the MVC backwards while it is
+   controllable (``2 a_lo(s) ≤ MVC′(s)`` at the top of the polygon) and start a new
+   deceleration curve at the first point where it is not: a tangent, discontinuity or
+   singular (zero-inertia) switching point (Slotine & Yang 1989; Pfeiffer & Johanni 1987).
+   The result is the upper boundary B(s) of the states from which the end is reachable.
+2. **Forward pass.** From the start state, integrate ``a_max`` until the curve meets B,
+   follow B (deceleration curves and MVC arcs) to its next switching point and accelerate
+   again. The lower envelope of these curves is the minimum-time profile.
+
+The time is ``T = ∫ ds / √b``, integrated by adaptive quadrature on the dense outputs,
+with the substitution ``s = s₀ + w²`` at rest points where ``b = 0``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import warnings
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import quad, solve_ivp
+
+from ..dynamics import PathDynamics
+from ..problem import Problem
+from ..region import AdmissibleRegion, HalfPlanes, top_of
+from ..solution import Solution, Status, SwitchingPoint
+from .common import finish_solution, make_region
+
+__all__ = ["PhasePlaneOptions", "solve"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class PhasePlaneOptions:
+    """Options of the phase-plane solver.
+
+    Attributes
+    ----------
+    grid : int or None
+        Output grid points (and MVC scan resolution); the problem's default if None.
+    rtol, atol : float
+        Tolerances of the DOP853 integration of the switching curves.
+    max_arcs : int
+        Safety limit on the number of switching curves.
+    """
+
+    grid: int | None = None
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    max_arcs: int = 200
+
+    def __post_init__(self) -> None:
+        if self.grid is not None and self.grid < 2:
+            raise ValueError(f"grid must be >= 2, got {self.grid}")
+        if not (0 < self.rtol < 1e-2 and 0 < self.atol < 1e-2):
+            raise ValueError(f"rtol and atol must lie in (0, 1e-2), got {self.rtol}, {self.atol}")
+        if self.max_arcs < 1:
+            raise ValueError(f"max_arcs must be >= 1, got {self.max_arcs}")
+
+
+class _Oracle:
+    """Exact region queries at arbitrary s, with a small cache (ODE stages repeat s)."""
+
+    def __init__(self, region: AdmissibleRegion) -> None:
+        self.region = region
+        self._cache: dict[float, HalfPlanes] = {}
+        self.evaluations = 0
+
+    def hp(self, s: float) -> HalfPlanes:
+        s = float(min(max(s, 0.0), 1.0))
+        hp = self._cache.get(s)
+        if hp is None:
+            self.evaluations += 1
+            hp = self.region.halfplanes(s)
+            if len(self._cache) > 4096:
+                self._cache.clear()
+            self._cache[s] = hp
+        return hp
+
+    def bounds(self, s: float, b: float) -> tuple[float, float]:
+        return self.hp(s).accel_bounds(b)
+
+    def mvc(self, s: float) -> float:
+        return top_of(self.hp(s)).b_max
+
+    def margin(self, s: float, b: float) -> float:
+        """Positive inside the region, negative outside, zero on the MVC (continuous)."""
+        hp = self.hp(s)
+        lo, hi = hp.accel_bounds(b)
+        zer = np.abs(hp.alpha) <= 1e-12
+        slack = hp.gamma[zer] - hp.beta[zer] * b
+        vel = float(slack.min()) if slack.size else np.inf
+        if not np.isfinite(lo) or not np.isfinite(hi):
+            width = np.inf
+        else:
+            width = hi - lo
+        if lo > hi and not (np.isfinite(lo) and np.isfinite(hi)):
+            width = -1.0
+        return float(min(width, vel))
+
+    def accel(self, s: float, b: float, which: str) -> float:
+        lo, hi = self.bounds(s, b)
+        if lo > hi:  # slightly outside (RK stage points): continue smoothly through the MVC
+            if np.isfinite(lo) and np.isfinite(hi):
+                return 0.5 * (lo + hi)
+            return hi if which == "max" and np.isfinite(hi) else lo if np.isfinite(lo) else 0.0
+        a = hi if which == "max" else lo
+        if not np.isfinite(a):
+            raise _Unbounded(s)
+        return a
+
+
+class _Unbounded(Exception):
+    def __init__(self, s: float) -> None:
+        super().__init__(s)
+        self.s = s
+
+
+class _Infeasible(Exception):
+    def __init__(self, s: float, message: str) -> None:
+        super().__init__(message)
+        self.s = s
+        self.message = message
+
+
+@dataclass
+class _Piece:
+    """One arc of a profile on [s0, s1]: acceleration, deceleration or an MVC ride."""
+
+    s0: float
+    s1: float
+    kind: str  # "accel" | "decel" | "mvc"
+    fn: Callable[[float], float]
+
+    def b(self, s: float) -> float:
+        return max(float(self.fn(s)), 0.0)
+
+
+def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,
+         opts: PhasePlaneOptions):
+    def rhs(s, y):
+        return [2.0 * oracle.accel(s, y[0], which)]
+
+    return solve_ivp(rhs, (s0, s_end), [b0], method="DOP853", rtol=opts.rtol, atol=opts.atol,
+                     dense_output=True, events=events)
+
+
+def _slope_left(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
+    s = max(s, h)
+    return (oracle.mvc(s) - oracle.mvc(s - h)) / h
+
+
+def _slope_right(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
+    s = min(s, 1.0 - h)
+    return (oracle.mvc(s + h) - oracle.mvc(s)) / h
+
+
+def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.ndarray) -> float:
+    """From a point where a backward curve met the MVC, ride left while controllable.
+
+    Returns the switching point: the largest s < s_hit where ``2 a_lo − MVC′ > 0``
+    (0.0 if the MVC is controllable all the way to the start).
+    """
+
+    def f(s: float) -> float:
+        top = top_of(oracle.hp(s))
+        return 2.0 * top.a_lo - _slope_left(oracle, s)
+
+    ks = np.nonzero(grid < s_hit)[0][::-1]
+    prev = s_hit
+    for k in ks:
+        sk = float(grid[k])
+        if not np.isfinite(mvc_grid[k]) or f(sk) > 0:
+            lo, hi = sk, prev  # f(lo) > 0 >= f(hi) (or MVC unbounded at lo)
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if not np.isfinite(oracle.mvc(mid)) or f(mid) > 0:
+                    lo = mid
+                else:
+                    hi = mid
+                if hi - lo < 1e-13:
+                    break
+            return hi
+        prev = sk
+    return 0.0
+
+
+def _classify(oracle: _Oracle, s: float) -> str:
+    top = top_of(oracle.hp(s))
+    if top.a_hi - top.a_lo > 1e-9 * (1 + abs(top.a_hi)):
+        return "singular"
+    left, right = _slope_left(oracle, s), _slope_right(oracle, s)
+    jump = abs(right - left) > 1e-3 * (1 + abs(left) + abs(right))
+    return "discontinuity" if jump else "tangent"
+
+
+def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndarray,
+              opts: PhasePlaneOptions) -> list[_Piece]:
+    """Upper boundary B(s) of the controllable states, as pieces ordered by s."""
+    pieces: list[_Piece] = []
+    s_cur, b_cur = 1.0, b_end
+    for _ in range(opts.max_arcs):
+        def hit_mvc(s, y):
+            return oracle.margin(s, y[0])
+
+        hit_mvc.terminal, hit_mvc.direction = True, -1
+
+        def stall(s, y):
+            return y[0] - 1e-14
+
+        stall.terminal, stall.direction = True, -1
+        sol = _arc(oracle, s_cur, b_cur, 0.0, "min", [hit_mvc, stall], opts)
+        if sol.status < 0:
+            raise _Infeasible(s_cur, f"deceleration curve integration failed: {sol.message}")
+        s_stop = float(sol.t[-1])
+        if sol.t_events[1].size:
+            raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even "
+                              "maximum deceleration brings the speed to zero there")
+        pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=sol.sol: d(s)[0]))
+        if s_stop <= 0.0 or not sol.t_events[0].size:
+            break
+        s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
+        if s_sw < s_stop:
+            pieces.append(_Piece(s_sw, s_stop, "mvc", oracle.mvc))
+        if s_sw <= 0.0:
+            break
+        s_cur, b_cur = s_sw, oracle.mvc(s_sw) * (1 - 1e-12)
+    else:
+        raise _Infeasible(s_cur, f"more than {opts.max_arcs} switching curves; the MVC is too irregular")
+    return sorted(pieces, key=lambda p: p.s0)
+
+
+def _piece_at(pieces: list[_Piece], s: float) -> _Piece:
+    for p in pieces:
+        if p.s0 - 1e-14 <= s <= p.s1 + 1e-14:
+            return p
+    return pieces[-1] if s > pieces[-1].s1 else pieces[0]
+
+
+def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
+             opts: PhasePlaneOptions) -> tuple[list[_Piece], list[SwitchingPoint]]:
+    def Bfun(s: float) -> float:
+        return _piece_at(B, s).b(s)
+
+    pieces: list[_Piece] = []
+    switches: list[SwitchingPoint] = []
+    s_cur, b_cur = 0.0, b_start
+    if b_start > Bfun(0.0) * (1 + 1e-9) + 1e-14:
+        raise _Infeasible(0.0, f"the start speed² {b_start:.6g} exceeds the largest one from which the "
+                          f"end can still be reached ({Bfun(0.0):.6g})")
+    for _ in range(opts.max_arcs):
+        def meet(s, y):
+            return y[0] - Bfun(s)
+
+        meet.terminal, meet.direction = True, 1
+
+        def stall(s, y):
+            return y[0] + 1e-14 if s > s_cur + 1e-12 else 1.0
+
+        stall.terminal, stall.direction = True, -1
+        sol = _arc(oracle, s_cur, b_cur, 1.0, "max", [meet, stall], opts)
+        if sol.status < 0:
+            raise _Infeasible(s_cur, f"acceleration curve integration failed: {sol.message}")
+        s_m = float(sol.t[-1])
+        if sol.t_events[1].size:
+            raise _Infeasible(s_m, f"the structure cannot keep moving at s = {s_m:.6g}: even maximum "
+                              "acceleration stops it (e.g. gravity cannot be overcome)")
+        if s_m > s_cur:
+            pieces.append(_Piece(s_cur, s_m, "accel", lambda s, d=sol.sol: d(s)[0]))
+        if s_m >= 1.0 or not sol.t_events[0].size:
+            break
+        # follow B from s_m to the right end of its piece, then through MVC rides
+        p = _piece_at(B, s_m)
+        switches.append(SwitchingPoint(s_m, Bfun(s_m), "accel-to-decel" if p.kind == "decel" else "mvc-arc"))
+        s_follow = s_m
+        idx = B.index(p)
+        while True:
+            p = B[idx]
+            pieces.append(_Piece(s_follow, p.s1, p.kind, p.fn))
+            s_follow = p.s1
+            if s_follow >= 1.0 or idx + 1 >= len(B):
+                break
+            nxt = B[idx + 1]
+            if p.kind == "decel" and nxt.kind == "mvc":
+                # a deceleration curve that started on the MVC: leave it accelerating
+                break
+            idx += 1
+        if s_follow >= 1.0:
+            break
+        s_cur = s_follow
+        b_cur = Bfun(s_cur) * (1 - 1e-12)
+        switches.append(SwitchingPoint(s_cur, b_cur, _classify(oracle, s_cur)))
+    else:
+        raise _Infeasible(s_cur, f"more than {opts.max_arcs} switching curves")
+    return pieces, switches
+
+
+def _time_integral(p: _Piece, a: float, c: float) -> float:
+    """∫_a^c ds / √b on one piece (see :func:`_time_integral_raw`), quadrature warnings muted.
+
+    The substituted integrands are smooth; quad's round-off warnings near w = 0 come from
+    evaluating b as a tiny difference there and do not affect the result (checked against
+    the closed form of the pulley link to 1e-15).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return _time_integral_raw(p, a, c)
+
+
+def _time_integral_raw(p: _Piece, a: float, c: float) -> float:
+    """∫_a^c ds / √b on one piece, with s = s₀ + w² at rest end points."""
+    if c <= a:
+        return 0.0
+    ba, bc = p.b(a), p.b(c)
+    scale = max(ba, bc, 1e-300)
+    tiny = 1e-10 * scale
+
+    def plain(s):
+        return 1.0 / np.sqrt(max(p.b(s), 1e-300))
+
+    if ba > tiny and bc > tiny:
+        return quad(plain, a, c, epsabs=0, epsrel=1e-12, limit=200)[0]
+    mid = 0.5 * (a + c)
+    total = 0.0
+    if ba <= tiny:
+        L = np.sqrt(mid - a)
+        total += quad(lambda w: 2 * w / np.sqrt(max(p.b(a + w * w), 1e-300)) if w > 0 else
+                      2.0 / np.sqrt(max(2 * (p.b(a + 1e-12) - ba) / 1e-12, 1e-300)),
+                      0.0, L, epsabs=0, epsrel=1e-12, limit=200)[0]
+    else:
+        total += quad(plain, a, mid, epsabs=0, epsrel=1e-12, limit=200)[0]
+    if bc <= tiny:
+        L = np.sqrt(c - mid)
+        total += quad(lambda w: 2 * w / np.sqrt(max(p.b(c - w * w), 1e-300)) if w > 0 else
+                      2.0 / np.sqrt(max(2 * (p.b(c - 1e-12) - bc) / 1e-12, 1e-300)),
+                      0.0, L, epsabs=0, epsrel=1e-12, limit=200)[0]
+    else:
+        total += quad(plain, mid, c, epsabs=0, epsrel=1e-12, limit=200)[0]
+    return total
+
+
+def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solution:
+    """Minimum-time maneuver of ``problem`` by the phase-plane switching-point method.
+
+    Parameters
+    ----------
+    problem : Problem
+    options : PhasePlaneOptions, optional
+
+    Returns
+    -------
+    Solution
+        ``status`` ok with T and the profiles, or infeasible with the path point and the
+        reason (never an exception for an infeasible maneuver).
+    """
+    opts = options or PhasePlaneOptions()
+    t0 = time.perf_counter()
+    N = opts.grid or problem.solver.grid
+    grid = np.linspace(0.0, 1.0, N)
+    region, dyn_grid, polys = make_region(problem, grid)
+    base = dict(problem=problem.name, method="phase-plane", allocation=problem.limits.allocation)
+    lo_t, hi_t = region.lower, region.upper
+    bad = [k for k, hp in enumerate(polys) if not hp.feasible]
+    mvc_grid = np.array([top_of(hp).b_max for hp in polys])
+    if bad:
+        k = bad[0]
+        return Solution(status=Status.INFEASIBLE, s=grid, mvc=mvc_grid,
+                        message=f"no admissible tensions at s = {grid[k]:.6g}: {polys[k].reason}",
+                        infeasible_at=float(grid[k]), tension_lower=lo_t, tension_upper=hi_t,
+                        stats={"wall_s": time.perf_counter() - t0}, **base)
+    oracle = _Oracle(region)
+    b0 = problem.boundary.start_speed_per_s ** 2
+    b1 = problem.boundary.end_speed_per_s ** 2
+    try:
+        for s_b, bb, label in ((0.0, b0, "start"), (1.0, b1, "end")):
+            lo, hi = oracle.bounds(s_b, bb)
+            if lo > hi:
+                raise _Infeasible(s_b, f"the {label} speed ṡ = {np.sqrt(bb):.6g} 1/s is not admissible at "
+                                  f"s = {s_b:g} (largest: {np.sqrt(max(oracle.mvc(s_b), 0)):.6g} 1/s)")
+        if b0 == 0.0 and oracle.bounds(0.0, 0.0)[1] <= 0.0:
+            raise _Infeasible(0.0, "the structure cannot start from rest: the largest path acceleration at "
+                              f"s = 0 is {oracle.bounds(0.0, 0.0)[1]:.6g} <= 0 (the tendons cannot move it "
+                              "forward, e.g. against gravity)")
+        if b1 == 0.0 and oracle.bounds(1.0, 0.0)[0] >= 0.0:
+            raise _Infeasible(1.0, "the structure cannot come to rest at s = 1: the smallest path "
+                              f"acceleration there is {oracle.bounds(1.0, 0.0)[0]:.6g} >= 0 (the end "
+                              "configuration cannot be held)")
+        B = _backward(oracle, b1, grid, mvc_grid, opts)
+        pieces, switches = _forward(oracle, b0, B, grid, opts)
+        b_arrive = pieces[-1].b(1.0)
+        if abs(b_arrive - b1) > 1e-6 * max(1.0, b1):
+            raise _Infeasible(1.0, f"the end speed² {b1:.6g} cannot be reached (the fastest admissible "
+                              f"profile arrives with {b_arrive:.6g})")
+    except _Infeasible as exc:
+        return Solution(status=Status.INFEASIBLE, message=exc.message, s=grid, mvc=mvc_grid,
+                        infeasible_at=float(exc.s), tension_lower=lo_t, tension_upper=hi_t,
+                        stats={"wall_s": time.perf_counter() - t0, "region_evaluations": oracle.evaluations},
+                        **base)
+    except _Unbounded as exc:
+        return Solution(status=Status.FAILED, s=grid, mvc=mvc_grid, infeasible_at=float(exc.s),
+                        message=f"the path acceleration is unbounded at s = {exc.s:.6g} (the tendons do not "
+                        "resist motion along the path there)", tension_lower=lo_t, tension_upper=hi_t,
+                        stats={"wall_s": time.perf_counter() - t0}, **base)
+    # time along the profile
+    T = 0.0
+    t_grid = np.zeros(N)
+    b_grid = np.zeros(N)
+    a_grid = np.zeros(N)
+    for p in pieces:
+        inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
+        last_s, acc = p.s0, T
+        for k in inside:
+            acc += _time_integral(p, last_s, float(grid[k]))
+            last_s = float(grid[k])
+            t_grid[k] = acc
+            b_grid[k] = p.b(grid[k])
+            if p.kind == "mvc":
+                a_grid[k] = 0.5 * (_slope_right(oracle, grid[k]) if grid[k] < 1 else _slope_left(oracle, grid[k]))
+            else:
+                a_grid[k] = oracle.accel(float(grid[k]), b_grid[k], "max" if p.kind == "accel" else "min")
+        T += _time_integral(p, p.s0, p.s1)
+    t_grid[-1] = T
+    stats = {
+        "wall_s": time.perf_counter() - t0,
+        "region_evaluations": oracle.evaluations,
+        "lp_count": region.lp_count,
+        "arcs": len(pieces),
+        "switching_points": len(switches),
+    }
+    return finish_solution(problem, "phase-plane", grid, dyn_grid, t_grid, np.sqrt(b_grid), a_grid, T,
+                           mvc_grid, switches, stats, region)

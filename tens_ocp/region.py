@@ -1,0 +1,362 @@
+"""Admissible region of the path acceleration and speed (seed §5, Theorem 2, Corollary 2).
+
+At a path point s the tendon constraint ``G t = u a + v2 b + v0`` with
+``t ∈ [t_lo, t_hi]``, ``a = s̈``, ``b = ṡ²`` defines a convex polygon of admissible
+``(a, b)``. It is represented exactly by half-planes ``α a + β b ≤ γ`` (rows normalized
+so that ``α² + β² = 1``), always including ``b ≥ 0``:
+
+- allocation ``"2"`` (Corollary 2, η = η₂* fixed): ``t = G⁺τ + (I − G⁺G) t_d`` with
+  ``t_d = f_y/2`` is affine in (a, b), so each tendon gives two half-planes
+  (the seed's f and g, written without dividing by c_i);
+- allocation ``"inf"`` (Theorem 2, η free): the (a, b) for which τ lies in the zonotope
+  ``Z = G·box``. For n = 1, Z is an interval; for n = 2 its facets are normal to the
+  generators; for n ≥ 3 the polygon is computed exactly as the projection of the
+  polytope in (a, b, t) by support-function linear programs.
+
+Constraints whose α vanishes bound b alone: they are the velocity limits at the
+"zero-inertia" points of the phase-plane literature (ERRATA §5), never divided by zero.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.optimize import linprog
+
+from .dynamics import PathDynamics
+from .linalg import range_and_null_space
+
+__all__ = ["HalfPlanes", "AdmissibleRegion", "Top"]
+
+log = logging.getLogger(__name__)
+
+_GEOM_TOL = 1e-10  # feasibility slack on normalized half-planes (relative to the data scale)
+
+
+@dataclass(frozen=True)
+class HalfPlanes:
+    """Polygon ``{(a, b): alpha a + beta b <= gamma}`` at one path point.
+
+    Attributes
+    ----------
+    alpha, beta, gamma : ndarray, shape (K,)
+        Normalized rows (``alpha² + beta² = 1``).
+    feasible : bool
+        False when the polygon is empty (no admissible tensions even at rest) or the
+        tendon network is singular here; ``reason`` says which.
+    reason : str
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    feasible: bool = True
+    reason: str = ""
+
+    def accel_bounds(self, b: float) -> tuple[float, float]:
+        """Smallest and largest admissible ``a`` at speed² ``b`` (``lo > hi``: none)."""
+        lo, hi = -np.inf, np.inf
+        rhs = self.gamma - self.beta * b
+        pos = self.alpha > 1e-12
+        neg = self.alpha < -1e-12
+        zer = ~(pos | neg)
+        if np.any(rhs[zer] < -_GEOM_TOL * (1.0 + abs(b))):
+            return np.inf, -np.inf
+        if pos.any():
+            hi = float(np.min(rhs[pos] / self.alpha[pos]))
+        if neg.any():
+            lo = float(np.max(rhs[neg] / self.alpha[neg]))
+        return lo, hi
+
+    def vertices(self) -> np.ndarray:
+        """Vertices (k, 2) of the polygon, counter-clockwise; empty if unbounded/empty."""
+        A = np.column_stack([self.alpha, self.beta])
+        K = A.shape[0]
+        i, j = np.triu_indices(K, 1)
+        det = A[i, 0] * A[j, 1] - A[i, 1] * A[j, 0]
+        ok = np.abs(det) > 1e-12
+        i, j, det = i[ok], j[ok], det[ok]
+        a = (self.gamma[i] * A[j, 1] - A[i, 1] * self.gamma[j]) / det
+        b = (A[i, 0] * self.gamma[j] - self.gamma[i] * A[j, 0]) / det
+        P = np.column_stack([a, b])
+        scale = 1.0 + np.abs(P).max(axis=1)
+        viol = (A @ P.T - self.gamma[:, None]).max(axis=0)
+        P = P[viol <= _GEOM_TOL * scale * 10]
+        if P.shape[0] == 0:
+            return P
+        P = np.unique(np.round(P, 12), axis=0)
+        c = P.mean(axis=0)
+        order = np.argsort(np.arctan2(P[:, 1] - c[1], P[:, 0] - c[0]))
+        return P[order]
+
+
+@dataclass(frozen=True)
+class Top:
+    """Top of the polygon: the maximum velocity curve value and the a-range there.
+
+    ``b_max`` is ``inf`` where the speed is not bounded; ``a_lo == a_hi`` except at
+    singular (zero-inertia) points where the top is a horizontal edge.
+    """
+
+    b_max: float
+    a_lo: float
+    a_hi: float
+
+
+def top_of(hp: HalfPlanes) -> Top:
+    """Maximum b over the polygon and the range of a at that b (a 2-D LP, exact)."""
+    if not hp.feasible:
+        return Top(-np.inf, np.nan, np.nan)
+    # unbounded in b iff some direction (d, 1) is a recession direction: α d + β ≤ 0 ∀ rows
+    lo_d, hi_d = -np.inf, np.inf
+    pos, neg, zer = hp.alpha > 1e-12, hp.alpha < -1e-12, np.abs(hp.alpha) <= 1e-12
+    if np.all(hp.beta[zer] <= 1e-12):
+        if pos.any():
+            hi_d = np.min(-hp.beta[pos] / hp.alpha[pos])
+        if neg.any():
+            lo_d = np.max(-hp.beta[neg] / hp.alpha[neg])
+        if lo_d <= hi_d + 1e-12:
+            return Top(np.inf, np.nan, np.nan)
+    V = hp.vertices()
+    if V.shape[0] == 0:
+        if np.all(zer):  # only speed limits: a is free, b in [b_lo, b_hi]
+            up, dn = hp.beta > 0, hp.beta < 0
+            b_hi = float(np.min(hp.gamma[up] / hp.beta[up])) if up.any() else np.inf
+            b_lo = float(np.max(hp.gamma[dn] / hp.beta[dn])) if dn.any() else -np.inf
+            if b_lo <= b_hi + _GEOM_TOL:
+                return Top(b_hi, -np.inf, np.inf)
+        return Top(-np.inf, np.nan, np.nan)
+    bmax = float(V[:, 1].max())
+    at_top = V[:, 1] >= bmax - 1e-9 * (1.0 + abs(bmax))
+    return Top(bmax, float(V[at_top, 0].min()), float(V[at_top, 0].max()))
+
+
+def _normalize(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, scale: float) -> HalfPlanes:
+    """Scale rows to unit (α, β); rows with (α, β) ≈ 0 are checked and dropped."""
+    nrm = np.hypot(alpha, beta)
+    tiny = nrm <= 1e-13 * max(scale, 1e-300)
+    if np.any(gamma[tiny] < -1e-9 * max(scale, 1.0) * (1 + np.abs(gamma[tiny]).max(initial=0))):
+        return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
+                          "a tendon limit is violated whatever the motion (tensions fixed by G here)")
+    keep = ~tiny
+    al, be, ga = alpha[keep] / nrm[keep], beta[keep] / nrm[keep], gamma[keep] / nrm[keep]
+    # b >= 0 always
+    al = np.append(al, 0.0)
+    be = np.append(be, -1.0)
+    ga = np.append(ga, 0.0)
+    hp = HalfPlanes(al, be, ga)
+    if top_of(hp).b_max < 0:
+        return HalfPlanes(al, be, ga, False, "no admissible tensions at any speed")
+    return hp
+
+
+class AdmissibleRegion:
+    """Admissible (s̈, ṡ²) polygons along a path.
+
+    Parameters
+    ----------
+    dynamics : PathDynamics
+    lower, upper : ndarray, shape (m,)
+        Tension limits in newtons.
+    allocation : {"inf", "2"}
+    center : ndarray, shape (m,), optional
+        ``t_d`` for allocation "2" (default ``f_y/2`` of the model, seed Corollary 2).
+    """
+
+    def __init__(
+        self,
+        dynamics: PathDynamics,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        allocation: Literal["inf", "2"] = "inf",
+        center: np.ndarray | None = None,
+    ) -> None:
+        if allocation not in ("inf", "2"):
+            raise ValueError(f"allocation must be 'inf' or '2', got {allocation!r}")
+        self.dynamics = dynamics
+        self.lower = np.asarray(lower, float)
+        self.upper = np.asarray(upper, float)
+        self.allocation = allocation
+        self.center = (dynamics.model.yield_forces / 2.0 if center is None else np.asarray(center, float))
+        self.n, self.m = dynamics.model.n, dynamics.model.m
+        self.lp_count = 0
+
+    # ------------------------------------------------------------------ one point
+    def halfplanes(self, s: float) -> HalfPlanes:
+        """Exact polygon at path point ``s``."""
+        u, v2, v0, G = self.dynamics.at(s)
+        return self.halfplanes_from(u, v2, v0, G)
+
+    def halfplanes_from(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray, G: np.ndarray) -> HalfPlanes:
+        """Polygon from the path dynamics at one point (see the module docstring)."""
+        n = self.n
+        rank, Gp, Gperp = range_and_null_space(G)
+        if rank < n:
+            return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
+                              f"G loses rank (rank {rank} < {n} coordinates)")
+        scale = float(max(np.abs(u).max(initial=0), np.abs(v2).max(initial=0), 1e-300))
+        lo, hi = self.lower, self.upper
+        if self.allocation == "2":
+            c = Gp @ u
+            d = Gp @ v2
+            e = Gp @ v0 + Gperp @ (Gperp.T @ self.center)
+            alpha = np.concatenate([c, -c])
+            beta = np.concatenate([d, -d])
+            gamma = np.concatenate([hi - e, e - lo])
+            return _normalize(alpha, beta, gamma, float(max(np.abs(c).max(), np.abs(d).max(), 1e-300)))
+        tc = G @ ((lo + hi) / 2.0)
+        r = (hi - lo) / 2.0
+        if n == 1:
+            g = G[0]
+            half = float(np.sum(np.abs(g) * r))
+            alpha = np.array([u[0], -u[0]])
+            beta = np.array([v2[0], -v2[0]])
+            gamma = np.array([tc[0] + half - v0[0], -(tc[0] - half - v0[0])])
+            return _normalize(alpha, beta, gamma, scale)
+        if n == 2:
+            cols = G.T  # generators, (m, 2)
+            nrm = np.hypot(cols[:, 0], cols[:, 1])
+            cols = cols[nrm > 1e-12 * nrm.max()]
+            W = np.column_stack([-cols[:, 1], cols[:, 0]]) / np.hypot(cols[:, 0], cols[:, 1])[:, None]
+            W = np.vstack([W, -W])
+            h = W @ tc + np.abs(W @ G) @ r
+            return _normalize(W @ u, W @ v2, h - W @ v0, scale)
+        return self._halfplanes_lp(u, v2, v0, G, scale)
+
+    # ------------------------------------------------------------------ n >= 3
+    def _support(self, d: np.ndarray, u, v2, v0, G) -> tuple[str, np.ndarray | None]:
+        """max d·(a, b) over the polytope in (a, b, t); returns (status, argmax (a, b))."""
+        m = self.m
+        c = np.concatenate([-d, np.zeros(m)])
+        A_eq = np.hstack([-u[:, None], -v2[:, None], G])
+        bounds = [(None, None), (0.0, None)] + list(zip(self.lower, self.upper))
+        self.lp_count += 1
+        res = linprog(c, A_eq=A_eq, b_eq=v0, bounds=bounds, method="highs")
+        if res.status == 0:
+            return "ok", res.x[:2]
+        if res.status == 3:
+            return "unbounded", None
+        if res.status == 2:
+            return "infeasible", None
+        return "failed", None
+
+    def _halfplanes_lp(self, u, v2, v0, G, scale) -> HalfPlanes:
+        U = np.column_stack([u, v2])
+        sv = np.linalg.svd(U, compute_uv=False)
+        if sv[-1] <= 1e-10 * max(sv[0], 1e-300):
+            return self._halfplanes_rank1(u, v2, v0, G, scale)
+        dirs = [np.array(x, float) for x in ((1, 0), (0, 1), (-1, 0), (0, -1))]
+        verts = []
+        for d in dirs:
+            st, x = self._support(d, u, v2, v0, G)
+            if st == "infeasible":
+                return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
+                                  "no admissible tensions at any speed")
+            if st != "ok":
+                raise RuntimeError(f"support LP {st} for a bounded polygon")
+            verts.append(x)
+        V = _hull(np.array(verts))
+        confirmed: set[tuple[int, int]] = set()
+        for _ in range(200):
+            k = V.shape[0]
+            if k < 3:
+                break
+            new = None
+            for i in range(k):
+                p, q = V[i], V[(i + 1) % k]
+                key = (hash(p.round(12).tobytes()), hash(q.round(12).tobytes()))
+                if key in confirmed:
+                    continue
+                e = q - p
+                nrm = np.array([e[1], -e[0]])
+                L = np.linalg.norm(nrm)
+                if L == 0:
+                    confirmed.add(key)
+                    continue
+                nrm /= L
+                st, x = self._support(nrm, u, v2, v0, G)
+                if st == "ok" and nrm @ x > nrm @ p + 1e-9 * (1 + np.abs(x).max()):
+                    new = x
+                    break
+                confirmed.add(key)
+            if new is None:
+                break
+            V = _hull(np.vstack([V, new]))
+        k = V.shape[0]
+        if k < 3:  # degenerate (segment or point) polygon
+            return self._halfplanes_rank1(u, v2, v0, G, scale)
+        al, be, ga = [], [], []
+        for i in range(k):
+            p, q = V[i], V[(i + 1) % k]
+            e = q - p
+            nrm = np.array([e[1], -e[0]]) / np.linalg.norm(e)
+            al.append(nrm[0])
+            be.append(nrm[1])
+            ga.append(nrm @ p)
+        return _normalize(np.array(al), np.array(be), np.array(ga), 1.0)
+
+    def _halfplanes_rank1(self, u, v2, v0, G, scale) -> HalfPlanes:
+        """u ∥ v2: feasibility depends on one combination p = λ₁a + λ₂b only."""
+        U = np.column_stack([u, v2])
+        Uu, sv, Vt = np.linalg.svd(U)
+        chat = Uu[:, 0]
+        lam = sv[0] * Vt[0]  # u a + v2 b = chat (lam · (a, b))
+        m = self.m
+        bounds = [(None, None)] + list(zip(self.lower, self.upper))
+        A_eq = np.hstack([-chat[:, None], G])
+        vals = []
+        for sgn in (1.0, -1.0):
+            self.lp_count += 1
+            res = linprog(np.concatenate([[-sgn], np.zeros(m)]), A_eq=A_eq, b_eq=v0, bounds=bounds,
+                          method="highs")
+            if res.status == 2:
+                return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
+                                  "no admissible tensions at any speed")
+            vals.append(res.x[0] if res.status == 0 else sgn * np.inf)
+        pmax, pmin = vals
+        alpha, beta, gamma = [], [], []
+        if np.isfinite(pmax):
+            alpha.append(lam[0]); beta.append(lam[1]); gamma.append(pmax)
+        if np.isfinite(pmin):
+            alpha.append(-lam[0]); beta.append(-lam[1]); gamma.append(-pmin)
+        return _normalize(np.array(alpha), np.array(beta), np.array(gamma), scale)
+
+    # ------------------------------------------------------------------ conveniences
+    def top(self, s: float) -> Top:
+        """MVC value and a-range at the top of the polygon at ``s``."""
+        return top_of(self.halfplanes(s))
+
+    def accel_bounds(self, s: float, b: float) -> tuple[float, float]:
+        """``(a_min, a_max)`` at ``(s, b)``; ``a_min > a_max`` when (s, b) is inadmissible."""
+        return self.halfplanes(s).accel_bounds(b)
+
+    def on_grid(self, s: np.ndarray) -> list[HalfPlanes]:
+        """Polygons at every grid point (path dynamics evaluated in one mapped call)."""
+        grid = self.dynamics.evaluate(s)
+        return [self.halfplanes_from(grid.u[k], grid.v2[k], grid.v0[k], grid.G[k]) for k in range(len(grid.s))]
+
+
+def _hull(P: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-D points (monotone chain), duplicates removed."""
+    P = np.unique(np.round(P, 13), axis=0)
+    if P.shape[0] <= 2:
+        return P
+    pts = sorted(map(tuple, P))
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])

@@ -1,0 +1,162 @@
+"""Phase-plane minimum-time solver (seed §5, Theorem 2, Corollary 2).
+
+References: closed-form bang-bang times of the pulley link (constant G, no gravity),
+time-reversal symmetry of a reversible maneuver, the second allocation as a bound
+(η free can never be slower than η = η₂*), and the tendon limits themselves.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tens_ocp.cli import main
+from tens_ocp.mintime import solve
+from tens_ocp.problem import load_problem
+from tens_ocp.solution import Status
+
+
+def pulley_constants(prob):
+    I = float(prob.model.M(0.0))
+    r = prob.model_spec.tendons[0].radius_m
+    fy = prob.model.yield_forces[0]
+    dtheta = float(prob.path(1.0)[0] - prob.path(0.0)[0])
+    return I, r, fy, dtheta
+
+
+@pytest.mark.parametrize("allocation", ["inf", "2"])
+def test_pulley_link_matches_closed_form(allocation):
+    """T = 2 √(Δθ I / (r f_y)) for a bang-bang rest-to-rest turn with torque ±r f_y."""
+    prob = load_problem("pulley-link").with_limits(allocation=allocation)
+    sol = solve(prob, grid=200)
+    I, r, fy, dth = pulley_constants(prob)
+    assert sol.status is Status.OK
+    assert sol.T == pytest.approx(2 * math.sqrt(dth * I / (r * fy)), rel=1e-6)
+    assert [p.kind for p in sol.switching_points] == ["accel-to-decel"]
+    assert sol.switching_points[0].s == pytest.approx(0.5, abs=1e-9)
+
+
+def test_pulley_link_with_start_speed_matches_closed_form(tmp_path):
+    """From ṡ₀ > 0: b = b₀ + 2A s meets b = 2A (1 − s); T = (2√b* − √b₀)/A."""
+    text = load_problem("pulley-link").source
+    src = open(text).read().replace("start_speed_per_s = 0.0", "start_speed_per_s = 0.8")
+    f = tmp_path / "moving.toml"
+    f.write_text(src)
+    prob = load_problem(str(f))
+    I, r, fy, dth = pulley_constants(prob)
+    A = r * fy / (I * dth)  # largest |s̈|
+    b0 = 0.8**2
+    s_star = (2 * A - b0) / (4 * A)
+    b_star = 2 * A * (1 - s_star)
+    T = (2 * math.sqrt(b_star) - math.sqrt(b0)) / A
+    sol = solve(prob, grid=100)
+    assert sol.T == pytest.approx(T, rel=1e-6)
+    assert sol.sd[0] == pytest.approx(0.8, rel=1e-9)
+
+
+def test_delta_scales_pulley_time_as_one_over_sqrt_delta():
+    """Torque limit δ r f_y: T(δ) = T(1)/√δ (closed form)."""
+    prob = load_problem("pulley-link")
+    T1 = solve(prob, grid=50).T
+    Th = solve(prob.with_limits(delta=0.25), grid=50).T
+    assert Th == pytest.approx(2.0 * T1, rel=1e-7)
+
+
+def test_tensegrity_link_is_faster_than_pulley_link():
+    """The seed's leverage claim (§4): system 2 sustains more torque, so it moves faster."""
+    Tp = solve(load_problem("pulley-link"), grid=100).T
+    Tt = solve(load_problem("tensegrity-link"), grid=100).T
+    assert Tt < Tp
+    assert Tt / Tp < 0.9  # measured 0.694; a clear advantage, not round-off
+
+
+@pytest.mark.parametrize("name", ["tensegrity-link", "two-link-arm", "two-link-pulley-arm", "tensegrity-link-vertical"])
+def test_free_eta_is_never_slower_and_limits_hold(name):
+    prob = load_problem(name)
+    s_inf = solve(prob.with_limits(allocation="inf"), grid=200)
+    s_2 = solve(prob.with_limits(allocation="2"), grid=200)
+    assert s_inf.ok, s_inf.message
+    if s_2.ok:
+        # the η₂* region is a subset of the η-free region (Corollary 2 vs Theorem 2)
+        assert s_inf.T <= s_2.T * (1 + 1e-9)
+    for sol in (s_inf, s_2):
+        if not sol.ok:
+            continue
+        lo, hi = sol.tension_lower, sol.tension_upper
+        assert np.all(sol.tensions >= lo - 1e-6) and np.all(sol.tensions <= hi + 1e-6)
+        # G t = τ along the profile (allocation exactness)
+        from tens_ocp.mintime.common import path_dynamics
+
+        g = path_dynamics(prob).evaluate(sol.s)
+        tau = g.tau(sol.sdd, sol.sd)
+        Gt = np.einsum("knm,km->kn", g.G, sol.tensions)
+        np.testing.assert_allclose(Gt, tau, atol=1e-8 * (1 + np.abs(tau).max()))
+        assert sol.t[0] == 0 and sol.t[-1] == pytest.approx(sol.T) and np.all(np.diff(sol.t) > 0)
+
+
+def test_reversible_maneuver_has_symmetric_profile():
+    """No gravity, constant G, straight joint line: reversing time maps the optimum to itself."""
+    sol = solve(load_problem("two-link-pulley-arm"), grid=401)
+    assert sol.ok
+    np.testing.assert_allclose(sol.sd, sol.sd[::-1], rtol=1e-6, atol=1e-8)
+    kinds = [p.kind for p in sol.switching_points]
+    assert kinds.count("tangent") == 2  # the profile touches the MVC on both lobes
+    assert np.all(sol.sd**2 <= sol.mvc * (1 + 1e-8))
+
+
+def test_time_is_grid_independent_and_converges_in_integrator_tolerance():
+    """The curves are integrated on the continuous path, so the grid (output and MVC scan)
+    does not change T; refining the DOP853 tolerance converges T (observed order ≈ 1 in rtol)."""
+    prob = load_problem("two-link-pulley-arm")
+    Ts = {N: solve(prob, grid=N).T for N in (25, 100, 400)}
+    assert max(Ts.values()) - min(Ts.values()) < 1e-9 * Ts[400]
+    ref = solve(prob, grid=100, rtol=1e-12, atol=1e-14).T
+    errs = [abs(solve(prob, grid=100, rtol=r, atol=r * 1e-2).T - ref) for r in (1e-5, 1e-7)]
+    assert errs[1] < errs[0]
+    order = math.log10(errs[0] / max(errs[1], 1e-16)) / 2.0
+    print(f"observed order of T in rtol: {order:.2f} (errors {errs})")
+    assert order > 0.5
+
+
+def test_gravity_that_cannot_be_held_is_infeasible(tmp_path):
+    src = open(load_problem("pulley-link-vertical").source).read().replace("yield_force_n = 100.0", "yield_force_n = 20.0")
+    f = tmp_path / "weak.toml"
+    f.write_text(src)
+    sol = solve(load_problem(str(f)), grid=100)
+    assert sol.status is Status.INFEASIBLE
+    assert sol.infeasible_at is not None and 0.0 <= sol.infeasible_at <= 1.0
+    assert "s =" in sol.message
+    assert main(["solve", str(f), "--grid", "50"]) == 1
+
+
+def test_rank_loss_is_reported_with_its_path_point(tmp_path):
+    """tensegrity-link through θ = 0: G = 0 there (both tendons along the bar)."""
+    src = open(load_problem("tensegrity-link").source).read().replace("start_deg = [30.0]", "start_deg = [-30.0]")
+    f = tmp_path / "through-zero.toml"
+    f.write_text(src)
+    sol = solve(load_problem(str(f)), grid=181)  # θ = -30 + 180 s: θ = 0 at s = 1/6, on the grid
+    assert sol.status is Status.INFEASIBLE
+    assert sol.infeasible_at == pytest.approx(1 / 6, abs=1e-9)
+    assert "G loses rank" in sol.message
+
+
+def test_solve_rejects_unknown_method_and_option():
+    prob = load_problem("pulley-link")
+    with pytest.raises(ValueError, match="unknown method 'bogus'; methods: phase-plane"):
+        solve(prob, method="bogus")
+    with pytest.raises(TypeError):
+        solve(prob, gird=10)
+    with pytest.raises(ValueError, match="grid must be >= 2"):
+        solve(prob, grid=1)
+
+
+def test_cli_solve_json(capsys):
+    import json
+
+    assert main(["solve", "tensegrity-link", "--grid", "50", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("problem", "method", "status", "T", "grid", "wall_s", "max_violation", "message"):
+        assert key in data
+    assert data["status"] == "ok" and data["grid"] == 50 and data["max_violation"] <= 1e-6
