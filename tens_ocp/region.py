@@ -107,31 +107,45 @@ class Top:
 
 
 def top_of(hp: HalfPlanes) -> Top:
-    """Maximum b over the polygon and the range of a at that b (a 2-D LP, exact)."""
+    """Maximum b over the polygon and the range of a at that b (exact, O(K²) vectorized).
+
+    With ``hi(b) = min_j (γ_j − β_j b)/α_j`` over rows with α > 0 and
+    ``lo(b) = max_k (γ_k − β_k b)/α_k`` over rows with α < 0, the speed ``b`` is
+    admissible iff every pair satisfies ``hi_j(b) ≥ lo_k(b)`` (a linear inequality in
+    b) and the rows with α = 0 hold. The MVC is the smallest upper bound these give.
+    """
     if not hp.feasible:
         return Top(-np.inf, np.nan, np.nan)
-    # unbounded in b iff some direction (d, 1) is a recession direction: α d + β ≤ 0 ∀ rows
-    lo_d, hi_d = -np.inf, np.inf
-    pos, neg, zer = hp.alpha > 1e-12, hp.alpha < -1e-12, np.abs(hp.alpha) <= 1e-12
-    if np.all(hp.beta[zer] <= 1e-12):
-        if pos.any():
-            hi_d = np.min(-hp.beta[pos] / hp.alpha[pos])
-        if neg.any():
-            lo_d = np.max(-hp.beta[neg] / hp.alpha[neg])
-        if lo_d <= hi_d + 1e-12:
-            return Top(np.inf, np.nan, np.nan)
-    V = hp.vertices()
-    if V.shape[0] == 0:
-        if np.all(zer):  # only speed limits: a is free, b in [b_lo, b_hi]
-            up, dn = hp.beta > 0, hp.beta < 0
-            b_hi = float(np.min(hp.gamma[up] / hp.beta[up])) if up.any() else np.inf
-            b_lo = float(np.max(hp.gamma[dn] / hp.beta[dn])) if dn.any() else -np.inf
-            if b_lo <= b_hi + _GEOM_TOL:
-                return Top(b_hi, -np.inf, np.inf)
+    al, be, ga = hp.alpha, hp.beta, hp.gamma
+    pos, neg = al > 1e-12, al < -1e-12
+    zer = ~(pos | neg)
+    b_hi, b_lo = np.inf, -np.inf
+    up, dn = zer & (be > 0), zer & (be < 0)
+    if up.any():
+        b_hi = float(np.min(ga[up] / be[up]))
+    if dn.any():
+        b_lo = float(np.max(ga[dn] / be[dn]))
+    if pos.any() and neg.any():
+        cj, dj = ga[pos] / al[pos], -be[pos] / al[pos]  # hi_j(b) = cj + dj b
+        ck, dk = ga[neg] / al[neg], -be[neg] / al[neg]  # lo_k(b) = ck + dk b
+        C = cj[:, None] - ck[None, :]
+        D = dj[:, None] - dk[None, :]
+        tol = 1e-13 * (1.0 + np.abs(D))
+        dec, inc, flat = D < -tol, D > tol, np.abs(D) <= tol
+        if np.any(C[flat] < -_GEOM_TOL * (1.0 + np.abs(C[flat]))):
+            return Top(-np.inf, np.nan, np.nan)
+        if dec.any():
+            b_hi = min(b_hi, float(np.min(C[dec] / -D[dec])))
+        if inc.any():
+            b_lo = max(b_lo, float(np.max(-C[inc] / D[inc])))
+    if b_hi < b_lo - _GEOM_TOL * (1.0 + abs(b_lo)) or b_hi < -_GEOM_TOL:
         return Top(-np.inf, np.nan, np.nan)
-    bmax = float(V[:, 1].max())
-    at_top = V[:, 1] >= bmax - 1e-9 * (1.0 + abs(bmax))
-    return Top(bmax, float(V[at_top, 0].min()), float(V[at_top, 0].max()))
+    if not np.isfinite(b_hi):
+        return Top(np.inf, np.nan, np.nan)
+    lo, hi = hp.accel_bounds(b_hi)
+    if lo > hi:  # round-off at the vertex
+        lo = hi = 0.5 * (lo + hi)
+    return Top(b_hi, lo, hi)
 
 
 def _normalize(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, scale: float) -> HalfPlanes:
@@ -148,6 +162,9 @@ def _normalize(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, scale: fl
     be = np.append(be, -1.0)
     ga = np.append(ga, 0.0)
     hp = HalfPlanes(al, be, ga)
+    lo, hi = hp.accel_bounds(0.0)
+    if lo <= hi:  # admissible at rest: the common case, no further test needed
+        return hp
     if top_of(hp).b_max < 0:
         return HalfPlanes(al, be, ga, False, "no admissible tensions at any speed")
     return hp
@@ -193,10 +210,16 @@ class AdmissibleRegion:
     def halfplanes_from(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray, G: np.ndarray) -> HalfPlanes:
         """Polygon from the path dynamics at one point (see the module docstring)."""
         n = self.n
-        rank, Gp, Gperp = range_and_null_space(G)
-        if rank < n:
-            return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
-                              f"G loses rank (rank {rank} < {n} coordinates)")
+        if n == 2 and self.allocation == "inf":
+            sv2 = np.linalg.svd(G, compute_uv=False)
+            if sv2[-1] <= 1e-12 * max(sv2[0], 1e-300):
+                return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
+                                  "G loses rank (rank < 2 coordinates)")
+        if self.allocation == "2" or n >= 3:
+            rank, Gp, Gperp = range_and_null_space(G)
+            if rank < n:
+                return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
+                                  f"G loses rank (rank {rank} < {n} coordinates)")
         scale = float(max(np.abs(u).max(initial=0), np.abs(v2).max(initial=0), 1e-300))
         lo, hi = self.lower, self.upper
         if self.allocation == "2":

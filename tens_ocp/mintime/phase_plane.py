@@ -16,20 +16,19 @@ stage point:
    follow B (deceleration curves and MVC arcs) to its next switching point and accelerate
    again. The lower envelope of these curves is the minimum-time profile.
 
-The time is ``T = ∫ ds / √b``, integrated by adaptive quadrature on the dense outputs,
-with the substitution ``s = s₀ + w²`` at rest points where ``b = 0``.
+The time is ``T = ∫ ds / √b``, integrated by Gauss–Legendre quadrature on the dense
+outputs, with the substitution ``s = s₀ + w²`` at rest points where ``b = 0``.
 """
 
 from __future__ import annotations
 
 import logging
 import time
-import warnings
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import quad, solve_ivp
+from scipy.integrate import solve_ivp
 
 from ..dynamics import PathDynamics
 from ..problem import Problem
@@ -145,7 +144,7 @@ class _Piece:
     fn: Callable[[float], float]
 
     def b(self, s: float) -> float:
-        return max(float(self.fn(s)), 0.0)
+        return max(float(np.asarray(self.fn(s)).ravel()[0]), 0.0)
 
 
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,
@@ -233,7 +232,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
             break
         s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
         if s_sw < s_stop:
-            pieces.append(_Piece(s_sw, s_stop, "mvc", oracle.mvc))
+            pieces.append(_Piece(s_sw, s_stop, "mvc", np.vectorize(oracle.mvc, otypes=[float])))
         if s_sw <= 0.0:
             break
         s_cur, b_cur = s_sw, oracle.mvc(s_sw) * (1 - 1e-12)
@@ -307,48 +306,55 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
     return pieces, switches
 
 
-def _time_integral(p: _Piece, a: float, c: float) -> float:
-    """∫_a^c ds / √b on one piece (see :func:`_time_integral_raw`), quadrature warnings muted.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
-    The substituted integrands are smooth; quad's round-off warnings near w = 0 come from
-    evaluating b as a tiny difference there and do not affect the result (checked against
-    the closed form of the pulley link to 1e-15).
+
+def _piece_times(p: _Piece, nodes: np.ndarray) -> np.ndarray:
+    """Cumulative ``t(s) = ∫_{s0}^{s} ds / √b`` at ``nodes`` (sorted, inside the piece).
+
+    16-point Gauss–Legendre on every interval between the nodes and 32 extra
+    subdivisions of the piece, vectorized over one evaluation of b. At a rest end point
+    (b = 0) the interval is rewritten with ``s = s₀ + w²`` (or ``s₁ − w²``), where
+    ``1/√b`` behaves like ``1/√(s − s₀)`` and the new integrand ``2w/√b`` is smooth.
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return _time_integral_raw(p, a, c)
-
-
-def _time_integral_raw(p: _Piece, a: float, c: float) -> float:
-    """∫_a^c ds / √b on one piece, with s = s₀ + w² at rest end points."""
+    a, c = p.s0, p.s1
     if c <= a:
-        return 0.0
-    ba, bc = p.b(a), p.b(c)
-    scale = max(ba, bc, 1e-300)
-    tiny = 1e-10 * scale
-
-    def plain(s):
-        return 1.0 / np.sqrt(max(p.b(s), 1e-300))
-
-    if ba > tiny and bc > tiny:
-        return quad(plain, a, c, epsabs=0, epsrel=1e-12, limit=200)[0]
-    mid = 0.5 * (a + c)
-    total = 0.0
-    if ba <= tiny:
-        L = np.sqrt(mid - a)
-        total += quad(lambda w: 2 * w / np.sqrt(max(p.b(a + w * w), 1e-300)) if w > 0 else
-                      2.0 / np.sqrt(max(2 * (p.b(a + 1e-12) - ba) / 1e-12, 1e-300)),
-                      0.0, L, epsabs=0, epsrel=1e-12, limit=200)[0]
-    else:
-        total += quad(plain, a, mid, epsabs=0, epsrel=1e-12, limit=200)[0]
-    if bc <= tiny:
-        L = np.sqrt(c - mid)
-        total += quad(lambda w: 2 * w / np.sqrt(max(p.b(c - w * w), 1e-300)) if w > 0 else
-                      2.0 / np.sqrt(max(2 * (p.b(c - 1e-12) - bc) / 1e-12, 1e-300)),
-                      0.0, L, epsabs=0, epsrel=1e-12, limit=200)[0]
-    else:
-        total += quad(plain, mid, c, epsabs=0, epsrel=1e-12, limit=200)[0]
-    return total
+        return np.zeros(nodes.size)
+    pts = np.unique(np.concatenate([[a, c], np.linspace(a, c, 33), nodes]))
+    L, R = pts[:-1], pts[1:]
+    b_ends = np.maximum(np.asarray(p.fn(np.array([a, c])), float).ravel(), 0.0)
+    scale = max(float(b_ends.max()), 1e-300)
+    rest_a = b_ends[0] <= 1e-12 * scale
+    rest_c = b_ends[1] <= 1e-12 * scale
+    half = 0.5 * (R - L)
+    # plain nodes
+    S = (L + R)[:, None] * 0.5 + half[:, None] * _GL_X[None, :]
+    W = half[:, None] * _GL_W[None, :]
+    F = None
+    kinds = np.zeros(L.size, int)
+    if rest_a:
+        kinds[0] = 1
+    if rest_c:
+        kinds[-1] = 2 if kinds[-1] == 0 else 3
+    # substituted nodes: w in [0, sqrt(R − L)] (left rest) or s = R − w² (right rest)
+    wl = np.sqrt(R - L)
+    Wn = 0.5 * wl[:, None] * (_GL_X[None, :] + 1.0)
+    Ww = 0.5 * wl[:, None] * _GL_W[None, :]
+    S_left = L[:, None] + Wn**2
+    S_right = R[:, None] - Wn**2
+    S_all = np.where((kinds == 1)[:, None], S_left, np.where((kinds == 2)[:, None], S_right, S))
+    if np.any(kinds == 3):  # one interval with rest at both ends: split it at its middle
+        k = int(np.nonzero(kinds == 3)[0][0])
+        mid = 0.5 * (L[k] + R[k])
+        sub = _Piece(L[k], mid, p.kind, p.fn), _Piece(mid, R[k], p.kind, p.fn)
+        t_sub = _piece_times(sub[0], np.array([mid]))[-1] + _piece_times(sub[1], np.array([R[k]]))[-1]
+    B = np.maximum(np.asarray(p.fn(S_all.ravel()), float).reshape(S_all.shape), 1e-300)
+    F = np.where((kinds == 0)[:, None], W / np.sqrt(B), 2.0 * Wn * Ww / np.sqrt(B))
+    dt = F.sum(axis=1)
+    if np.any(kinds == 3):
+        dt[k] = t_sub
+    cum = np.concatenate([[0.0], np.cumsum(dt)])
+    return np.interp(nodes, pts, cum)
 
 
 def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solution:
@@ -420,17 +426,15 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     a_grid = np.zeros(N)
     for p in pieces:
         inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
-        last_s, acc = p.s0, T
+        times = _piece_times(p, np.concatenate([grid[inside], [p.s1]]))
+        t_grid[inside] = T + times[:-1]
         for k in inside:
-            acc += _time_integral(p, last_s, float(grid[k]))
-            last_s = float(grid[k])
-            t_grid[k] = acc
             b_grid[k] = p.b(grid[k])
             if p.kind == "mvc":
                 a_grid[k] = 0.5 * (_slope_right(oracle, grid[k]) if grid[k] < 1 else _slope_left(oracle, grid[k]))
             else:
                 a_grid[k] = oracle.accel(float(grid[k]), b_grid[k], "max" if p.kind == "accel" else "min")
-        T += _time_integral(p, p.s0, p.s1)
+        T += float(times[-1])
     t_grid[-1] = T
     stats = {
         "wall_s": time.perf_counter() - t0,

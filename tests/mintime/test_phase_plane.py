@@ -111,6 +111,7 @@ def test_time_is_grid_independent_and_converges_in_integrator_tolerance():
     does not change T; refining the DOP853 tolerance converges T (observed order ≈ 1 in rtol)."""
     prob = load_problem("two-link-pulley-arm")
     Ts = {N: solve(prob, grid=N).T for N in (25, 100, 400)}
+    # DOP853 at rtol 1e-10 and Gauss–Legendre time quadrature (~1e-11): 1e-9 leaves 10x margin
     assert max(Ts.values()) - min(Ts.values()) < 1e-9 * Ts[400]
     ref = solve(prob, grid=100, rtol=1e-12, atol=1e-14).T
     errs = [abs(solve(prob, grid=100, rtol=r, atol=r * 1e-2).T - ref) for r in (1e-5, 1e-7)]
