@@ -15,6 +15,7 @@ __all__ = ["METHODS", "solve"]
 # method name -> (module, options class name)
 METHODS: dict[str, tuple[str, str]] = {
     "phase-plane": ("tens_ocp.mintime.phase_plane", "PhasePlaneOptions"),
+    "toppra": ("tens_ocp.mintime.toppra_method", "ToppraOptions"),
 }
 
 

@@ -48,7 +48,8 @@ def violation_tolerance(upper: np.ndarray) -> float:
 
 
 def allocate_profile(
-    problem: Problem, g: PathDynamicsGrid, sd: np.ndarray, sdd: np.ndarray, allocation: str
+    problem: Problem, g: PathDynamicsGrid, sd: np.ndarray, sdd: np.ndarray, allocation: str,
+    checked: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """Tensions along a profile and the largest limit violation (N).
 
@@ -63,7 +64,10 @@ def allocate_profile(
     shifted = tau - np.einsum("knm,m->kn", g.G, lo)
     res = allocate_batch(g.G, shifted, hi - lo, method=allocation)
     t = res.tensions + lo
-    viol = float(np.max(np.maximum(lo - t, t - hi), initial=0.0))
+    excess = np.maximum(lo - t, t - hi)
+    if checked is not None:
+        excess = excess[checked]
+    viol = float(np.max(excess, initial=0.0))
     return t, max(viol, 0.0)
 
 
@@ -80,10 +84,14 @@ def finish_solution(
     switches: list[SwitchingPoint],
     stats: dict,
     region: AdmissibleRegion,
+    checked: np.ndarray | None = None,
 ) -> Solution:
-    """Allocate tensions along the profile, check the limits and build the Solution."""
+    """Allocate tensions along the profile, check the limits and build the Solution.
+
+    ``checked`` masks the grid points where the method enforces the limits (all by default).
+    """
     alloc = problem.limits.allocation
-    tensions, viol = allocate_profile(problem, g, sd, sdd, alloc)
+    tensions, viol = allocate_profile(problem, g, sd, sdd, alloc, checked)
     tol = violation_tolerance(region.upper)
     ok = np.isfinite(T) and viol <= tol
     msg = (f"minimum time {T:.6g} s" if ok else

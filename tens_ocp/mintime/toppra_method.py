@@ -1,0 +1,162 @@
+"""toppra as an external reference method (Pham & Pham, TOPP-RA), through a thin adapter.
+
+toppra's solvers see only (u, x) = (s̈, ṡ²), so η is eliminated before toppra sees the
+constraint: the admissible polygon of :mod:`tens_ocp.region` (exact for both
+allocations) is handed over per grid point as a canonical linear constraint
+
+.. math::  a_i u + b_i x + c_i = v, \\qquad F v \\le 0
+
+with ``a_i = α``, ``b_i = β``, ``c_i = −γ`` (rows padded to a common count) and
+``F = I``. toppra's TOPPRA algorithm with the seidel solver computes the profile on the
+grid; its duration (constant-acceleration parametrizer) is the reported T.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..problem import Problem
+from ..solution import Solution, Status
+from .common import finish_solution, make_region
+
+__all__ = ["ToppraOptions", "solve", "polygon_constraint"]
+
+log = logging.getLogger(__name__)
+
+DISCRETIZATIONS = ("interpolation", "collocation")
+
+
+@dataclass(frozen=True)
+class ToppraOptions:
+    """Options of the toppra method.
+
+    Attributes
+    ----------
+    grid : int or None
+        Grid points (the problem's default if None).
+    discretization : {"interpolation", "collocation"}
+        toppra's constraint discretization (interpolation is the more accurate).
+    """
+
+    grid: int | None = None
+    discretization: str = "interpolation"
+
+    def __post_init__(self) -> None:
+        if self.grid is not None and self.grid < 2:
+            raise ValueError(f"grid must be >= 2, got {self.grid}")
+        if self.discretization not in DISCRETIZATIONS:
+            raise ValueError(f"discretization must be one of {DISCRETIZATIONS}, got {self.discretization!r}")
+
+
+def polygon_constraint(polys, discretization: str = "interpolation"):
+    """A toppra ``LinearConstraint`` from per-grid-point half-planes (see module doc)."""
+    import toppra.constraint as tc
+
+    K = max(len(hp.alpha) for hp in polys)
+    N = len(polys)
+    A = np.zeros((N, K))
+    B = np.zeros((N, K))
+    C = -np.ones((N, K))  # padding rows: 0·u + 0·x − 1 ≤ 0
+    for k, hp in enumerate(polys):
+        r = len(hp.alpha)
+        A[k, :r], B[k, :r], C[k, :r] = hp.alpha, hp.beta, -hp.gamma
+
+    class _Polygon(tc.LinearConstraint):
+        def __init__(self) -> None:
+            super().__init__()
+            self.identical = True
+            self.discretization_type = (tc.DiscretizationType.Interpolation if discretization == "interpolation"
+                                        else tc.DiscretizationType.Collocation)
+
+        def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+            if len(gridpoints) != N:
+                raise ValueError(f"constraint built for {N} grid points, toppra asked for {len(gridpoints)}")
+            if discretization == "interpolation":
+                # toppra's own conversion: also impose row k+1 at (u_k, x_k + 2Δ u_k)
+                return tc.linear_constraint.canlinear_colloc_to_interpolate(
+                    A, B, C, np.eye(K), np.zeros(K), None, None, gridpoints, identical=True)
+            return A, B, C, np.eye(K), np.zeros(K), None, None
+
+    return _Polygon()
+
+
+def _toppra_path(path):
+    import toppra.interpolator as ti
+
+    class _Path(ti.AbstractGeometricPath):
+        def __call__(self, s, order=0):
+            return path(s, order)
+
+        @property
+        def dof(self):
+            return path.dof
+
+        @property
+        def path_interval(self):
+            return np.array(path.path_interval, float)
+
+    return _Path()
+
+
+def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
+    """Minimum-time profile of ``problem`` computed by toppra on the grid.
+
+    Returns
+    -------
+    Solution
+        With ``stats["discretization"]``; T from toppra's constant-acceleration duration.
+    """
+    import toppra
+    import toppra.algorithm as ta
+
+    opts = options or ToppraOptions()
+    t0 = time.perf_counter()
+    N = opts.grid or problem.solver.grid
+    grid = np.linspace(0.0, 1.0, N)
+    region, g, polys = make_region(problem, grid)
+    base = dict(problem=problem.name, method="toppra", allocation=problem.limits.allocation,
+                tension_lower=region.lower, tension_upper=region.upper, s=grid)
+    bad = [k for k, hp in enumerate(polys) if not hp.feasible]
+    if bad:
+        k = bad[0]
+        return Solution(status=Status.INFEASIBLE, infeasible_at=float(grid[k]),
+                        message=f"no admissible tensions at s = {grid[k]:.6g}: {polys[k].reason}",
+                        stats={"wall_s": time.perf_counter() - t0}, **base)
+    t_region = time.perf_counter() - t0
+    constraint = polygon_constraint(polys, opts.discretization)
+    inst = ta.TOPPRA([constraint], _toppra_path(problem.path), gridpoints=grid, solver_wrapper="seidel",
+                     parametrizer="ParametrizeConstAccel")
+    sd0, sd1 = problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s
+    t1 = time.perf_counter()
+    sdd_vec, sd_vec, _v, _K = inst.compute_parameterization(sd0, sd1, return_data=True)
+    t_solve = time.perf_counter() - t1
+    code = inst.problem_data.return_code
+    stats = {"wall_s": time.perf_counter() - t0, "region_s": t_region, "toppra_s": t_solve,
+             "discretization": opts.discretization, "return_code": str(code)}
+    if sd_vec is None or code != ta.ParameterizationReturnCode.Ok or not np.all(np.isfinite(sd_vec)):
+        return Solution(status=Status.INFEASIBLE, message=f"toppra found no admissible profile ({code})",
+                        stats=stats, **base)
+    sd = np.asarray(sd_vec, float)
+    traj = toppra.parametrizer.ParametrizeConstAccel(_toppra_path(problem.path), grid, sd)
+    T = float(traj.path_interval[1] - traj.path_interval[0])
+    sdd = np.append(np.asarray(sdd_vec, float), sdd_vec[-1] if len(sdd_vec) else 0.0)
+    dt = 2.0 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-300)
+    t_grid = np.concatenate([[0.0], np.cumsum(dt)])
+    # toppra's s̈ is constant on each interval; at grid point k it is the interval k's
+    # (the last point takes the last interval's, its left limit). Collocation does not
+    # constrain that last pair, so it is not checked there.
+    checked = np.ones(N, bool)
+    if opts.discretization == "collocation":
+        checked[-1] = False
+    return finish_solution(problem, "toppra", grid, g, t_grid, sd, sdd, T, np.array(
+        [_top(hp) for hp in polys]), [], stats, region, checked=checked)
+
+
+def _top(hp) -> float:
+    from ..region import top_of
+
+    return top_of(hp).b_max
