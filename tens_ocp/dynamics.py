@@ -93,6 +93,9 @@ class PathDynamics:
             "path_dynamics", [s], [q, dq, ddq, u, v2, v0, G],
             ["s"], ["q", "dq", "ddq", "u", "v2", "v0", "G"],
         )
+        # one flat output for single-point queries (one DM -> numpy conversion per call)
+        self._flat = ca.Function("path_dynamics_flat", [s], [ca.vertcat(u, v2, v0, ca.vec(G))])
+        self._n, self._m = model.n, model.m
 
     def evaluate(self, s: np.ndarray) -> PathDynamicsGrid:
         """Evaluate on a grid (one mapped CasADi call)."""
@@ -103,6 +106,6 @@ class PathDynamics:
 
     def at(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(u, v2, v0, G)`` at one path point (shapes (n,), (n,), (n,), (n, m))."""
-        out = self.function(float(s))
-        return (np.array(out[3]).ravel(), np.array(out[4]).ravel(), np.array(out[5]).ravel(),
-                np.array(out[6]))
+        x = self._flat(float(s)).full().ravel()
+        n, m = self._n, self._m
+        return x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:].reshape(m, n).T

@@ -432,8 +432,11 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             b_grid[k] = p.b(grid[k])
             if p.kind == "mvc":
                 a_grid[k] = 0.5 * (_slope_right(oracle, grid[k]) if grid[k] < 1 else _slope_left(oracle, grid[k]))
-            else:
-                a_grid[k] = oracle.accel(float(grid[k]), b_grid[k], "max" if p.kind == "accel" else "min")
+            else:  # the polygon at the grid point is already known
+                lo, hi = polys[k].accel_bounds(b_grid[k])
+                if lo > hi:  # on the MVC up to round-off
+                    lo = hi = 0.5 * (lo + hi)
+                a_grid[k] = hi if p.kind == "accel" else lo
         T += float(times[-1])
     t_grid[-1] = T
     stats = {
