@@ -156,6 +156,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     options = {}
     if args.grid is not None:
         options["grid"] = args.grid
+    if args.solver is not None:
+        if args.method != "convex":
+            raise ValueError(f"--solver applies to --method convex only (got --method {args.method})")
+        options["solver"] = args.solver
     sol = solve(prob, method=args.method, **options)
     files = []
     if args.plot and sol.s.size and sol.sd.size:
@@ -177,6 +181,60 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         for f in files:
             print(f"  wrote {f}")
     return EXIT_OK if sol.ok else EXIT_FAIL
+
+
+def _progress(items, desc: str, enabled: bool):
+    """tqdm progress bar on stderr when wanted and installed; the plain items otherwise."""
+    if not enabled:
+        return items
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return items
+    return tqdm(items, desc=desc, file=sys.stderr, leave=False)
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare, write_compare
+    from .golden import write_golden
+    from .problem import list_problems, load_problem
+
+    if args.all == bool(args.problem):
+        raise ProblemFileError("compare needs one problem NAME|FILE or --all (not both)")
+    names = list(list_problems()) if args.all else [args.problem]
+    allocations = ["inf", "2"] if args.update_golden else [None]
+    results, golden, status = [], [], EXIT_OK
+    work = [(n, a) for n in names for a in allocations]
+    for name, alloc in _progress(work, "compare", not args.json and len(work) > 1):
+        prob = load_problem(name)
+        if alloc is not None:
+            prob = prob.with_limits(allocation=alloc)
+        res = compare(prob, args.methods, args.grid, resimulate_solutions=not args.no_resim)
+        if alloc is None or alloc == load_problem(name).limits.allocation:
+            files = write_compare(res, Path(args.out) / prob.name)
+            results.append((res, files))
+        for e in res.entries:
+            s = e.solution
+            if not s.ok:
+                status = EXIT_FAIL
+            golden.append({"problem": prob.name, "method": s.method, "allocation": s.allocation,
+                           "grid": s.grid, "status": s.status.value, "T": s.T if s.ok else None})
+    if args.update_golden:
+        path = write_golden(golden, Path(args.out) / "mintimes.json")
+        if not args.json:
+            print(f"wrote {path} ({len(golden)} entries)")
+    if args.json:
+        if len(results) == 1:
+            _print_json(results[0][0].to_dict())
+        else:
+            _print_json({"problems": [r.to_dict() for r, _ in results]})
+    else:
+        for res, files in results:
+            print(f"\n{res.problem}")
+            print(res.table())
+            for f in files:
+                print(f"wrote {f}")
+    return status
 
 
 def _cmd_figure(args: argparse.Namespace) -> int:
@@ -225,10 +283,25 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--grid", type=int, default=None, help="path grid points (default: the problem's)")
     sp.add_argument("--allocation", choices=["inf", "2"], default=None,
                     help="override the problem's allocation ('inf': eta free, '2': eta = eta_2*)")
+    sp.add_argument("--solver", choices=["ipopt", "clarabel"], default=None,
+                    help="convex method only: Ipopt on the NLP (default) or Clarabel on the SOCP")
     sp.add_argument("--json", action="store_true", help="print one JSON object")
     sp.add_argument("--plot", action="store_true", help="write the phase plane and tension plots")
     sp.add_argument("--out", default="results", help="folder for plots (default: results; files go to OUT/NAME/)")
     sp.set_defaults(func=_cmd_solve)
+
+    sp = sub.add_parser("compare", help="solve a problem with every method and compare (the main job)")
+    sp.add_argument("problem", metavar="NAME|FILE", nargs="?")
+    sp.add_argument("--all", action="store_true", help="every named problem, with a progress bar")
+    sp.add_argument("--methods", nargs="+", choices=list(METHODS), default=None,
+                    help="methods to run (default: all)")
+    sp.add_argument("--grid", type=int, default=None, help="grid points for every method (default: the problem's)")
+    sp.add_argument("--json", action="store_true", help="print one JSON object with a 'results' list")
+    sp.add_argument("--no-resim", action="store_true", help="skip the forward re-simulation")
+    sp.add_argument("--update-golden", action="store_true",
+                    help="also solve with both allocations and write OUT/mintimes.json (golden min-times)")
+    sp.add_argument("--out", default="results", help="output folder (default: results; files go to OUT/NAME/)")
+    sp.set_defaults(func=_cmd_compare)
 
     sp = sub.add_parser("figure", help="make a figure: " + ", ".join(sorted(FIGURES)))
     sp.add_argument("name", choices=sorted(FIGURES), metavar="NAME",

@@ -42,7 +42,7 @@ def range_and_null_space(G: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
     r = int(np.sum(s > rank_tolerance(s, G.shape))) if s.size else 0
     inv_s = np.zeros_like(s)
     inv_s[:r] = 1.0 / s[:r]
-    G_pinv = (Vt[: s.size].T * inv_s) @ U.T
+    G_pinv = (Vt[: s.size].T * inv_s) @ U[:, : s.size].T
     G_perp = Vt[r:].T.copy()
     return r, G_pinv, G_perp
 

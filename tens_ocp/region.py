@@ -71,6 +71,30 @@ class HalfPlanes:
             lo = float(np.max(rhs[neg] / self.alpha[neg]))
         return lo, hi
 
+    def vertices_fast(self, interior: np.ndarray | None = None) -> np.ndarray | None:
+        """Vertices by Qhull's half-space intersection (O(K log K)); None if it cannot.
+
+        Needs a point strictly inside; without one the slower :meth:`vertices` is used.
+        """
+        if interior is None:
+            V = self.vertices()
+            return V if V.shape[0] else None
+        from scipy.spatial import HalfspaceIntersection
+        from scipy.spatial import QhullError
+
+        slack = self.gamma - self.alpha * interior[0] - self.beta * interior[1]
+        if np.any(slack <= 1e-12 * (1 + np.abs(interior).max())):
+            return None
+        try:
+            hs = HalfspaceIntersection(np.column_stack([self.alpha, self.beta, -self.gamma]), interior)
+        except (QhullError, ValueError):
+            return None
+        V = hs.intersections
+        if not np.all(np.isfinite(V)):
+            return None
+        c = V.mean(axis=0)
+        return V[np.argsort(np.arctan2(V[:, 1] - c[1], V[:, 0] - c[0]))]
+
     def vertices(self) -> np.ndarray:
         """Vertices (k, 2) of the polygon, counter-clockwise; empty if unbounded/empty."""
         A = np.column_stack([self.alpha, self.beta])
@@ -200,6 +224,10 @@ class AdmissibleRegion:
         self.center = (dynamics.model.yield_forces / 2.0 if center is None else np.asarray(center, float))
         self.n, self.m = dynamics.model.n, dynamics.model.m
         self.lp_count = 0
+        self.lp_polygons = 0
+        self.facet_polygons = 0
+        self._facets: dict[tuple[int, ...], None] = {}
+        self._interior: np.ndarray | None = None
 
     # ------------------------------------------------------------------ one point
     def halfplanes(self, s: float) -> HalfPlanes:
@@ -247,11 +275,111 @@ class AdmissibleRegion:
             W = np.vstack([W, -W])
             h = W @ tc + np.abs(W @ G) @ r
             return _normalize(W @ u, W @ v2, h - W @ v0, scale)
-        return self._halfplanes_lp(u, v2, v0, G, scale)
+        hp = self._halfplanes_facets(u, v2, v0, G, scale)
+        if hp is None:
+            self.lp_polygons += 1
+            hp = self._halfplanes_lp(u, v2, v0, G, scale)
+        else:
+            self.facet_polygons += 1
+        if hp.feasible:
+            V = hp.vertices_fast(self._interior)
+            if V is None and len(hp.alpha) <= 64:
+                V = hp.vertices()
+            if V is not None and V.shape[0] >= 3:
+                self._interior = V.mean(axis=0)
+        return hp
 
     # ------------------------------------------------------------------ n >= 3
+    def _learn_facet(self, y: np.ndarray, G: np.ndarray) -> None:
+        """Remember the zonotope facets next to the vertex an LP dual ``y`` certifies.
+
+        At a polygon vertex the dual is normal to a ridge of Z = G·box (n − 2
+        generators S); the facets through that ridge are S ∪ {j}. All of them are kept
+        as candidates (extra ones only add redundant, valid inequalities).
+        """
+        n = G.shape[0]
+        ny = np.linalg.norm(y)
+        if n < 3 or ny == 0:
+            return
+        score = np.abs(y @ G) / (ny * np.maximum(np.linalg.norm(G, axis=0), 1e-300))
+        S = np.argsort(score)[: n - 2].tolist()
+        for j in range(G.shape[1]):
+            if j not in S:
+                self._facets[tuple(sorted(S + [j]))] = None
+        while len(self._facets) > 4000:
+            self._facets.pop(next(iter(self._facets)))
+
+    def _halfplanes_facets(self, u, v2, v0, G, scale) -> HalfPlanes | None:
+        """Polygon from known zonotope facets, certified exact, or None.
+
+        Every y ∈ Rⁿ gives a valid inequality ``yᵀ(u a + v2 b + v0) ≤ h_Z(y)`` with
+        ``h_Z(y) = yᵀG t_c + Σ r_i |yᵀG_i|``; for y normal to n − 1 generators it is a
+        facet of Z = G·box. The polygon of the known facets contains the admissible one,
+        and equals it when all its vertices are admissible — checked exactly by the
+        min-max allocation (S ≤ 1 at every vertex). Facets are learnt from LP duals.
+        """
+        if not self._facets or self._interior is None:
+            return None
+        from .allocation import allocate_batch
+
+        lo, hi = self.lower, self.upper
+        tc, r = G @ ((lo + hi) / 2.0), (hi - lo) / 2.0
+        interior = self._interior
+        for _round in range(8):
+            subs = np.array(list(self._facets))
+            _, _, Vt = np.linalg.svd(G.T[subs])  # (K, n−1, n): last right singular vectors ⟂ generators
+            Y = Vt[:, -1, :]
+            Y = np.vstack([Y, -Y])
+            h = Y @ tc + np.abs(Y @ G) @ r
+            hp = _normalize(Y @ u, Y @ v2, h - Y @ v0, scale)
+            if not hp.feasible:
+                return None
+            V = hp.vertices_fast(interior)
+            if V is None or V.shape[0] < 3:
+                return None
+            tau = np.outer(V[:, 0], u) + np.outer(V[:, 1], v2) + v0
+            res = allocate_batch(G, tau - G @ lo, hi - lo, method="inf")
+            if np.any(res.range_residual > 1e-9 * (1 + np.abs(tau).max())):
+                return None
+            # true vertices lie on the boundary (S = 1) up to the round-off of the normals
+            bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
+            if bad.size == 0:
+                # keep the facets that are tight at a vertex (and so define the polygon)
+                A = np.column_stack([Y @ u, Y @ v2])
+                slack = (h - Y @ v0)[:, None] - A @ V.T
+                tight = np.abs(slack) <= 1e-7 * (1.0 + np.abs(h - Y @ v0))[:, None]
+                keep = np.nonzero(tight.any(axis=1))[0] % len(subs)
+                self._facets = {tuple(subs[i].tolist()): None for i in np.unique(keep)}
+                return hp
+            # Cut each inadmissible vertex off. The min-max allocation at that τ has
+            # ρ + 1 tendons at the largest deviation; its dual z (supported on them)
+            # satisfies G⊥ᵀz = 0, so z = Gᵀy with y ⟂ the other n − 1 generators: the
+            # zonotope facet that separates τ. Learning it needs no LP.
+            m = G.shape[1]
+            learnt = False
+            for k in bad:
+                # rows of the epigraph LP: i and i + m are the two sides of tendon i
+                act = {int(i) % m for i in np.asarray(res.active_set[k]).ravel() if int(i) >= 0}
+                rest = sorted(set(range(m)) - act)
+                if len(rest) == G.shape[0] - 1 and tuple(rest) not in self._facets:
+                    self._facets[tuple(rest)] = None
+                    learnt = True
+            if not learnt:  # degenerate active sets: ask an LP
+                c = V.mean(axis=0)
+                for k in bad:
+                    d = V[k] - c
+                    nd = np.linalg.norm(d)
+                    if nd == 0 or self._support(d / nd, u, v2, v0, G)[0] != "ok":
+                        return None
+            interior = V.mean(axis=0)
+        return None
+
     def _support(self, d: np.ndarray, u, v2, v0, G) -> tuple[str, np.ndarray | None]:
-        """max d·(a, b) over the polytope in (a, b, t); returns (status, argmax (a, b))."""
+        """max d·(a, b) over the polytope in (a, b, t); returns (status, argmax (a, b)).
+
+        The LP's equality duals y give the zonotope facet that supports the optimum,
+        which :meth:`_learn_facet` remembers for later path points.
+        """
         m = self.m
         c = np.concatenate([-d, np.zeros(m)])
         A_eq = np.hstack([-u[:, None], -v2[:, None], G])
@@ -259,6 +387,7 @@ class AdmissibleRegion:
         self.lp_count += 1
         res = linprog(c, A_eq=A_eq, b_eq=v0, bounds=bounds, method="highs")
         if res.status == 0:
+            self._learn_facet(np.asarray(res.eqlin.marginals, float), G)
             return "ok", res.x[:2]
         if res.status == 3:
             return "unbounded", None

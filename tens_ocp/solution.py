@@ -83,6 +83,8 @@ class Solution:
         Method-specific solver statistics (``wall_s`` always; iterations, LP counts...).
     infeasible_at : float or None
         Path point where infeasibility was detected.
+    source : Problem or None
+        The problem that was solved (for re-simulation and plots).
     """
 
     problem: str
@@ -104,6 +106,7 @@ class Solution:
     allocation: str = "inf"
     stats: dict[str, Any] = field(default_factory=dict)
     infeasible_at: float | None = None
+    source: Any = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:

@@ -100,5 +100,5 @@ def finish_solution(
         problem=problem.name, method=method, status=Status.OK if ok else Status.FAILED, message=msg,
         T=float(T) if ok else float("nan"), s=grid, t=t_grid, sd=sd, sdd=sdd, q=g.q,
         tensions=tensions, tension_lower=region.lower, tension_upper=region.upper, max_violation=viol,
-        mvc=mvc, switching_points=switches, allocation=alloc, stats=stats,
+        mvc=mvc, switching_points=switches, allocation=alloc, stats=stats, source=problem,
     )

@@ -110,6 +110,8 @@ class TendonModel:
         Direction cosines of the cable tendons: block ``i`` is the unit vector along which
         cable ``i`` pulls its ``from`` node (towards its ``to`` node).
     kinetic_energy(q, qd) -> T, potential_energy(q) -> U
+    dynamics_parts(q, qd, t) -> (M, G t − h)
+        Both sides of the forward dynamics in one call (``q̈ = M⁻¹ (G t − h)``).
 
     Attributes
     ----------
@@ -270,6 +272,9 @@ class TendonModel:
         self.nodes = ca.Function("nodes", [q], [P], ["q"], ["p"])
         self.H = ca.Function("H", [q], [H], ["q"], ["H"])
         self.D = ca.Function("D", [q], [Dm], ["q"], ["D"])
+        tt = ca.SX.sym("t", self.m)
+        self.dynamics_parts = ca.Function("dynamics_parts", [q, qd, tt], [M, G @ tt - h],
+                                          ["q", "qd", "t"], ["M", "rhs"])
         self.kinetic_energy = ca.Function("kinetic_energy", [q, qd], [T], ["q", "qd"], ["T"])
         self.potential_energy = ca.Function("potential_energy", [q], [U], ["q"], ["U"])
 
@@ -305,9 +310,8 @@ class TendonModel:
         tensions : ndarray, shape (m,)
             Tendon tensions in newtons.
         """
-        Mv = np.array(self.M(q))
-        rhs = np.array(self.G(q)) @ np.asarray(tensions, float) - np.array(self.h(q, qd)).ravel()
-        return np.linalg.solve(Mv, rhs)
+        Mv, rhs = self.dynamics_parts(q, qd, np.asarray(tensions, float))
+        return np.linalg.solve(np.array(Mv), np.array(rhs).ravel())
 
     @cached_property
     def _linearize_fn(self) -> ca.Function:

@@ -1,0 +1,98 @@
+"""Admissible (s̈, ṡ²) polygons: every representation against an independent LP.
+
+The reference decides membership of a point (a, b) directly: is there t in the box
+with G t = u a + v2 b + v0 (allocation "inf"), or is the fixed η₂* allocation inside the
+box (allocation "2")? It is checked at random points near the polygon boundary.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from tens_ocp.linalg import range_and_null_space
+from tens_ocp.mintime.common import make_region
+from tens_ocp.problem import load_problem
+from tens_ocp.region import HalfPlanes, top_of
+
+RNG = np.random.default_rng(11)
+
+
+def lp_member(u, v2, v0, G, lo, hi, a, b) -> bool:
+    res = linprog(np.zeros(G.shape[1]), A_eq=G, b_eq=u * a + v2 * b + v0, bounds=list(zip(lo, hi)),
+                  method="highs")
+    return res.status == 0
+
+
+def hp_member(hp: HalfPlanes, a, b, tol=1e-9) -> bool:
+    return bool(np.all(hp.alpha * a + hp.beta * b <= hp.gamma + tol * (1 + abs(a) + abs(b))))
+
+
+def sample_points(hp: HalfPlanes, k: int) -> np.ndarray:
+    """Points near the boundary: vertices pushed in and out by ±2 %."""
+    V = hp.vertices()
+    c = V.mean(axis=0)
+    idx = RNG.integers(0, V.shape[0], k)
+    w = RNG.uniform(0, 1, k)
+    edge = V[idx] * w[:, None] + V[(idx + 1) % V.shape[0]] * (1 - w[:, None])
+    scale = RNG.choice([0.98, 1.02], k)
+    return c + (edge - c) * scale[:, None]
+
+
+@pytest.mark.parametrize("name,allocation", [("two-link-arm", "inf"), ("two-link-arm", "2"),
+                                             ("helix-mcmp", "inf"), ("helix-mcmp", "2")])
+def test_polygon_membership_matches_direct_check(name, allocation):
+    prob = load_problem(name).with_limits(allocation=allocation)
+    grid = np.linspace(0, 1, 7)
+    region, g, polys = make_region(prob, grid)
+    lo, hi = region.lower, region.upper
+    for k in (1, 3, 5):
+        hp = polys[k]
+        assert hp.feasible
+        pts = sample_points(hp, 12)
+        pts = pts[pts[:, 1] >= 0]
+        for a, b in pts:
+            if allocation == "inf":
+                ref = lp_member(g.u[k], g.v2[k], g.v0[k], g.G[k], lo, hi, a, b)
+            else:
+                _, Gp, Gperp = range_and_null_space(g.G[k])
+                t = Gp @ (g.u[k] * a + g.v2[k] * b + g.v0[k]) + Gperp @ (Gperp.T @ ((lo + hi) / 2))
+                ref = bool(np.all(t >= lo - 1e-9) and np.all(t <= hi + 1e-9))
+            assert hp_member(hp, a, b) == ref, (k, a, b)
+
+
+def test_closed_form_zonotope_equals_lp_projection_for_two_dof():
+    """n = 2: facets normal to the generators (closed form) vs support-function LPs."""
+    prob = load_problem("two-link-arm")
+    region, g, polys = make_region(prob, np.linspace(0, 1, 5))
+    for k in range(5):
+        ref = region._halfplanes_lp(g.u[k], g.v2[k], g.v0[k], g.G[k], 1.0)
+        t1, t2 = top_of(polys[k]), top_of(ref)
+        # HiGHS optimality tolerance ~1e-9 relative on the LP vertices
+        assert t1.b_max == pytest.approx(t2.b_max, rel=1e-7)
+        for b in np.linspace(0, 0.9 * t1.b_max, 5):
+            np.testing.assert_allclose(polys[k].accel_bounds(b), ref.accel_bounds(b), rtol=1e-7, atol=1e-7)
+
+
+def test_facet_certified_polygon_equals_lp_polygon_along_helix():
+    """n ≥ 3: polygons from learnt zonotope facets (certified by the allocation) vs LPs."""
+    prob = load_problem("helix-mcmp")
+    region, g, polys = make_region(prob, np.linspace(0, 1, 40))
+    assert region.facet_polygons > 30  # the certified path did the work
+    for k in (5, 20, 39):
+        ref = region._halfplanes_lp(g.u[k], g.v2[k], g.v0[k], g.G[k], 1.0)
+        assert top_of(polys[k]).b_max == pytest.approx(top_of(ref).b_max, rel=1e-7)
+        for b in (0.0, 0.5 * top_of(ref).b_max):
+            np.testing.assert_allclose(polys[k].accel_bounds(b), ref.accel_bounds(b), rtol=1e-7, atol=1e-6)
+
+
+def test_zero_inertia_row_bounds_speed_not_acceleration():
+    """A row with α = 0 (c_i = 0, ERRATA §5) is a velocity limit: b ≤ γ/β."""
+    hp = HalfPlanes(np.array([1.0, -1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0, -1.0]),
+                    np.array([2.0, 3.0, 4.0, 0.0]))
+    assert hp.accel_bounds(1.0) == (-3.0, 2.0)
+    lo, hi = hp.accel_bounds(5.0)
+    assert lo > hi  # above the velocity limit nothing is admissible
+    top = top_of(hp)
+    assert top.b_max == pytest.approx(4.0) and (top.a_lo, top.a_hi) == (-3.0, 2.0)  # a singular top edge
