@@ -16,9 +16,24 @@ from .errors import (
     TensOcpError,
 )
 
+from .allocation import (
+    AllocationResult,
+    AllocationStatus,
+    BatchAllocationResult,
+    allocate,
+    allocate_batch,
+    percent_saturation,
+    saturation_margin,
+)
+from .compare import CompareResult, compare
+from .dynamics import PathDynamics
+from .mintime import METHODS, solve
 from .model import LinearizedModel, ModelSpec, TendonModel
 from .path import GeometricPath
 from .problem import Problem, list_problems, load_problem, problem_from_dict
+from .region import AdmissibleRegion
+from .resimulate import Resimulation, resimulate
+from .solution import Solution, Status, SwitchingPoint
 
 __version__ = "0.1.0"
 
@@ -38,4 +53,22 @@ __all__ = [
     "load_problem",
     "problem_from_dict",
     "list_problems",
+    "allocate",
+    "allocate_batch",
+    "AllocationResult",
+    "BatchAllocationResult",
+    "AllocationStatus",
+    "percent_saturation",
+    "saturation_margin",
+    "PathDynamics",
+    "AdmissibleRegion",
+    "METHODS",
+    "solve",
+    "Solution",
+    "Status",
+    "SwitchingPoint",
+    "resimulate",
+    "Resimulation",
+    "compare",
+    "CompareResult",
 ]
