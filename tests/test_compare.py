@@ -1,0 +1,65 @@
+"""compare, resimulate and the CLI main job.
+
+Re-simulation is checked against the path's own end state (the 1-DOF acceptance level
+1e-3 rad, rad/s at the default grid) and against an independent expectation: a profile
+perturbed on purpose must show a large end error.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tens_ocp.cli import main
+from tens_ocp.compare import compare
+from tens_ocp.mintime import solve
+from tens_ocp.problem import load_problem
+from tens_ocp.resimulate import resimulate
+
+
+@pytest.mark.parametrize("name", ["pulley-link", "tensegrity-link", "pulley-link-vertical", "tensegrity-link-vertical"])
+def test_one_dof_resimulation_ends_at_the_path_end(name):
+    sol = solve(load_problem(name), grid=1000)
+    r = resimulate(sol)
+    assert r.success
+    assert r.end_position_error < 1e-3 and r.end_velocity_error < 1e-3
+    assert r.max_path_distance < 1e-9  # one coordinate: the path is the whole line
+
+
+def test_resimulation_detects_wrong_tensions():
+    sol = solve(load_problem("tensegrity-link"), grid=400)
+    sol.tensions = sol.tensions * 1.05  # 5 % too strong: must miss the end state
+    r = resimulate(sol)
+    assert r.end_position_error > 1e-2
+
+
+def test_resimulation_error_shrinks_with_the_grid():
+    prob = load_problem("two-link-arm")
+    errs = [resimulate(solve(prob, grid=N)).end_position_error for N in (250, 1000)]
+    assert errs[1] < errs[0] / 3  # measured ~7x per 4x grid (tension history interpolation)
+
+
+def test_compare_json_has_results_for_every_method(capsys, tmp_path):
+    assert main(["compare", "tensegrity-link", "--grid", "200", "--methods", "phase-plane", "toppra",
+                 "--json", "--out", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [r["method"] for r in data["results"]] == ["phase-plane", "toppra"]
+    for r in data["results"]:
+        for key in ("problem", "method", "status", "T", "grid", "wall_s", "max_violation", "message", "diff_pct"):
+            assert key in r
+    assert data["results"][0]["diff_pct"] == 0.0
+    assert abs(data["results"][1]["diff_pct"]) < 1.0  # toppra at N = 200: ~0.4 %
+    assert (tmp_path / "tensegrity-link" / "compare.json").is_file()
+    assert (tmp_path / "tensegrity-link" / "compare.png").is_file()
+
+
+def test_compare_rejects_unknown_method():
+    with pytest.raises(ValueError, match="unknown method"):
+        compare(load_problem("pulley-link"), ["nope"])
+
+
+def test_compare_needs_a_problem_or_all(capsys):
+    assert main(["compare"]) == 2
+    assert "compare needs one problem" in capsys.readouterr().err
