@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tomllib
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -28,6 +29,8 @@ from .model.spec import Anchor, Bar, ModelSpec, Tendon
 from .model.tendon_model import TendonModel
 from .path.base import GeometricPath
 from .path.joint import joint_line
+from .path.spline import END_CONDITIONS, KNOT_RULES, joint_spline
+from .path.tube import Tube, cell_angle, helix_curve, helix_tube_path
 
 __all__ = [
     "Problem",
@@ -44,7 +47,7 @@ __all__ = [
 ]
 
 ALLOCATIONS = ("inf", "2")
-PATH_KINDS = ("joint-line",)
+PATH_KINDS = ("joint-line", "joint-spline", "helix-tube")
 _REQUIRED = object()
 
 
@@ -89,7 +92,19 @@ class SolverDefaults:
 
 @dataclass(frozen=True)
 class PathSpec:
-    """Validated path description: its kind and parameters in SI units (radians, metres)."""
+    """Validated path description: its kind and parameters in SI units (radians, metres).
+
+    ``params`` by kind:
+
+    - ``"joint-line"``: ``start``, ``end`` (ndarray, shape (n,));
+    - ``"joint-spline"``: ``waypoints`` (ndarray, shape (K + 1, n)), ``knots`` (a rule
+      name or a tuple of K + 1 values of s), ``end_condition``;
+    - ``"helix-tube"``: the keyword arguments of
+      :func:`tens_ocp.path.tube.helix_tube_path` (``helix_radius_m``, ``helix_pitch_m``,
+      ``tube_radius_m``, ``cells``, ``stages``, ``arclength_start_m``,
+      ``arclength_end_m``, ``bar_order``: the (cell, stage) of each model bar in
+      coordinate order).
+    """
 
     kind: str
     params: dict[str, Any] = field(default_factory=dict)
@@ -424,6 +439,151 @@ def _coordinates(tab: _Table, prefix: str, model: TendonModel) -> np.ndarray:
     return q
 
 
+def _waypoint_rows(tab: _Table, key: str, width: int, names: list[str], unit: str) -> list[tuple[float, ...]]:
+    """Read ``key`` as a list of waypoints, each a list of ``width`` numbers."""
+    tab.used.add(key)
+    raw = tab.data.get(key)
+    if not isinstance(raw, list) or not raw or not all(isinstance(r, list) for r in raw):
+        raise tab.error(key, f"expected a list of waypoints, each a list of {width} numbers in {unit} "
+                        f"({', '.join(names)}), got {_tname(raw)} {raw!r}")
+    rows = []
+    for k, row in enumerate(raw):
+        vals = _convert(row, "floats", lambda msg, k=k: tab.error(key, f"waypoint #{k + 1}: {msg}"))
+        if len(vals) != width:
+            raise tab.error(key, f"waypoint #{k + 1} has {len(vals)} values, expected {width} in {unit}, "
+                            f"one per coordinate ({', '.join(names)})")
+        rows.append(vals)
+    return rows
+
+
+def _parse_joint_spline(tab: _Table, model: TendonModel) -> PathSpec:
+    """``[path] kind = "joint-spline"``: waypoints in degrees/metres, knots, end condition."""
+    mask = model.angle_mask
+    n_ang, n_len = int(mask.sum()), int((~mask).sum())
+    ang_names = [nm for nm, a in zip(model.coordinate_names, mask) if a]
+    len_names = [nm for nm, a in zip(model.coordinate_names, mask) if not a]
+    blocks: dict[str, list[tuple[float, ...]]] = {}
+    for key, width, names, unit in (("waypoints_deg", n_ang, ang_names, "degrees"),
+                                    ("waypoints_m", n_len, len_names, "metres")):
+        if width:
+            if not tab.has(key):
+                raise tab.error(key, f"missing required key (expected a list of waypoints, each a list of "
+                                f"{width} numbers in {unit}: {', '.join(names)})")
+            blocks[key] = _waypoint_rows(tab, key, width, names, unit)
+        elif tab.has(key):
+            raise tab.error(key, f"this model has no {'angle' if key.endswith('deg') else 'position'} coordinates")
+    counts = {k: len(v) for k, v in blocks.items()}
+    if len(set(counts.values())) > 1:
+        raise tab.error("waypoints_m", f"must list as many waypoints as 'waypoints_deg' "
+                        f"({counts['waypoints_deg']}), got {counts['waypoints_m']}")
+    K1 = next(iter(counts.values()))
+    first = next(iter(blocks))
+    if K1 < 2:
+        raise tab.error(first, f"a spline needs at least 2 waypoints, got {K1}")
+    Q = np.zeros((K1, model.n))
+    if n_ang:
+        Q[:, mask] = np.radians(np.array(blocks["waypoints_deg"]))
+    if n_len:
+        Q[:, ~mask] = np.array(blocks["waypoints_m"])
+    for k in range(K1 - 1):
+        if np.array_equal(Q[k], Q[k + 1]):
+            raise tab.error(first, f"waypoints #{k + 1} and #{k + 2} are the same configuration "
+                            "(zero-length segment); remove the repeated waypoint")
+    knots: str | tuple[float, ...]
+    if tab.has("waypoint_s") and tab.has("knots"):
+        raise tab.error("knots", "give either 'knots' (a rule) or 'waypoint_s' (explicit knots), not both")
+    if tab.has("waypoint_s"):
+        knots = tab.get("waypoint_s", "floats")
+        if len(knots) != K1:
+            raise tab.error("waypoint_s", f"must list {K1} knots, one per waypoint; got {len(knots)}")
+        if knots[0] != 0.0 or knots[-1] != 1.0:
+            raise tab.error("waypoint_s", f"must start at 0 and end at 1 (got {list(knots)})")
+        if any(b <= a for a, b in zip(knots, knots[1:])):
+            raise tab.error("waypoint_s", f"must be strictly increasing (got {list(knots)})")
+    else:
+        knots = tab.get("knots", "str", "uniform", choices=KNOT_RULES)
+    end = tab.get("end_condition", "str", "natural", choices=END_CONDITIONS)
+    tab.finish()
+    return PathSpec("joint-spline", {"waypoints": Q, "knots": knots, "end_condition": end})
+
+
+_TUBE_BAR_RE = re.compile(r"^c(?P<cell>[1-9][0-9]*)s(?P<stage>[1-9][0-9]*)$")
+
+
+def _parse_helix_tube(tab: _Table, model: TendonModel) -> PathSpec:
+    """``[path] kind = "helix-tube"``: the seed's helix tube (§5) and the model's bars."""
+    def at_least_one(v: int) -> str | None:
+        return None if v >= 1 else "must be >= 1"
+
+    cells = tab.get("cells", "int", check=at_least_one)
+    stages = tab.get("stages", "int", check=at_least_one)
+    a = tab.get("helix_radius_m", "float", check=_positive)
+    pitch = tab.get("helix_pitch_m", "float")
+    gamma = tab.get("tube_radius_m", "float", check=_positive)
+    arclength_msg = "must be > 0 (at arclength 0 every chord has zero length)"
+    s0 = tab.get("start_arclength_m", "float", check=lambda v: None if v > 0 else arclength_msg)
+    s1 = tab.get("end_arclength_m", "float", check=lambda v: None if v > 0 else arclength_msg)
+    tab.finish()
+    if s0 == s1:
+        raise tab.error("end_arclength_m", f"equals 'start_arclength_m' ({s0}): zero-length path")
+    b = pitch / (2.0 * math.pi)
+    rc = (a * a + b * b) / a
+    if not gamma < rc:
+        raise tab.error("tube_radius_m", f"must be smaller than the helix's radius of curvature "
+                        f"(a^2 + b^2)/a = {rc:.6g} m, b = pitch/(2 pi) (got {gamma})")
+    if model.dimension != 3:
+        raise tab.error("kind", f"'helix-tube' drives 3-D serial bars; the model is {model.dimension}-D")
+    bars = {bar.name: bar for bar in model.spec.bars}
+    needed = [f"c{i}s{j}" for i in range(1, cells + 1) for j in range(1, stages + 1)]
+    missing = [nm for nm in needed if nm not in bars]
+    if missing:
+        raise tab.error(None, f"cells = {cells}, stages = {stages} need bars c{{cell}}s{{stage}}; the model has "
+                        f"no bar {', '.join(map(repr, missing))} (bars: {', '.join(bars)})")
+    extra = [nm for nm in bars if nm not in needed]
+    if extra:
+        raise tab.error(None, f"the path gives {2 * len(needed)} coordinates (cells x stages x 2), the model "
+                        f"has {model.n}: bar(s) {', '.join(map(repr, extra))} are not on the tube")
+    tube_start = {}
+    try:
+        tube = Tube(helix_curve(a, pitch), gamma)
+    except PathError as exc:  # guarded above; kept so that a new check cannot escape
+        raise tab.error(None, str(exc)) from None
+    anchors = {an.name: np.array(an.position_m) for an in model.spec.anchors}
+    for i in range(1, cells + 1):
+        tube_start[i] = tube.point(0.0, cell_angle(i, cells))
+        for j in range(1, stages + 1):
+            bar = bars[f"c{i}s{j}"]
+            want = f"c{i}s{j - 1}.tip" if j > 1 else "an anchor"
+            if bar.kind != "serial":
+                raise tab.error(None, f"bar 'c{i}s{j}' must be a serial bar (its base on {want})")
+            if j > 1 and bar.base != f"c{i}s{j - 1}.tip":
+                raise tab.error(None, f"bar 'c{i}s{j}' must be based on 'c{i}s{j - 1}.tip' (a cell is a "
+                                f"chain), got base {bar.base!r}")
+            if j == 1:
+                if bar.base not in anchors:
+                    raise tab.error(None, f"bar 'c{i}s1' must be based on an anchor at the tube's start "
+                                    f"x(0, v_{i}), got base {bar.base!r}")
+                # problem files and families write anchor positions to >= 7 significant
+                # digits; a larger mismatch means different helix or tube parameters
+                if np.linalg.norm(anchors[bar.base] - tube_start[i]) > 1e-6:
+                    where = ", ".join(f"{x:.6g}" for x in tube_start[i])
+                    got = ", ".join(f"{x:.6g}" for x in anchors[bar.base])
+                    raise tab.error(None, f"bar 'c{i}s1' is based at anchor {bar.base!r} ({got}) but the tube "
+                                    f"starts at ({where}) for cell {i}; give the same helix and tube "
+                                    "radius and pitch as the model")
+    order = []
+    for nm in model.bar_names:
+        mt = _TUBE_BAR_RE.match(nm)
+        if mt is None:  # pragma: no cover - every bar name was checked against `needed`
+            raise tab.error(None, f"bar {nm!r} is not named c{{cell}}s{{stage}}")
+        order.append((int(mt.group("cell")), int(mt.group("stage"))))
+    params = {
+        "helix_radius_m": a, "helix_pitch_m": pitch, "tube_radius_m": gamma, "cells": cells,
+        "stages": stages, "arclength_start_m": s0, "arclength_end_m": s1, "bar_order": tuple(order),
+    }
+    return PathSpec("helix-tube", params)
+
+
 def _parse_path(tab: _Table, model: TendonModel) -> PathSpec:
     kind = tab.get("kind", "str", choices=PATH_KINDS)
     if kind == "joint-line":
@@ -433,13 +593,28 @@ def _parse_path(tab: _Table, model: TendonModel) -> PathSpec:
         if np.allclose(q0, q1):
             raise tab.error(None, "start and end are the same configuration (zero-length path)")
         return PathSpec(kind, {"start": q0, "end": q1})
-    raise AssertionError(kind)  # pragma: no cover - guarded by choices
+    if kind == "joint-spline":
+        spec = _parse_joint_spline(tab, model)
+    elif kind == "helix-tube":
+        spec = _parse_helix_tube(tab, model)
+    else:  # pragma: no cover - guarded by choices
+        raise AssertionError(kind)
+    try:  # the numerical checks of the path itself (e.g. a chord turning vertical)
+        build_path(spec)
+    except PathError as exc:
+        raise tab.error(None, str(exc)) from None
+    return spec
 
 
 def build_path(spec: PathSpec) -> GeometricPath:
     """Build the :class:`GeometricPath` of a validated :class:`PathSpec`."""
+    p = spec.params
     if spec.kind == "joint-line":
-        return joint_line(spec.params["start"], spec.params["end"])
+        return joint_line(p["start"], p["end"])
+    if spec.kind == "joint-spline":
+        return joint_spline(p["waypoints"], p["knots"], p["end_condition"])
+    if spec.kind == "helix-tube":
+        return helix_tube_path(**p)
     raise PathError(f"unknown path kind {spec.kind!r}; kinds: {', '.join(PATH_KINDS)}")
 
 

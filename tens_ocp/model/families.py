@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..errors import ModelError
+from .mcmp import TUBE_MCMP_PARAMETERS, tube_mcmp
 from .spec import Anchor, Bar, ModelSpec, Tendon
 
 __all__ = ["Family", "FAMILIES", "pulley_link", "tensegrity_link", "STANDARD_GRAVITY"]
@@ -125,4 +126,6 @@ FAMILIES: dict[str, Family] = {
         tensegrity_link,
         {**_LINK_COMMON, "anchor_offset_m": (0.5, "anchor distance b from the pin (seed: 1/2)")},
     ),
+    # seed §5: m cells x n stages of serial bars on a tube around a helix (tens_ocp.model.mcmp)
+    "tube-mcmp": Family("tube-mcmp", tube_mcmp, TUBE_MCMP_PARAMETERS),
 }
