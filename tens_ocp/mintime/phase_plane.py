@@ -393,8 +393,12 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         for s_b, bb, label in ((0.0, b0, "start"), (1.0, b1, "end")):
             lo, hi = oracle.bounds(s_b, bb)
             if lo > hi:
-                raise _Infeasible(s_b, f"the {label} speed ṡ = {np.sqrt(bb):.6g} 1/s is not admissible at "
-                                  f"s = {s_b:g} (largest: {np.sqrt(max(oracle.mvc(s_b), 0)):.6g} 1/s)")
+                top = oracle.mvc(s_b)
+                hint = (f"the largest admissible speed there is {np.sqrt(top):.6g} 1/s" if bb > top else
+                        f"no tensions within the limits hold the structure there at that speed with "
+                        f"allocation '{region.allocation}'")
+                raise _Infeasible(s_b, f"the {label} state (s = {s_b:g}, ṡ = {np.sqrt(bb):.6g} 1/s) is not "
+                                  f"admissible: {hint}")
         if b0 == 0.0 and oracle.bounds(0.0, 0.0)[1] <= 0.0:
             raise _Infeasible(0.0, "the structure cannot start from rest: the largest path acceleration at "
                               f"s = 0 is {oracle.bounds(0.0, 0.0)[1]:.6g} <= 0 (the tendons cannot move it "

@@ -39,11 +39,13 @@ class ToppraOptions:
     grid : int or None
         Grid points (the problem's default if None).
     discretization : {"interpolation", "collocation"}
-        toppra's constraint discretization (interpolation is the more accurate).
+        toppra's constraint discretization. Collocation is the default: on the named
+        problems it is measured 10-100x closer to the phase-plane T than interpolation
+        (e.g. 4e-5 vs 7e-4 relative on tensegrity-link at N = 1000), and both converge.
     """
 
     grid: int | None = None
-    discretization: str = "interpolation"
+    discretization: str = "collocation"
 
     def __post_init__(self) -> None:
         if self.grid is not None and self.grid < 2:
