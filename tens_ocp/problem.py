@@ -167,7 +167,10 @@ class Problem:
         tab = _Table({k: v for k, v in current.items() if v is not None}, "[limits]", self.source)
         limits, _ = _parse_limits(tab)
         new = replace(self, limits=limits)
+        # model, path and path dynamics do not depend on the limits: share them
         new.__dict__["model"] = self.model
+        new.__dict__["path"] = self.path
+        new.__dict__["_cache"] = self.__dict__.setdefault("_cache", {})
         return new
 
     def tension_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -584,7 +587,8 @@ def _parse_helix_tube(tab: _Table, model: TendonModel) -> PathSpec:
     return PathSpec("helix-tube", params)
 
 
-def _parse_path(tab: _Table, model: TendonModel) -> PathSpec:
+def _parse_path(tab: _Table, model: TendonModel) -> tuple[PathSpec, GeometricPath | None]:
+    """Validated path spec, and the path itself when validation had to build it."""
     kind = tab.get("kind", "str", choices=PATH_KINDS)
     if kind == "joint-line":
         q0 = _coordinates(tab, "start", model)
@@ -592,7 +596,7 @@ def _parse_path(tab: _Table, model: TendonModel) -> PathSpec:
         tab.finish()
         if np.allclose(q0, q1):
             raise tab.error(None, "start and end are the same configuration (zero-length path)")
-        return PathSpec(kind, {"start": q0, "end": q1})
+        return PathSpec(kind, {"start": q0, "end": q1}), None
     if kind == "joint-spline":
         spec = _parse_joint_spline(tab, model)
     elif kind == "helix-tube":
@@ -600,10 +604,10 @@ def _parse_path(tab: _Table, model: TendonModel) -> PathSpec:
     else:  # pragma: no cover - guarded by choices
         raise AssertionError(kind)
     try:  # the numerical checks of the path itself (e.g. a chord turning vertical)
-        build_path(spec)
+        built = build_path(spec)
     except PathError as exc:
         raise tab.error(None, str(exc)) from None
-    return spec
+    return spec, built
 
 
 def build_path(spec: PathSpec) -> GeometricPath:
@@ -637,7 +641,7 @@ def problem_from_dict(data: dict[str, Any], name: str = "problem", source: str =
     limits, fy = _parse_limits(top.table("limits"))
     spec, family = _parse_model(top.table("model"), fy)
     model = TendonModel(spec)
-    path_spec = _parse_path(top.table("path"), model)
+    path_spec, built_path = _parse_path(top.table("path"), model)
     bt = top.table("boundary")
     boundary = Boundary(
         bt.get("start_speed_per_s", "float", 0.0, check=_nonnegative),
@@ -653,6 +657,8 @@ def problem_from_dict(data: dict[str, Any], name: str = "problem", source: str =
     top.finish()
     prob = Problem(name, description, source, spec, family, limits, path_spec, boundary, solver)
     prob.__dict__["model"] = model  # reuse the model built for validation
+    if built_path is not None:
+        prob.__dict__["path"] = built_path
     return prob
 
 

@@ -9,6 +9,10 @@ its :class:`Family` (builder, documented parameters and defaults).
 at the origin at angle θ, driven either by two tendons on a pulley of radius r
 (G₁ = r[1, −1]) or by two tendons from its tip to anchors at (∓b, 0)
 (G₂ = a e sin θ [c₁^(−1/2), −c₂^(−1/2)], e = b/a).
+
+``tube-mcmp`` (:mod:`tens_ocp.model.mcmp`) is the seed §5 multi-cell multi-path
+structure: m cells × n stages of 3-D serial bars deploying along a tube around a helix,
+with rings, diagonals, guy tendons to ground anchors and spare verticals.
 """
 
 from __future__ import annotations
