@@ -16,6 +16,8 @@ __all__ = ["METHODS", "solve"]
 METHODS: dict[str, tuple[str, str]] = {
     "phase-plane": ("tens_ocp.mintime.phase_plane", "PhasePlaneOptions"),
     "toppra": ("tens_ocp.mintime.toppra_method", "ToppraOptions"),
+    "collocation": ("tens_ocp.mintime.collocation", "CollocationOptions"),
+    "convex": ("tens_ocp.mintime.convex", "ConvexOptions"),
 }
 
 

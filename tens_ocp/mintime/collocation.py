@@ -1,0 +1,518 @@
+"""Direct collocation of the free-final-time minimum-time problem, solved by Ipopt.
+
+The time-domain optimal control problem (seed §5, "Minimum-time solution", with the
+path-following dynamics in the form of ERRATA §5) is
+
+.. math::
+
+    \\min_{T,\\, s(\\cdot),\\, t(\\cdot)} T \\quad \\text{s.t.} \\quad
+    \\frac{d}{dt}\\begin{bmatrix} s \\\\ \\dot s \\end{bmatrix} =
+    \\begin{bmatrix} \\dot s \\\\ \\ddot s \\end{bmatrix}, \\qquad
+    G(s)\\, t = u(s)\\, \\ddot s + v_2(s)\\, \\dot s^2 + v_0(s), \\qquad
+    t \\in [lo, hi],
+
+with ``s(0) = 0``, ``s(T) = 1``, ``ṡ(0)``, ``ṡ(T)`` from the problem file, ``ṡ ≥ 0``
+and the tendon box of seed Theorem 1 (``lo, hi = (1 ∓ δ) f_y/2`` or the min-force
+variant). Allocation ``"inf"`` (η free, seed Theorem 2) leaves t free in the box;
+allocation ``"2"`` (η = η₂*, Corollary 2) adds ``t − t_c = G(s)ᵀ λ``, which with
+``G t = τ`` is exactly ``t = G⁺τ + (I − G⁺G) t_c`` (the minimum-norm deviation from the
+box centre ``t_c``) without forming a symbolic pseudo-inverse.
+
+**Transcription.** N intervals of equal length ``h = T/N``. On interval i the state
+``x = (s, ṡ)`` is the polynomial of degree d through ``x_{i,0}`` (the interval start) and
+the values ``x_{i,r}`` at the collocation points ``τ_r ∈ (0, 1]`` of
+``casadi.collocation_points(d, scheme)`` (Legendre–Gauss–Radau, the default, or
+Legendre–Gauss). With the Lagrange basis ``ℓ_j`` on ``τ_0 = 0, τ_1 … τ_d``:
+
+.. math::
+
+    \\sum_{j=0}^{d} ℓ_j'(τ_r)\\, x_{i,j} = h\\, f(x_{i,r}, \\ddot s_{i,r}), \\qquad
+    x_{i+1,0} = \\sum_{j=0}^{d} ℓ_j(1)\\, x_{i,j},
+
+and the control ``s̈_{i,r}`` and the tensions ``t_{i,r}`` are decision variables at every
+collocation point, where the tendon equation and the box are imposed. The path dynamics
+Function is evaluated on the symbolic ``s_{i,r}`` through one mapped CasADi Function, so
+Ipopt sees exact first and second derivatives of ``q(s)``, u, v₂, v₀ and G.
+
+The optimal ``s̈`` is bang-bang (seed Theorem 2): a switch inside an interval limits the
+accuracy, and T converges at about first order in h whatever the degree (measured in
+``tests/mintime/test_collocation.py``).
+
+**Derivatives.** The only nonlinear part of the constraints is ``s ↦ (u, v₂, v₀, G)``, one
+mapped CasADi Function of the scalar s; the tendon equations are written at the top level
+of the graph (bilinear in G and t), so exact Jacobians and Hessians need one derivative
+direction per point whatever the number of tendons. For a large model (the helix) the
+exact second derivatives dominate the cost and L-BFGS is cheaper (option ``hessian``).
+The objective is scaled by the number of bounds: an interior-point method stops with a
+duality gap of about (bounds × μ), which would otherwise bias T at the 1e-6 level.
+
+**Scaling and initial guess.** Time is scaled by the guess duration ``T₀`` (``ṡ = ṡ̂/T₀``,
+``s̈ = s̈̂/T₀²``, ``T = T₀ T̂``) and tensions by the box (``t = t_c + r ∘ w``). The default
+guess is a slow admissible profile: ``ṡ² = b(s) = b₀(1 − s) + b₁ s + 4B s(1 − s)``
+(constant acceleration near rest ends) with the largest B (within a factor 2) for which
+the project's allocation finds admissible tensions on a check grid; or the phase-plane or
+convex solution (``warm_start``).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..dynamics import PathDynamics, PathDynamicsGrid
+from ..problem import Problem
+from ..solution import Solution, Status
+from .common import allocate_profile, finish_solution, path_dynamics, violation_tolerance
+from .ocp_common import (
+    TensionBox,
+    bare_region,
+    decision_check,
+    ipopt_options,
+    not_solved,
+    rank_loss,
+    run_ipopt,
+    tension_box,
+)
+
+__all__ = ["CollocationOptions", "solve", "SCHEMES", "WARM_STARTS", "lagrange_coefficients"]
+
+log = logging.getLogger(__name__)
+
+SCHEMES = ("radau", "legendre")
+WARM_STARTS = ("slow", "phase-plane", "convex")
+HESSIANS = ("auto", "exact", "limited-memory")
+DEFAULT_INTERVALS = 100
+#: Path-dynamics graph size above which ``hessian="auto"`` uses L-BFGS.
+LBFGS_NODES = 5000
+
+
+@dataclass(frozen=True)
+class CollocationOptions:
+    """Options of the direct-collocation transcription.
+
+    Attributes
+    ----------
+    grid : int or None
+        Number of collocation intervals N (``--grid`` on the command line); 100 if None.
+        The solution has ``N d + 1`` points (``N (d + 1) + 1`` for Legendre).
+    degree : int
+        Collocation degree d (state polynomials of degree d), 1 to 9.
+    scheme : {"radau", "legendre"}
+        Collocation points: Legendre–Gauss–Radau (the interval end is a collocation
+        point) or Legendre–Gauss.
+    warm_start : {"slow", "phase-plane", "convex"}
+        Initial guess: a slow admissible profile, or the phase-plane / convex solution
+        (their own default grids) interpolated in time.
+    hessian : {"auto", "exact", "limited-memory"}
+        Ipopt's Hessian of the Lagrangian: exact second derivatives (CasADi AD through the
+        path dynamics) or L-BFGS. ``"auto"`` takes L-BFGS when the path-dynamics graph has
+        more than :data:`LBFGS_NODES` nodes: measured on helix-mcmp (11 500 nodes, N = 100)
+        11 s instead of 30 s for the same T, while on the small models (≤ 300 nodes) the
+        exact Hessian is 1.2–5 times faster.
+    tol : float
+        Ipopt's ``tol`` and ``constr_viol_tol``.
+    max_iter : int
+        Ipopt's iteration limit.
+    """
+
+    grid: int | None = None
+    degree: int = 3
+    scheme: str = "radau"
+    warm_start: str = "slow"
+    hessian: str = "auto"
+    tol: float = 1e-9
+    max_iter: int = 1000
+
+    def __post_init__(self) -> None:
+        if self.grid is not None and (not isinstance(self.grid, (int, np.integer)) or self.grid < 2):
+            raise ValueError(f"grid (number of intervals) must be an integer >= 2, got {self.grid!r}")
+        if not isinstance(self.degree, (int, np.integer)) or not 1 <= self.degree <= 9:
+            raise ValueError(f"degree must be an integer in 1..9, got {self.degree!r}")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
+        if self.warm_start not in WARM_STARTS:
+            raise ValueError(f"warm_start must be one of {WARM_STARTS}, got {self.warm_start!r}")
+        if self.hessian not in HESSIANS:
+            raise ValueError(f"hessian must be one of {HESSIANS}, got {self.hessian!r}")
+        if not (0.0 < self.tol < 1e-3):
+            raise ValueError(f"tol must lie in (0, 1e-3), got {self.tol}")
+        if self.max_iter < 1:
+            raise ValueError(f"max_iter must be >= 1, got {self.max_iter}")
+
+
+# ---------------------------------------------------------------------------------------
+# collocation coefficients
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Coefficients:
+    """Lagrange-basis coefficients on ``τ = [0, τ_1 … τ_d]``.
+
+    Attributes
+    ----------
+    tau : ndarray, shape (d + 1,)
+    C : ndarray, shape (d, d + 1)
+        ``C[r−1, j] = ℓ_j′(τ_r)``: derivative of the interpolant at collocation point r.
+    D : ndarray, shape (d + 1,)
+        ``ℓ_j(1)``: the interpolant at the interval end.
+    dstart, dend : ndarray, shape (d + 1,)
+        ``ℓ_j′(0)`` and ``ℓ_j′(1)``.
+    """
+
+    tau: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dstart: np.ndarray
+    dend: np.ndarray
+
+
+def lagrange_coefficients(degree: int, scheme: str = "radau") -> Coefficients:
+    """Collocation coefficients of degree ``degree`` for ``scheme`` (see :class:`Coefficients`)."""
+    tau = np.concatenate([[0.0], np.asarray(ca.collocation_points(int(degree), scheme), float)])
+    P = np.polynomial.Polynomial
+    d = int(degree)
+    C = np.zeros((d, d + 1))
+    D = np.zeros(d + 1)
+    d0 = np.zeros(d + 1)
+    d1 = np.zeros(d + 1)
+    for j in range(d + 1):
+        others = np.delete(tau, j)
+        L = P.fromroots(others) / np.prod(tau[j] - others)
+        dL = L.deriv()
+        C[:, j] = dL(tau[1:])
+        D[j] = L(1.0)
+        d0[j] = dL(0.0)
+        d1[j] = dL(1.0)
+    return Coefficients(tau, C, D, d0, d1)
+
+
+# ---------------------------------------------------------------------------------------
+# initial guesses: a profile in time
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Profile:
+    """A guess profile sampled in time: t (increasing), s, ṡ, s̈ of equal length."""
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    source: str
+
+    @property
+    def T(self) -> float:
+        return float(self.t[-1])
+
+    def at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return (np.interp(times, self.t, self.s), np.interp(times, self.t, self.sd),
+                np.interp(times, self.t, self.sdd))
+
+
+def _profile_from_path_speed(s: np.ndarray, b: np.ndarray, a: np.ndarray, source: str) -> _Profile:
+    """Time samples of a path-domain profile ``b(s) = ṡ²`` (piecewise-constant s̈ timing)."""
+    sq = np.sqrt(np.maximum(b, 0.0))
+    dt = 2.0 * np.diff(s) / np.maximum(sq[:-1] + sq[1:], 1e-300)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    return _Profile(t, s, sq, a, source)
+
+
+def _slow_profile(problem: Problem, check: PathDynamicsGrid) -> tuple[_Profile, bool]:
+    """The slow admissible guess of the module docstring; False if none was admissible."""
+    b0 = problem.boundary.start_speed_per_s ** 2
+    b1 = problem.boundary.end_speed_per_s ** 2
+    s = check.s
+    hi = problem.tension_bounds()[1]
+    tol = violation_tolerance(hi)
+    alloc = problem.limits.allocation
+
+    def admissible(B: float) -> bool:
+        b = b0 * (1 - s) + b1 * s + 4.0 * B * s * (1 - s)
+        a = 0.5 * (b1 - b0 + 4.0 * B * (1 - 2 * s))
+        _, viol = allocate_profile(problem, check, np.sqrt(b), a, alloc)
+        return viol <= tol
+
+    B, ok = 1.0, admissible(1.0)
+    if ok:  # grow while admissible
+        for _ in range(30):
+            if not admissible(2.0 * B):
+                break
+            B *= 2.0
+    else:  # shrink until admissible
+        for _ in range(30):
+            B *= 0.5
+            if admissible(B):
+                ok = True
+                break
+    fine = np.linspace(0.0, 1.0, 2001)
+    b = b0 * (1 - fine) + b1 * fine + 4.0 * B * fine * (1 - fine)
+    a = 0.5 * (b1 - b0 + 4.0 * B * (1 - 2 * fine))
+    return _profile_from_path_speed(fine, b, a, f"slow (B = {B:.4g})"), ok
+
+
+def _guess(problem: Problem, opts: CollocationOptions, check: PathDynamicsGrid) -> tuple[_Profile, str]:
+    """Initial profile and a note for the stats."""
+    if opts.warm_start != "slow":
+        from . import solve as solve_method
+
+        ref = solve_method(problem, method=opts.warm_start)
+        if ref.ok:
+            prof = _Profile(np.asarray(ref.t, float), np.asarray(ref.s, float), np.asarray(ref.sd, float),
+                            np.asarray(ref.sdd, float), opts.warm_start)
+            return prof, f"{opts.warm_start} (T = {ref.T:.6g} s)"
+        log.warning("collocation: the %s warm start failed (%s); using a slow profile", opts.warm_start,
+                    ref.message)
+        prof, ok = _slow_profile(problem, check)
+        return prof, (f"{prof.source}{'' if ok else ' (not admissible)'} ({opts.warm_start} failed: "
+                      f"{ref.message})")
+    prof, ok = _slow_profile(problem, check)
+    return prof, prof.source + ("" if ok else " (not admissible)")
+
+
+# ---------------------------------------------------------------------------------------
+# the NLP
+# ---------------------------------------------------------------------------------------
+class _Layout:
+    """Slices of the decision vector (all in scaled units)."""
+
+    def __init__(self, N: int, d: int, n: int, m: int, with_lambda: bool) -> None:
+        K = N * d
+        sizes = [("T", 1), ("s", N + 1), ("sd", N + 1), ("sc", K), ("sdc", K), ("a", K), ("w", m * K),
+                 ("lam", n * K if with_lambda else 0)]
+        self.slices: dict[str, slice] = {}
+        i = 0
+        for name, size in sizes:
+            self.slices[name] = slice(i, i + size)
+            i += size
+        self.size = i
+        self.N, self.d, self.n, self.m, self.K = N, d, n, m, K
+
+    def __getitem__(self, name: str) -> slice:
+        return self.slices[name]
+
+
+def _path_function(dyn: PathDynamics) -> ca.Function:
+    """``s -> [u; v₂; v₀; vec(G)]`` (3n + n m): the only nonlinear part of the constraints.
+
+    Everything else (the tendon equation is bilinear in G(s) and t, linear in s̈ and ṡ²)
+    is written at the top level of the NLP graph, so the Jacobian and Hessian of the
+    mapped path Function need one derivative direction per point (s is a scalar) whatever
+    the number of tensions.
+    """
+    s = ca.SX.sym("s")
+    _q, _dq, _ddq, u, v2, v0, G = dyn.function(s)
+    return ca.Function("path_uvG", [s], [ca.vertcat(u, v2, v0, ca.vec(G))], ["s"], ["uvG"])
+
+
+def _constraints(P: ca.MX, sd: ca.MX, sdd: ca.MX, t: ca.MX, lam: ca.MX | None, n: int, m: int,
+                 box: TensionBox, torque_scale: np.ndarray, lam_scale: float) -> list[ca.MX]:
+    """Scaled tendon constraints at all K collocation points, vectorized over the points.
+
+    ``P`` is the mapped :func:`_path_function` (3n + n m, K), ``sd``, ``sdd`` (1, K) in
+    physical units, ``t`` (m, K) tensions in newtons. Returns the rows of
+    ``(G t − u s̈ − v₂ ṡ² − v₀)/τ_scale`` (n, K) and, for allocation "2",
+    ``(t − t_c − Gᵀ λ)/r`` (m, K).
+    """
+    u, v2, v0 = P[:n, :], P[n:2 * n, :], P[2 * n:3 * n, :]
+    Gcol = [P[3 * n + j * n: 3 * n + (j + 1) * n, :] for j in range(m)]  # column j of G, (n, K)
+    K = t.shape[1]
+    Gt = sum(Gcol[j] * ca.repmat(t[j, :], n, 1) for j in range(m))
+    scale = ca.repmat(ca.DM(1.0 / torque_scale), 1, K)
+    out = [(Gt - u * ca.repmat(sdd, n, 1) - v2 * ca.repmat(sd**2, n, 1) - v0) * scale]
+    if lam is not None:
+        GTl = ca.vertcat(*[ca.sum1(Gcol[j] * lam) * lam_scale for j in range(m)])  # (m, K)
+        rad = np.where(box.radius > 0, box.radius, 1.0)
+        out.append((t - ca.repmat(ca.DM(box.centre), 1, K) - GTl) * ca.repmat(ca.DM(1.0 / rad), 1, K))
+    return out
+
+
+def solve(problem: Problem, options: CollocationOptions | None = None) -> Solution:
+    """Minimum time of ``problem`` by direct collocation (see the module docstring).
+
+    Parameters
+    ----------
+    problem : Problem
+    options : CollocationOptions, optional
+
+    Returns
+    -------
+    Solution
+        On the collocation nodes (interval starts and collocation points, in time order):
+        ``T`` (the optimal free final time), ``t``, ``s``, ``sd``, ``sdd``; ``tensions`` from
+        the project's allocation along that profile, checked at the collocation points
+        (where the NLP imposes the limits; the start node and, for Legendre, the interval
+        ends are not collocation points). ``stats``: ``iterations``, ``return_status``,
+        ``ipopt_wall_s``, ``build_s``, ``warm_start``, ``hessian``, and the NLP's own tensions
+        ``decision_tensions`` (K, m) at the rows ``decision_index`` of ``s``, with their
+        largest limit violation ``decision_violation`` and tendon-equation residual
+        ``decision_residual`` (N). ``mvc`` is not formed (nan). An Ipopt failure is a
+        failed Solution with Ipopt's status and no time (the NLP is not convex, so a
+        reported local infeasibility is not called a proof).
+    """
+    opts = options or CollocationOptions()
+    t_start = time.perf_counter()
+    N = int(opts.grid or DEFAULT_INTERVALS)
+    d = int(opts.degree)
+    dyn = path_dynamics(problem)
+    box = tension_box(problem)
+    alloc = problem.limits.allocation
+    n, m = problem.model.n, problem.model.m
+    with_lambda = alloc == "2"
+    stats: dict[str, Any] = {"intervals": N, "degree": d, "scheme": opts.scheme}
+
+    check = dyn.evaluate(np.linspace(0.0, 1.0, max(101, 2 * N + 1)))
+    lost = rank_loss(check)
+    if lost is not None:
+        k, why = lost
+        stats["wall_s"] = time.perf_counter() - t_start
+        return not_solved(problem, "collocation", Status.INFEASIBLE,
+                          f"no admissible tensions at s = {check.s[k]:.6g}: {why}", box, stats,
+                          infeasible_at=float(check.s[k]))
+
+    prof, note = _guess(problem, opts, check)
+    stats["warm_start"] = note
+    T0 = prof.T
+    if not (np.isfinite(T0) and T0 > 0):
+        stats["wall_s"] = time.perf_counter() - t_start
+        return not_solved(problem, "collocation", Status.FAILED, f"no usable initial guess ({note})", box, stats)
+
+    co = lagrange_coefficients(d, opts.scheme)
+    L = _Layout(N, d, n, m, with_lambda)
+    K = L.K
+    # guess at the nodes and collocation points
+    t_nodes = np.arange(N + 1) * (T0 / N)
+    t_col = ((np.arange(N)[:, None] + co.tau[None, 1:]) * (T0 / N)).ravel()  # interval-major
+    s_n, sd_n, _ = prof.at(t_nodes)
+    s_c, sd_c, sdd_c = prof.at(t_col)
+    s_n[0], s_n[-1] = 0.0, 1.0
+    g_c = dyn.evaluate(s_c)
+    t_guess, _ = allocate_profile(problem, g_c, sd_c, sdd_c, alloc)
+    rad = np.where(box.radius > 0, box.radius, 1.0)
+    w_guess = np.clip((t_guess - box.centre) / rad, -1.0, 1.0)
+    # row scales: the torque half-range of each coordinate along the path (check grid)
+    torque_scale = np.max(np.abs(check.G) @ box.radius, axis=0)
+    torque_scale = np.where(torque_scale > 0, torque_scale, 1.0)
+    Gmax = float(np.max(np.abs(check.G)))
+    lam_scale = float(np.max(box.radius) / Gmax) if Gmax > 0 else 1.0
+
+    x0 = np.zeros(L.size)
+    x0[L["T"]] = 1.0
+    x0[L["s"]] = s_n
+    x0[L["sd"]] = sd_n * T0
+    x0[L["sc"]] = s_c
+    x0[L["sdc"]] = sd_c * T0
+    x0[L["a"]] = sdd_c * T0**2
+    x0[L["w"]] = w_guess.ravel()  # point-major: w of point k at [k m, (k + 1) m)
+    if with_lambda:
+        lam = np.einsum("knm,km->kn", np.linalg.pinv(np.transpose(g_c.G, (0, 2, 1))), t_guess - box.centre)
+        x0[L["lam"]] = (lam / lam_scale).ravel()
+
+    # ------------------------------------------------------------- symbolic NLP
+    X = ca.MX.sym("x", L.size)
+    Th = X[L["T"]]
+    Sn = X[L["s"]]
+    SDn = X[L["sd"]]
+    Sc = ca.reshape(X[L["sc"]], d, N)  # column i: interval i
+    SDc = ca.reshape(X[L["sdc"]], d, N)
+    Ac = ca.reshape(X[L["a"]], d, N)
+    W = ca.reshape(X[L["w"]], m, K)
+    Sall = ca.vertcat(Sn[:N].T, Sc)  # (d + 1, N)
+    SDall = ca.vertcat(SDn[:N].T, SDc)
+    Cm = ca.DM(co.C)
+    Dv = ca.DM(co.D).T
+    cons = [
+        ca.vec(ca.mtimes(Cm, Sall) - Th * SDc / N),  # ds/dτ = h ṡ (scaled)
+        ca.vec(ca.mtimes(Cm, SDall) - Th * Ac / N),  # dṡ/dτ = h s̈ (scaled)
+        (ca.mtimes(Dv, Sall) - Sn[1:].T).T,  # continuity
+        (ca.mtimes(Dv, SDall) - SDn[1:].T).T,
+    ]
+    pfun = _path_function(dyn)
+    P = pfun.map(K, "serial")(ca.vec(Sc).T)
+    Tn = ca.repmat(ca.DM(box.centre), 1, K) + ca.repmat(ca.DM(box.radius), 1, K) * W
+    lam = ca.reshape(X[L["lam"]], n, K) if with_lambda else None
+    cons += [ca.vec(c) for c in _constraints(P, ca.vec(SDc).T / T0, ca.vec(Ac).T / T0**2, Tn, lam, n, m, box,
+                                              torque_scale, lam_scale)]
+    g = ca.vertcat(*cons)
+    n_bounds = 2 * m * K + 2 * (N + 1 + K) + K
+    hessian = opts.hessian
+    if hessian == "auto":
+        hessian = "limited-memory" if pfun.n_nodes() > LBFGS_NODES else "exact"
+    stats["hessian"] = hessian
+    # MX graph (not expanded): expanding K copies of the path dynamics costs more to build
+    # than it saves in evaluations
+    ipopt = ipopt_options(opts.tol, opts.max_iter, expand=False)
+    # the barrier's duality gap (~ bounds × μ) would otherwise bias T at the 1e-6 level
+    ipopt["ipopt"]["obj_scaling_factor"] = float(n_bounds)
+    if hessian == "limited-memory":
+        ipopt["ipopt"]["hessian_approximation"] = "limited-memory"
+    solver = ca.nlpsol("collocation_mintime", "ipopt", {"x": X, "f": Th, "g": g}, ipopt)
+
+    lbx = np.full(L.size, -np.inf)
+    ubx = np.full(L.size, np.inf)
+    lbx[L["T"]] = 1e-6
+    for name in ("s", "sc"):
+        lbx[L[name]], ubx[L[name]] = 0.0, 1.0
+    for name in ("sd", "sdc"):
+        lbx[L[name]] = 0.0
+    lbx[L["w"]], ubx[L["w"]] = -1.0, 1.0
+    i_s, i_sd = L["s"].start, L["sd"].start
+    sd0, sd1 = problem.boundary.start_speed_per_s * T0, problem.boundary.end_speed_per_s * T0
+    lbx[i_s] = ubx[i_s] = 0.0
+    lbx[i_s + N] = ubx[i_s + N] = 1.0
+    lbx[i_sd] = ubx[i_sd] = sd0
+    lbx[i_sd + N] = ubx[i_sd + N] = sd1
+    x0 = np.clip(x0, lbx, ubx)
+    stats["build_s"] = time.perf_counter() - t_start
+    sol, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
+    stats.update(out.stats())
+    if not out.success:
+        why = ("Ipopt converged to a point of local infeasibility (the NLP is not convex: this is not a proof "
+               "of infeasibility)" if out.infeasible else "Ipopt did not converge")
+        stats["wall_s"] = time.perf_counter() - t_start
+        return not_solved(problem, "collocation", Status.FAILED,
+                          f"{why}: {out.return_status} after {out.iterations} iterations; initial guess {note}",
+                          box, stats)
+
+    # ------------------------------------------------------------- unpack
+    x = np.array(sol["x"]).ravel()
+    T = float(x[L["T"]][0]) * T0
+    h = T / N
+    sn = x[L["s"]]
+    sdn = x[L["sd"]] / T0
+    sc = x[L["sc"]].reshape(N, d)
+    sdc = x[L["sdc"]].reshape(N, d) / T0
+    ac = x[L["a"]].reshape(N, d) / T0**2
+    tens = box.centre + box.radius * x[L["w"]].reshape(K, m)
+    # s̈ at the nodes that are not collocation points: derivative of the ṡ interpolant
+    sd_all = np.concatenate([sdn[:N, None], sdc], axis=1)  # (N, d + 1)
+    sdd_start = sd_all @ co.dstart / h
+    sdd_end = sd_all @ co.dend / h
+    t_node = np.arange(N + 1) * h
+    t_c = (np.arange(N)[:, None] + co.tau[None, 1:]) * h
+    # output nodes in time order: the start, then per interval its collocation points
+    # (for Legendre also the interval end, which is not a collocation point)
+    per = d if opts.scheme == "radau" else d + 1
+    S, SD, SDD, TT = (np.zeros((N, per)) for _ in range(4))
+    COL = np.zeros((N, per), bool)
+    S[:, :d], SD[:, :d], SDD[:, :d], TT[:, :d], COL[:, :d] = sc, sdc, ac, t_c, True
+    if per > d:
+        S[:, d], SD[:, d], SDD[:, d], TT[:, d] = sn[1:], sdn[1:], sdd_end, t_node[1:]
+    s_out = np.concatenate([sn[:1], S.ravel()])
+    sd_out = np.concatenate([sdn[:1], SD.ravel()])
+    sdd_out = np.concatenate([sdd_start[:1], SDD.ravel()])
+    t_out = np.concatenate([[0.0], TT.ravel()])
+    checked = np.concatenate([[False], COL.ravel()])
+    t_out[-1] = T
+    s_out = np.clip(s_out, 0.0, 1.0)
+    g_out = dyn.evaluate(s_out)
+    idx = np.nonzero(checked)[0]
+    g_dec = dyn.evaluate(s_out[idx])
+    viol, resid = decision_check(g_dec, tens, sd_out[idx], sdd_out[idx], box)
+    stats.update(decision_tensions=tens, decision_index=idx, decision_violation=viol, decision_residual=resid,
+                 T_guess=T0)
+    stats["wall_s"] = time.perf_counter() - t_start
+    return finish_solution(problem, "collocation", s_out, g_out, t_out, np.maximum(sd_out, 0.0), sdd_out, T,
+                           np.full(s_out.size, np.nan), [], stats, bare_region(problem, box), checked=checked)

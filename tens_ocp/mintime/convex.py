@@ -1,0 +1,402 @@
+r"""Convex path-domain minimum-time transcription (Verscheure et al. 2009), solved by Ipopt.
+
+With ``b(s) = ṡ²`` and ``a(s) = s̈`` the path-following dynamics of seed §5 (in the form
+of ERRATA §5) are linear in (a, b),
+
+.. math::  G(s)\,t = u(s)\,a + v_2(s)\,b + v_0(s), \qquad b' = 2a,
+
+and the tendon saturation constraint (seed Theorem 1, ``‖D t − e‖∞ ≤ δ``) is the box
+``t ∈ [lo, hi]``, ``lo, hi = (1 ∓ δ) f_y/2`` (or the min-force variant). On the uniform
+grid ``0 = s_0 < … < s_{N−1} = 1`` the variables are ``b_k ≥ 0``, ``a_k`` and the
+tensions ``t_k ∈ [lo, hi]`` at every grid point, with
+
+.. math::
+
+    b_{k+1} - b_k = 2 a_k Δs_k \quad (k < N-1), \qquad
+    G_k t_k = u_k a_k + v_{2,k} b_k + v_{0,k} \quad (\text{all } k),
+
+``b_0 = ṡ_start²`` and ``b_{N−1} = ṡ_end²``. Allocation ``"inf"`` (η free, seed
+Theorem 2) leaves t free in the box, so the tendon constraint is exactly the path-
+acceleration constraint ``f ≤ s̈ ≤ g`` with η = η∞* chosen by the optimizer; allocation
+``"2"`` (η = η₂*, Corollary 2) replaces ``G_k t_k = τ_k`` by
+``t_k = G_k⁺ τ_k + (I − G_k⁺G_k) t_c`` (``t_c`` the box centre), which implies it where
+G has full row rank. Either way every constraint is linear.
+
+With a_k constant on ``[s_k, s_{k+1}]``, ṡ is linear in time there and the interval takes
+``2Δs_k/(√b_k + √b_{k+1})``: the exact duration of the profile is
+
+.. math::  T = \sum_{k=0}^{N-2} \frac{2 Δs_k}{\sqrt{b_k} + \sqrt{b_{k+1}}},
+
+a convex function of b (``√b_k + √b_{k+1}`` is concave and positive, ``1/x`` convex and
+decreasing), the discrete form of the seed's ``J = ∫ ds/ṡ``. The NLP is convex, so
+Ipopt's local optimum is the global one and "Infeasible_Problem_Detected" certifies
+infeasibility. The tendon constraint holds at the grid points only while a_k is held over
+the interval, like an explicit Euler step of ``b′ = 2a(s, b)``: the error in T is first
+order in Δs in general, higher where the bounds vary little (measured in
+``tests/mintime/test_convex.py``).
+
+**Scaling and accuracy.** Tensions are ``t = t_c + r ∘ w`` with ``|w| ≤ 1`` (see
+:mod:`.ocp_common`); a and b are divided by a reference acceleration
+``a_ref = median_k ‖G_k diag(r)‖_F / ‖u_k‖`` (an order of magnitude of what the tendon
+range can give); every equality row is divided by its largest coefficient. An interior-
+point method stops with a duality gap of about (number of bounds) × μ: with 2mN tension
+bounds that biased T by ~1e-5 at N = 1000, so the objective is scaled by
+``(number of bounds)/T(x₀)`` (Ipopt's ``obj_scaling_factor``), which brings T to ~1e-10
+of the tol-1e-12 optimum for a few more iterations. Iterates stay strictly inside the
+bounds (``bound_relax_factor = 0``) because the objective contains ``√b``.
+
+**SOCP cross-check** (``solver="clarabel"``). With auxiliary variables
+``c_k ≤ √b_k`` and ``d_k ≥ 1/(c_k + c_{k+1})`` (epigraph form) the problem is the
+second-order cone program
+
+.. math::
+
+    \min \sum_k 2 Δs_k\, d_k \quad \text{s.t.} \quad
+    \left\| (2 c_k,\; b_k - 1) \right\|_2 \le b_k + 1, \qquad
+    \left\| (2,\; c_k + c_{k+1} - d_k) \right\|_2 \le c_k + c_{k+1} + d_k,
+
+plus the same linear constraints and box. The first cone is
+``4c_k² + (b_k − 1)² ≤ (b_k + 1)²``, i.e. ``c_k² ≤ b_k`` (``b_k + 1 ≥ 0`` follows); the
+second is ``4 + (x − d)² ≤ (x + d)²`` with ``x = c_k + c_{k+1}``, i.e. ``x d ≥ 1`` with
+``x + d ≥ 0``. The objective increases with every d_k and the smallest admissible d_k
+decreases with c_k, so at the optimum ``d_k = 1/(c_k + c_{k+1})`` and ``c_k = √b_k``: the
+optimum is the Ipopt problem's. The end values ``c_0 = √b_0`` and ``c_{N−1} = √b_{N−1}``
+are constants (a cone ``c² ≤ 0`` at a rest end would have no interior). It is solved by
+Clarabel through cvxpy, on the same grid and the same scaled constraints.
+
+References
+----------
+D. Verscheure, B. Demeulenaere, J. Swevers, J. De Schutter, M. Diehl, "Time-optimal path
+tracking for robots: a convex optimization approach", IEEE Trans. Automatic Control 54(10),
+2009.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from ..dynamics import PathDynamicsGrid
+from ..problem import Problem
+from ..solution import Solution, Status
+from .common import finish_solution, path_dynamics
+from .ocp_common import (
+    TensionBox,
+    bare_region,
+    decision_check,
+    ipopt_options,
+    not_solved,
+    rank_loss,
+    run_ipopt,
+    sparse_dm,
+    tension_box,
+)
+
+__all__ = ["ConvexOptions", "solve", "SOLVERS", "ConvexData", "build_data"]
+
+log = logging.getLogger(__name__)
+
+SOLVERS = ("ipopt", "clarabel")
+DEFAULT_TOL = {"ipopt": 1e-9, "clarabel": 1e-8}
+
+
+@dataclass(frozen=True)
+class ConvexOptions:
+    """Options of the convex transcription.
+
+    Attributes
+    ----------
+    grid : int or None
+        Grid points N (the problem's default if None).
+    solver : {"ipopt", "clarabel"}
+        Ipopt on the smooth convex NLP, or Clarabel (through cvxpy) on the equivalent SOCP.
+    tol : float or None
+        Ipopt's ``tol`` and ``constr_viol_tol`` (default 1e-9), or Clarabel's gap and
+        feasibility tolerances (default 1e-8, Clarabel's own: tighter ones often end
+        "inaccurate" on these problems).
+    max_iter : int
+        Iteration limit of either solver.
+    """
+
+    grid: int | None = None
+    solver: str = "ipopt"
+    tol: float | None = None
+    max_iter: int = 500
+
+    def __post_init__(self) -> None:
+        if self.grid is not None and (not isinstance(self.grid, (int, np.integer)) or self.grid < 3):
+            raise ValueError(f"grid must be an integer >= 3, got {self.grid!r}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
+        if self.tol is None:
+            object.__setattr__(self, "tol", DEFAULT_TOL[self.solver])
+        if not (0.0 < self.tol < 1e-3):
+            raise ValueError(f"tol must lie in (0, 1e-3), got {self.tol}")
+        if self.max_iter < 1:
+            raise ValueError(f"max_iter must be >= 1, got {self.max_iter}")
+
+
+@dataclass(frozen=True)
+class ConvexData:
+    """The linear part of the transcription, in scaled variables.
+
+    The decision vector is ``x = [b̂_1 … b̂_{N−2}, â_0 … â_{N−1}, w_0 … w_{N−1}]``
+    (``b = a_ref b̂``, ``a = a_ref â``, ``t_k = t_c + r ∘ w_k``, ``w_k`` of length m, point
+    by point); ``b̂_0`` and ``b̂_{N−1}`` are the fixed boundary values.
+
+    Attributes
+    ----------
+    grid : ndarray, shape (N,)
+    ds : ndarray, shape (N − 1,)
+    a_ref : float
+    b_ends : tuple of float
+        ``(b̂_0, b̂_{N−1})``.
+    A : scipy.sparse.csc_matrix, shape (rows, nx)
+        Equality constraints ``A x = rhs`` (interval relations, then the tendon
+        equations of every point), rows scaled to unit largest coefficient.
+    rhs : ndarray, shape (rows,)
+    m : int
+    box : TensionBox
+    """
+
+    grid: np.ndarray
+    ds: np.ndarray
+    a_ref: float
+    b_ends: tuple[float, float]
+    A: sp.csc_matrix
+    rhs: np.ndarray
+    m: int
+    box: TensionBox
+
+    @property
+    def N(self) -> int:
+        return int(self.grid.size)
+
+    @property
+    def nx(self) -> int:
+        return (self.N - 2) + self.N + self.N * self.m
+
+    def unpack(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(b, a, t)`` in physical units from a decision vector: shapes (N,), (N,), (N, m)."""
+        N, m = self.N, self.m
+        bh = np.concatenate([[self.b_ends[0]], x[: N - 2], [self.b_ends[1]]])
+        ah = x[N - 2: 2 * N - 2]
+        w = x[2 * N - 2:].reshape(N, m)
+        return self.a_ref * np.maximum(bh, 0.0), self.a_ref * ah, self.box.centre + self.box.radius * w
+
+
+def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> ConvexData:
+    """Assemble the scaled linear constraints of the transcription on the grid ``g.s``.
+
+    All coefficients are numbers (the path dynamics are evaluated once on the grid); the
+    sparse matrix is assembled from index arrays, without a loop over the grid.
+    """
+    s = g.s
+    N, n = g.u.shape
+    m = g.G.shape[2]
+    ds = np.diff(s)
+    r, tc = box.radius, box.centre
+    # reference acceleration (conditioning only): tendon range / inertia
+    Gr = np.linalg.norm(g.G * r[None, None, :], axis=(1, 2))
+    un = np.linalg.norm(g.u, axis=1)
+    ratio = Gr[un > 0] / un[un > 0]
+    a_ref = float(np.median(ratio)) if ratio.size else 1.0
+    if not np.isfinite(a_ref) or a_ref <= 0:
+        a_ref = 1.0
+    b_ends = (problem.boundary.start_speed_per_s ** 2 / a_ref, problem.boundary.end_speed_per_s ** 2 / a_ref)
+    ib = np.full(N, -1)  # column of b̂_k (-1: fixed boundary value)
+    ib[1:-1] = np.arange(N - 2)
+    ia = (N - 2) + np.arange(N)
+    iw = (2 * N - 2) + np.arange(N * m).reshape(N, m)
+    bfix = np.zeros(N)
+    bfix[0], bfix[-1] = b_ends
+
+    rows, cols, vals = [], [], []
+    # interval rows: (b̂_{k+1} − b̂_k)/Δs_k − 2 â_k = 0
+    k = np.arange(N - 1)
+    rhs_int = np.zeros(N - 1)
+    for sign, idx in ((1.0, k + 1), (-1.0, k)):
+        coef = sign / ds
+        free = ib[idx] >= 0
+        rows.append(k[free]); cols.append(ib[idx][free]); vals.append(coef[free])
+        rhs_int[~free] -= coef[~free] * bfix[idx][~free]
+    rows.append(k); cols.append(ia[:-1]); vals.append(np.full(N - 1, -2.0))
+
+    # tendon rows: E_k w_k − F_k (u_k â_k + v2_k b̂_k) a_ref = F_k (v0_k − G_k t_c)
+    if problem.limits.allocation == "2":
+        Fs = np.linalg.pinv(g.G)  # G⁺, (N, m, n); full row rank was checked (rank_loss)
+        E = np.broadcast_to(np.diag(r), (N, m, m))
+        p = m
+    else:
+        Fs = np.broadcast_to(np.eye(n), (N, n, n))
+        E = g.G * r[None, None, :]
+        p = n
+    Fu = np.einsum("kpn,kn->kp", Fs, g.u) * a_ref
+    Fv = np.einsum("kpn,kn->kp", Fs, g.v2) * a_ref
+    rhs_dyn = np.einsum("kpn,kn->kp", Fs, g.v0 - np.einsum("knm,m->kn", g.G, tc))
+    row0 = (N - 1) + np.arange(N)[:, None] * p + np.arange(p)[None, :]  # (N, p)
+    # w block
+    rows.append(np.repeat(row0[:, :, None], m, axis=2).ravel())
+    cols.append(np.repeat(iw[:, None, :], p, axis=1).ravel())
+    vals.append(np.asarray(E).ravel())
+    # a
+    rows.append(row0.ravel()); cols.append(np.repeat(ia, p)); vals.append(-Fu.ravel())
+    # b (fixed ends to the right-hand side)
+    free = ib >= 0
+    rows.append(row0[free].ravel()); cols.append(np.repeat(ib[free], p)); vals.append(-Fv[free].ravel())
+    rhs_dyn = rhs_dyn + Fv * bfix[:, None] * (~free)[:, None]
+
+    nrows = (N - 1) + N * p
+    A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(nrows, (N - 2) + N + N * m)).tocsr()
+    A.eliminate_zeros()
+    rhs = np.concatenate([rhs_int, rhs_dyn.ravel()])
+    rmax = np.asarray(abs(A).max(axis=1).todense()).ravel()
+    rmax[rmax == 0] = 1.0
+    D = sp.diags(1.0 / rmax)
+    return ConvexData(s, ds, a_ref, b_ends, (D @ A).tocsc(), rhs / rmax, m, box)
+
+
+def _initial_guess(data: ConvexData) -> np.ndarray:
+    """A positive, interval-consistent starting point (the problem is convex: any will do)."""
+    N, s = data.N, data.grid
+    b0, b1 = data.b_ends
+    bh = b0 * (1 - s) + b1 * s + 0.1 * 4.0 * s * (1 - s)
+    ah = np.diff(bh) / (2 * data.ds)
+    return np.concatenate([bh[1:-1], ah, [ah[-1]], np.zeros(N * data.m)])
+
+
+def _time(data: ConvexData, x: np.ndarray) -> float:
+    """T of a decision vector (the objective, in seconds)."""
+    b = data.unpack(x)[0]
+    sq = np.sqrt(b)
+    return float(np.sum(2.0 * data.ds / np.maximum(sq[:-1] + sq[1:], 1e-300)))
+
+
+def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
+    N = data.N
+    x = ca.MX.sym("x", data.nx)
+    bh = x[: N - 2]
+    sq = ca.vertcat(np.sqrt(data.b_ends[0]), ca.sqrt(bh), np.sqrt(data.b_ends[1]))
+    T = ca.sum1(2.0 * data.ds / (sq[:-1] + sq[1:])) / np.sqrt(data.a_ref)
+    g = ca.mtimes(sparse_dm(data.A), x)
+    x0 = _initial_guess(data)
+    n_bounds = (N - 2) + 2 * N * data.m
+    ipopt = ipopt_options(opts.tol, opts.max_iter, linear=True, exact_bounds=True, expand=False)
+    ipopt["ipopt"].update(
+        obj_scaling_factor=n_bounds / _time(data, x0),  # against the barrier's duality gap
+        mu_strategy="adaptive",  # convex: measured 25-30 % fewer iterations than "monotone"
+        mumps_pivot_order=6,  # QAMD ordering: measured 1.3x faster factorizations on the helix
+    )
+    solver = ca.nlpsol("convex_mintime", "ipopt", {"x": x, "f": T, "g": g}, ipopt)
+    lbx = np.concatenate([np.zeros(N - 2), np.full(N, -np.inf), -np.ones(N * data.m)])
+    ubx = np.concatenate([np.full(N - 2, np.inf), np.full(N, np.inf), np.ones(N * data.m)])
+    res, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
+    xs = np.array(res["x"]).ravel()
+    stats = out.stats()
+    if out.success:
+        return xs, stats, None, ""
+    if out.infeasible:
+        return xs, stats, Status.INFEASIBLE, (
+            f"no admissible profile on the grid: Ipopt reports {out.return_status} after {out.iterations} "
+            "iterations (all constraints are linear, so its point of least violation certifies it)")
+    return xs, stats, Status.FAILED, f"Ipopt did not converge: {out.return_status} after {out.iterations} iterations"
+
+
+def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
+    import cvxpy as cp
+
+    N, m = data.N, data.m
+    bi = cp.Variable(N - 2)
+    ah = cp.Variable(N)
+    w = cp.Variable(N * m)
+    ci = cp.Variable(N - 2)  # c_k <= √b_k at the free points; the ends are the constants √b̂
+    d = cp.Variable(N - 1)
+    x = cp.hstack([bi, ah, w])
+    c = cp.hstack([np.sqrt([data.b_ends[0]]), ci, np.sqrt([data.b_ends[1]])])
+    xc = c[:-1] + c[1:]
+    cons = [
+        data.A @ x == data.rhs,
+        w >= -1, w <= 1,
+        cp.SOC(bi + 1, cp.vstack([2 * ci, bi - 1]), axis=0),
+        cp.SOC(xc + d, cp.vstack([2 * np.ones(N - 1), xc - d]), axis=0),
+    ]
+    prob = cp.Problem(cp.Minimize((2.0 * data.ds / np.sqrt(data.a_ref)) @ d), cons)
+    t0 = time.perf_counter()
+    try:
+        prob.solve(solver=cp.CLARABEL, max_iter=opts.max_iter, tol_gap_abs=opts.tol, tol_gap_rel=opts.tol,
+                   tol_feas=opts.tol)
+    except cp.error.SolverError as exc:
+        return np.zeros(data.nx), {"solver": "clarabel", "wall_clarabel_s": time.perf_counter() - t0}, \
+            Status.FAILED, f"Clarabel failed: {exc}"
+    st = prob.solver_stats
+    stats = {"solver": "clarabel", "return_status": str(prob.status),
+             "iterations": int(st.num_iters) if st.num_iters is not None else -1,
+             "clarabel_wall_s": float(st.solve_time) if st.solve_time is not None else float("nan"),
+             "cvxpy_wall_s": time.perf_counter() - t0}
+    if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return np.zeros(data.nx), stats, Status.INFEASIBLE, f"no admissible profile: Clarabel reports {prob.status}"
+    if prob.status != cp.OPTIMAL or x.value is None:
+        return np.zeros(data.nx), stats, Status.FAILED, f"Clarabel did not converge: {prob.status}"
+    return np.asarray(x.value, float), stats, None, ""
+
+
+def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
+    """Globally minimum time of ``problem`` on a path grid (convex transcription).
+
+    Parameters
+    ----------
+    problem : Problem
+    options : ConvexOptions, optional
+
+    Returns
+    -------
+    Solution
+        On the N-point grid: ``T`` (the exact time of the piecewise-constant-acceleration
+        profile), ``t``, ``sd = √b``, ``sdd = a``; ``tensions`` from the project's
+        allocation along that profile (checked by :func:`.common.finish_solution`).
+        ``stats``: ``solver``, ``iterations``, ``return_status``, the solver's wall
+        time, ``build_s``, and the NLP's own tensions ``decision_tensions`` (N, m) with
+        ``decision_index`` (their rows of ``s``), their largest limit violation
+        ``decision_violation`` and tendon-equation residual ``decision_residual`` (N).
+        ``mvc`` is not formed (nan). Infeasible or failed solves carry the solver's
+        message and no time.
+    """
+    opts = options or ConvexOptions()
+    t0 = time.perf_counter()
+    N = opts.grid or problem.solver.grid
+    grid = np.linspace(0.0, 1.0, N)
+    box = tension_box(problem)
+    g = path_dynamics(problem).evaluate(grid)
+    stats: dict = {}
+    lost = rank_loss(g)
+    if lost is not None:
+        k, why = lost
+        stats["wall_s"] = time.perf_counter() - t0
+        return not_solved(problem, "convex", Status.INFEASIBLE, f"no admissible tensions at s = {grid[k]:.6g}: {why}",
+                          box, stats, s=grid, infeasible_at=float(grid[k]))
+    data = build_data(problem, g, box)
+    stats["build_s"] = time.perf_counter() - t0
+    run = _solve_ipopt if opts.solver == "ipopt" else _solve_clarabel
+    xs, solver_stats, bad, msg = run(data, opts)
+    stats.update(solver_stats)
+    if bad is not None:
+        stats["wall_s"] = time.perf_counter() - t0
+        log.info("convex (%s) on %s: %s", opts.solver, problem.name, msg)
+        return not_solved(problem, "convex", bad, msg, box, stats, s=grid)
+    b, a, t = data.unpack(xs)
+    sqb = np.sqrt(b)
+    dt = 2.0 * data.ds / np.maximum(sqb[:-1] + sqb[1:], 1e-300)
+    t_grid = np.concatenate([[0.0], np.cumsum(dt)])
+    T = float(t_grid[-1])
+    viol, resid = decision_check(g, t, sqb, a, box)
+    stats.update(decision_tensions=t, decision_index=np.arange(N), decision_violation=viol,
+                 decision_residual=resid, a_ref=data.a_ref)
+    stats["wall_s"] = time.perf_counter() - t0
+    return finish_solution(problem, "convex", grid, g, t_grid, sqb, a, T, np.full(N, np.nan), [], stats,
+                           bare_region(problem, box))

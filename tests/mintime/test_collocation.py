@@ -1,0 +1,263 @@
+"""Direct collocation (free final time, tensions as decision variables) solved by Ipopt.
+
+References: the phase-plane solver (T exact to ~1e-11, seed §5 Theorem 2), the closed-form
+bang-bang time of the pulley link, and the tendon limits checked on the NLP's own tension
+variables at every collocation point.
+
+Measured errors |T_N − T_pp|/T_pp (Radau, degree 3, N intervals):
+
+=========================  ========  ========  ========
+problem                    N = 100   N = 200   N = 400
+=========================  ========  ========  ========
+pulley-link                4.6e-10   4.6e-10   4.7e-10
+pulley-link-vertical       7.0e-10   7.0e-10   7.0e-10
+tensegrity-link            7.7e-10   7.7e-10   7.7e-10
+tensegrity-link-vertical   9.2e-10   9.2e-10   8.1e-10
+two-link-arm               4.8e-6    7.0e-6    3.3e-7
+two-link-pulley-arm        5.1e-5    3.3e-6    3.7e-6
+helix-mcmp                 1.3e-7    n/m       n/m
+=========================  ========  ========  ========
+
+(n/m: not measured, 11–30 s per solve.)
+
+The optimal s̈ is bang-bang, so the error comes from switches inside an interval. The
+one-link problems are symmetric in time with one switch at T/2, which is an interval
+boundary for even N: their T is exact to the solver tolerance (~1e-9). For odd N the
+switch sits mid-interval and the error is 0.52/N² whatever the degree (order 2.00 measured
+for d = 2, 3, 5 and Legendre). On the two-link problems the switch positions relative to the
+time grid change with N, so the error is erratic in N but bounded by about 0.5/N².
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from tens_ocp.cli import main
+from tens_ocp.linalg import range_and_null_space
+from tens_ocp.mintime import METHODS, solve
+from tens_ocp.mintime.collocation import CollocationOptions, lagrange_coefficients
+from tens_ocp.mintime.common import path_dynamics
+from tens_ocp.problem import list_problems, load_problem
+from tens_ocp.solution import Status
+
+PROBLEMS = ["pulley-link", "pulley-link-vertical", "tensegrity-link", "tensegrity-link-vertical",
+            "two-link-arm", "two-link-pulley-arm"]
+HELIX = "helix-mcmp"
+helix_case = pytest.param(HELIX, marks=[
+    pytest.mark.slow,  # ~30 s: phase-plane reference ~20 s, collocation ~11 s (12 coordinates, L-BFGS)
+    pytest.mark.skipif(HELIX not in list_problems(), reason="helix-mcmp problem not available"),
+])
+
+
+@lru_cache(maxsize=None)
+def reference_T(name: str, allocation: str | None = None) -> float:
+    prob = load_problem(name)
+    if allocation is not None:
+        prob = prob.with_limits(allocation=allocation)
+    sol = solve(prob, method="phase-plane")
+    assert sol.ok, sol.message
+    return sol.T
+
+
+def pulley_time(prob) -> float:
+    """Closed-form rest-to-rest time of the pulley link: T = 2 √(Δθ I / (r f_y))."""
+    I = float(prob.model.M(0.0))
+    r = prob.model_spec.tendons[0].radius_m
+    fy = prob.model.yield_forces[0]
+    return 2.0 * math.sqrt(float(prob.path(1.0)[0] - prob.path(0.0)[0]) * I / (r * fy))
+
+
+def check_decision_tensions(prob, sol, atol_n: float = 1e-6) -> None:
+    """The NLP's tensions at the collocation points: in the box and ``G t = τ`` to 1e-6 N.
+
+    The box is imposed as variable bounds (returned exactly, honor_original_bounds); the
+    tendon equations are met to Ipopt's constr_viol_tol 1e-9 on rows divided by each
+    coordinate's torque range (≤ 100 N·m here), i.e. to ~1e-7 N·m (measured ≤ 8.4e-8).
+    """
+    idx = sol.stats["decision_index"]
+    t = sol.stats["decision_tensions"]
+    d = sol.stats["degree"]
+    N = sol.stats["intervals"]
+    assert idx.size == N * d and t.shape == (N * d, prob.model.m)
+    lo, hi = prob.tension_bounds()
+    assert np.all(t >= lo - atol_n) and np.all(t <= hi + atol_n)
+    g = path_dynamics(prob).evaluate(sol.s[idx])
+    tau = g.tau(sol.sdd[idx], sol.sd[idx])
+    np.testing.assert_allclose(np.einsum("knm,km->kn", g.G, t), tau, rtol=0, atol=atol_n)
+    if prob.limits.allocation == "2":  # η = η₂*: t = G⁺τ + (I − G⁺G) t_c (Corollary 2)
+        tc = 0.5 * (lo + hi)
+        for k in range(0, idx.size, max(1, idx.size // 50)):
+            _, Gp, _ = range_and_null_space(g.G[k])
+            np.testing.assert_allclose(t[k], Gp @ tau[k] + tc - Gp @ (g.G[k] @ tc), rtol=0, atol=atol_n)
+
+
+# ---------------------------------------------------------------------------------------
+def test_registered_method():
+    assert METHODS["collocation"] == ("tens_ocp.mintime.collocation", "CollocationOptions")
+
+
+@pytest.mark.parametrize("name", PROBLEMS + [helix_case])
+def test_time_matches_phase_plane_at_N_100(name):
+    """Acceptance asks for 0.5 % at N = 100. The measured errors (module table) are at most
+    5.1e-5, consistent with the 0.52/N² switch error; 5e-4 is ten times the worst."""
+    prob = load_problem(name)
+    sol = solve(prob, method="collocation", grid=100)
+    assert sol.status is Status.OK, sol.message
+    assert abs(sol.T - reference_T(name)) / reference_T(name) < 5e-4
+    assert sol.stats["return_status"] == "Solve_Succeeded" and sol.stats["iterations"] > 0
+    check_decision_tensions(prob, sol)
+    assert sol.max_violation <= 1e-6  # the project's allocation along the profile agrees
+
+
+def test_switch_on_an_interval_boundary_gives_the_exact_time():
+    """Pulley link, N even: the bang-bang switch at T/2 is a node, every interval has constant
+    s̈ and the polynomials are exact, so T is the closed form to the solver tolerance (Ipopt
+    tol 1e-9 with the objective scaled against the barrier's gap; measured 4.6e-10)."""
+    prob = load_problem("pulley-link")
+    for N in (10, 40):
+        assert solve(prob, method="collocation", grid=N).T == pytest.approx(pulley_time(prob), rel=1e-8)
+
+
+def test_observed_order_with_a_switch_inside_an_interval(record_property):
+    """Pulley link, N odd (101, 201, 401: the acceptance's 100, 200, 400 made odd, because for
+    even N the switch is a node and T is exact): the switch sits mid-interval and the error
+    is second order (measured 2.00 for degrees 2, 3, 5 and for Legendre). Asserted: order
+    within 0.1 of 2 (the fit of three exact power-law points; 0.1 allows for the 1e-9
+    solver tolerance against errors ≥ 3e-6)."""
+    prob = load_problem("pulley-link")
+    Ns = np.array([101, 201, 401])
+    errs = np.array([abs(solve(prob, method="collocation", grid=int(N)).T / pulley_time(prob) - 1) for N in Ns])
+    order = -np.polyfit(np.log(Ns), np.log(errs), 1)[0]
+    record_property("observed_order", float(order))
+    print(f"pulley-link: errors {errs} for N = {Ns}; observed order {order:.3f}")
+    assert abs(order - 2.0) < 0.1
+
+
+def test_observed_order_on_a_two_link_arm(record_property):
+    """two-link-pulley-arm at N = 100, 200, 400: the switches move relative to the time grid,
+    so the errors are not monotone (5.1e-5, 3.3e-6, 3.7e-6), but the fitted order is about 2
+    (measured 1.9). Asserted: at least first order, and a smaller error at N = 400 than at
+    N = 100."""
+    prob = load_problem("two-link-pulley-arm")
+    ref = reference_T("two-link-pulley-arm")
+    Ns = np.array([100, 200, 400])
+    errs = np.array([abs(solve(prob, method="collocation", grid=int(N)).T - ref) / ref for N in Ns])
+    order = -np.polyfit(np.log(Ns), np.log(errs), 1)[0]
+    record_property("observed_order", float(order))
+    print(f"two-link-pulley-arm: errors {errs} for N = {Ns}; observed order {order:.2f}")
+    assert order > 1.0
+    assert errs[-1] < errs[0]
+
+
+@pytest.mark.parametrize("kwargs", [{"scheme": "legendre"}, {"degree": 2}, {"degree": 5, "grid": 40}])
+def test_other_schemes_and_degrees(kwargs):
+    """Legendre–Gauss points and other degrees converge to the same time (measured ≤ 1.3e-4
+    at N = 100 for degree 2, ≤ 6e-5 for degree 5 at N = 40: within 5e-4 as above)."""
+    opts = {"grid": 100, **kwargs}
+    prob = load_problem("two-link-arm")
+    sol = solve(prob, method="collocation", **opts)
+    assert sol.ok, sol.message
+    assert abs(sol.T - reference_T("two-link-arm")) / reference_T("two-link-arm") < 5e-4
+    check_decision_tensions(prob, sol)
+    d = sol.stats["degree"]
+    per = d + 1 if kwargs.get("scheme") == "legendre" else d
+    assert sol.grid == 1 + opts["grid"] * per
+
+
+@pytest.mark.parametrize("warm_start", ["phase-plane", "convex"])
+def test_warm_starts_reach_the_same_optimum(warm_start):
+    """Different initial guesses, same local optimum: T agrees with the slow-profile start to
+    the solver tolerance (measured identical to 1e-14; asserted 1e-8)."""
+    prob = load_problem("two-link-arm")
+    slow = solve(prob, method="collocation", grid=60)
+    warm = solve(prob, method="collocation", grid=60, warm_start=warm_start)
+    assert warm.ok and warm.stats["warm_start"].startswith(warm_start)
+    assert slow.stats["warm_start"].startswith("slow")
+    assert warm.T == pytest.approx(slow.T, rel=1e-8)
+
+
+def test_allocation_two_tensions_are_eta_two_star():
+    prob = load_problem("tensegrity-link-vertical").with_limits(allocation="2")
+    sol = solve(prob, method="collocation", grid=100)
+    assert sol.ok
+    # measured 1.3e-9 against the phase-plane time with η₂* (exact switch at T/2, N even)
+    assert sol.T == pytest.approx(reference_T("tensegrity-link-vertical", "2"), rel=1e-8)
+    check_decision_tensions(prob, sol)
+
+
+def test_profile_is_consistent():
+    """Nodes in time order from 0 to T, boundary speeds, s from 0 to 1, Radau end points are
+    the next interval's start (so s is monotone here), the collocation equations hold for s."""
+    prob = load_problem("two-link-pulley-arm")
+    N, d = 30, 3
+    sol = solve(prob, method="collocation", grid=N, degree=d)
+    assert sol.t[0] == 0.0 and sol.t[-1] == sol.T and np.all(np.diff(sol.t) > 0)
+    assert sol.s[0] == 0.0 and sol.s[-1] == pytest.approx(1.0, abs=1e-12)
+    assert sol.sd[0] == 0.0 and sol.sd[-1] == pytest.approx(0.0, abs=1e-9)
+    assert np.all(np.diff(sol.s) >= -1e-12)
+    co = lagrange_coefficients(d, "radau")
+    h = sol.T / N
+    s_int = np.concatenate([sol.s[:1], sol.s[d::d][:-1]])  # interval starts
+    S = np.column_stack([s_int, sol.s[1:].reshape(N, d)])  # (N, d + 1)
+    SD = sol.sd[1:].reshape(N, d)
+    # C x = h ṡ at the collocation points, to the constraint tolerance (scaled rows: 1e-9)
+    np.testing.assert_allclose(S @ co.C.T, h * SD, rtol=0, atol=1e-8)
+    assert np.all(np.isnan(sol.mvc))
+
+
+def test_lagrange_coefficients_differentiate_polynomials_exactly():
+    for scheme in ("radau", "legendre"):
+        co = lagrange_coefficients(4, scheme)
+        p = np.polynomial.Polynomial([0.3, -1.0, 2.0, 0.5, -0.7])  # degree 4
+        x = p(co.tau)
+        np.testing.assert_allclose(co.C @ x, p.deriv()(co.tau[1:]), atol=1e-12)
+        assert co.D @ x == pytest.approx(p(1.0), abs=1e-12)
+        assert co.dstart @ x == pytest.approx(p.deriv()(0.0), abs=1e-12)
+
+
+def test_gravity_that_cannot_be_held_fails_with_ipopts_message(tmp_path):
+    """Tendons of 10 N cannot hold the vertical pulley link: no slow profile is admissible,
+    Ipopt ends at a point of local infeasibility, and since the NLP is not convex the
+    result is 'failed' with Ipopt's status (the convex method proves infeasibility)."""
+    src = open(load_problem("pulley-link-vertical").source).read()
+    f = tmp_path / "weak.toml"
+    f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
+    sol = solve(load_problem(str(f)), method="collocation", grid=30)
+    assert sol.status in (Status.FAILED, Status.INFEASIBLE)
+    assert math.isnan(sol.T)
+    assert "Ipopt" in sol.message and sol.stats["return_status"] in sol.message
+    assert "not admissible" in sol.message  # the initial guess says so too
+
+
+def test_ipopt_failure_is_a_failed_solution():
+    sol = solve(load_problem("two-link-arm"), method="collocation", grid=30, max_iter=2)
+    assert sol.status is Status.FAILED and math.isnan(sol.T)
+    assert "Maximum_Iterations_Exceeded" in sol.message
+
+
+@pytest.mark.parametrize("kwargs,error,match", [
+    ({"grid": 1}, ValueError, "grid .* must be an integer >= 2"),
+    ({"degree": 0}, ValueError, "degree must be an integer in 1..9"),
+    ({"degree": 2.5}, ValueError, "degree must be an integer"),
+    ({"scheme": "chebyshev"}, ValueError, r"scheme must be one of \('radau', 'legendre'\)"),
+    ({"warm_start": "toppra"}, ValueError, "warm_start must be one of"),
+    ({"tol": 1.0}, ValueError, "tol must lie in"),
+    ({"max_iter": 0}, ValueError, "max_iter must be >= 1"),
+    ({"intervals": 10}, TypeError, "intervals"),
+])
+def test_bad_options(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        CollocationOptions(**kwargs)
+
+
+def test_cli(capsys):
+    assert main(["solve", "two-link-arm", "--method", "collocation", "--grid", "20", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["method"] == "collocation" and data["status"] == "ok"
+    assert data["grid"] == 1 + 20 * 3  # the start node and 3 Radau points per interval
+    assert data["stats"]["intervals"] == 20 and data["stats"]["return_status"] == "Solve_Succeeded"

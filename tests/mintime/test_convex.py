@@ -1,0 +1,260 @@
+"""Convex path-domain transcription (Verscheure et al. 2009) solved by Ipopt and by Clarabel.
+
+References: the phase-plane solver (T exact to ~1e-11, seed §5 Theorem 2), the closed-form
+bang-bang time of the pulley link with a moving start, the SOCP of the same grid solved by
+an independent interior-point solver (Clarabel), and the tendon limits themselves checked
+on the NLP's own tension variables.
+
+Measured grid convergence (|T_N − T_pp|/T_pp, phase-plane reference; N grid points):
+
+=========================  ========  ========  ========  ========  =====
+problem                    N = 100   N = 200   N = 400   N = 1000  order
+=========================  ========  ========  ========  ========  =====
+pulley-link                1.3e-5    3.2e-6    7.9e-7    2.8e-7    2.0
+pulley-link-vertical       2.1e-4    7.4e-5    2.6e-5    6.3e-6    1.5
+tensegrity-link            1.1e-3    4.1e-4    1.5e-4    3.9e-5    1.4
+tensegrity-link-vertical   1.5e-3    5.7e-4    2.1e-4    5.5e-5    1.4
+two-link-arm               4.8e-3    2.6e-3    1.4e-3    5.7e-4    0.91
+two-link-pulley-arm        4.7e-4    1.2e-4    2.3e-5    3.2e-6    2.2
+helix-mcmp                 2.5e-4    1.4e-4    7.0e-5    2.2e-5    0.9
+=========================  ========  ========  ========  ========  =====
+
+The scheme holds a_k over [s_k, s_{k+1}] but imposes the tendon constraint at s_k only,
+like an explicit Euler step of b′ = 2 a(s, b): first order in general (two-link-arm, whose
+bounds depend strongly on ṡ², and the helix), higher where the bounds vary little.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from tens_ocp.cli import main
+from tens_ocp.linalg import range_and_null_space
+from tens_ocp.mintime import METHODS, solve
+from tens_ocp.mintime.common import path_dynamics
+from tens_ocp.mintime.convex import ConvexOptions
+from tens_ocp.problem import list_problems, load_problem
+from tens_ocp.solution import Status
+
+PROBLEMS = ["pulley-link", "pulley-link-vertical", "tensegrity-link", "tensegrity-link-vertical",
+            "two-link-arm", "two-link-pulley-arm"]
+HELIX = "helix-mcmp"
+helix_case = pytest.param(HELIX, marks=[
+    pytest.mark.slow,  # the phase-plane reference takes minutes (LP polygons, 12 coordinates)
+    pytest.mark.skipif(HELIX not in list_problems(), reason="helix-mcmp problem not available"),
+])
+
+
+@lru_cache(maxsize=None)
+def reference_T(name: str, allocation: str | None = None) -> float:
+    prob = load_problem(name)
+    if allocation is not None:
+        prob = prob.with_limits(allocation=allocation)
+    sol = solve(prob, method="phase-plane")
+    assert sol.ok, sol.message
+    return sol.T
+
+
+def rel_err(T: float, ref: float) -> float:
+    return (T - ref) / ref
+
+
+def check_decision_tensions(prob, sol, atol_n: float = 1e-6) -> None:
+    """The NLP's own tensions: inside the box and ``G t = τ`` at every point they live on.
+
+    ``atol_n`` = 1e-6 N (the acceptance criterion): the box is imposed as variable bounds
+    (Ipopt returns them exactly, honor_original_bounds; Clarabel to 1e-8 of the half-range),
+    and the equations are linear in the variables, met to ~1e-13 N·m.
+    """
+    idx = sol.stats["decision_index"]
+    t = sol.stats["decision_tensions"]
+    lo, hi = prob.tension_bounds()
+    assert t.shape == (idx.size, prob.model.m)
+    assert np.all(t >= lo - atol_n) and np.all(t <= hi + atol_n)
+    g = path_dynamics(prob).evaluate(sol.s[idx])
+    tau = g.tau(sol.sdd[idx], sol.sd[idx])
+    np.testing.assert_allclose(np.einsum("knm,km->kn", g.G, t), tau, rtol=0, atol=atol_n)
+    if prob.limits.allocation == "2":  # η = η₂*: t = G⁺τ + (I − G⁺G) t_c (Corollary 2)
+        tc = 0.5 * (lo + hi)
+        for k in range(0, idx.size, max(1, idx.size // 50)):
+            _, Gp, _ = range_and_null_space(g.G[k])
+            np.testing.assert_allclose(t[k], Gp @ tau[k] + tc - Gp @ (g.G[k] @ tc), rtol=0, atol=atol_n)
+
+
+# ---------------------------------------------------------------------------------------
+def test_registered_method():
+    assert METHODS["convex"] == ("tens_ocp.mintime.convex", "ConvexOptions")
+
+
+@pytest.mark.parametrize("name", PROBLEMS + [helix_case])
+def test_time_matches_phase_plane_at_N_1000(name):
+    """Acceptance: within 0.1 % at N = 1000. The measured errors (module table) follow
+    C N^-p with p ≥ 0.9 and are at most 5.7e-4 (two-link-arm, first order), so 1e-3 holds
+    with margin 1.75 on the worst problem and far more on the others."""
+    prob = load_problem(name)
+    sol = solve(prob, method="convex", grid=1000)
+    assert sol.status is Status.OK, sol.message
+    assert abs(rel_err(sol.T, reference_T(name))) < 1e-3
+    assert sol.grid == 1000 and sol.stats["return_status"] == "Solve_Succeeded"
+    check_decision_tensions(prob, sol)
+    # the allocation along the profile (finish_solution) also finds admissible tensions
+    assert sol.max_violation <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["tensegrity-link", "two-link-arm", "two-link-pulley-arm", "pulley-link-vertical"])
+def test_observed_order_of_grid_convergence(name, record_property):
+    """Fit log|T_N − T_pp| against log N over N = 100, 200, 400 (see the module table).
+
+    The scheme is first order in general (explicit-Euler-like use of a_k over an interval),
+    so the fitted order must be at least 0.8 (measured 0.91 to 2.2), and the error must
+    shrink at every refinement."""
+    prob = load_problem(name)
+    Ns = np.array([100, 200, 400])
+    errs = np.array([abs(rel_err(solve(prob, method="convex", grid=int(N)).T, reference_T(name))) for N in Ns])
+    order = -np.polyfit(np.log(Ns), np.log(errs), 1)[0]
+    record_property("observed_order", float(order))
+    print(f"{name}: |T_N - T_ref|/T_ref = {errs} for N = {Ns}; observed order {order:.2f}")
+    assert np.all(np.diff(errs) < 0)
+    assert order > 0.8
+
+
+def test_moving_start_matches_closed_form(tmp_path):
+    """Pulley link from ṡ₀ = 0.8: b = b₀ + 2A s meets b = 2A(1 − s); T = (2√b* − √b₀)/A.
+
+    Constant dynamics: the only discretization error is the switch inside an interval
+    (measured 7.8e-8 at N = 1000, second order); 1e-6 leaves 10x margin."""
+    src = open(load_problem("pulley-link").source).read().replace("start_speed_per_s = 0.0", "start_speed_per_s = 0.8")
+    f = tmp_path / "moving.toml"
+    f.write_text(src)
+    prob = load_problem(str(f))
+    I = float(prob.model.M(0.0))
+    r = prob.model_spec.tendons[0].radius_m
+    fy = prob.model.yield_forces[0]
+    A = r * fy / (I * float(prob.path(1.0)[0] - prob.path(0.0)[0]))
+    b0 = 0.8**2
+    b_star = 2 * A * (1 - (2 * A - b0) / (4 * A))
+    T = (2 * math.sqrt(b_star) - math.sqrt(b0)) / A
+    sol = solve(prob, method="convex", grid=1000)
+    assert sol.T == pytest.approx(T, rel=1e-6)
+    assert sol.sd[0] == pytest.approx(0.8, rel=1e-12) and sol.sd[-1] == 0.0
+
+
+@pytest.mark.parametrize("name,allocation", [("tensegrity-link", "inf"), ("tensegrity-link", "2"),
+                                             ("two-link-arm", "inf"), ("two-link-pulley-arm", "2"),
+                                             ("tensegrity-link-vertical", "inf")])
+def test_clarabel_socp_agrees_with_ipopt(name, allocation):
+    """Same grid, same linear constraints: the SOCP's optimum is the NLP's (module docstring).
+
+    Ipopt is run at tol 1e-9 with the objective scaled against the barrier's duality gap
+    (its T agrees with tol 1e-12 runs to 3e-11); Clarabel stops at relative gap and
+    feasibility 1e-8 and its T(b) exceeds Ipopt's by at most 1e-7 (measured over every
+    problem and allocation, worst the helix with 21 000 tension bounds). 1e-6 is that
+    solver tolerance with 10x margin."""
+    prob = load_problem(name).with_limits(allocation=allocation)
+    a = solve(prob, method="convex", grid=400)
+    b = solve(prob, method="convex", grid=400, solver="clarabel")
+    assert a.ok and b.ok, (a.message, b.message)
+    assert b.stats["solver"] == "clarabel" and b.stats["return_status"] == "optimal"
+    assert b.T == pytest.approx(a.T, rel=1e-6)
+    # the profiles agree too, to the same tolerance relative to the peak speed
+    np.testing.assert_allclose(b.sd, a.sd, rtol=0, atol=1e-5 * a.sd.max())
+    check_decision_tensions(prob, a)
+    check_decision_tensions(prob, b)
+
+
+def test_free_eta_is_never_slower():
+    """η₂* fixes the tensions inside the η-free box (Corollary 2 vs Theorem 2): on the same
+    grid the η-free optimum can only be faster (up to the solver tolerance)."""
+    prob = load_problem("tensegrity-link")
+    t_inf = solve(prob, method="convex", grid=300).T
+    t_2 = solve(prob.with_limits(allocation="2"), method="convex", grid=300).T
+    assert t_inf <= t_2 * (1 + 1e-9)
+    assert t_2 / t_inf > 1.1  # measured 1.172: the free null space matters here
+
+
+def test_profile_is_the_transcription():
+    """b_{k+1} − b_k = 2 a_k Δs, t from the exact interval times, boundary speeds, monotone t."""
+    prob = load_problem("two-link-arm")
+    sol = solve(prob, method="convex", grid=301)
+    b, a, ds = sol.sd**2, sol.sdd, np.diff(sol.s)
+    np.testing.assert_allclose(np.diff(b), 2 * a[:-1] * ds, rtol=0, atol=1e-9 * b.max())
+    dt = 2 * ds / (sol.sd[:-1] + sol.sd[1:])
+    np.testing.assert_allclose(sol.t, np.concatenate([[0.0], np.cumsum(dt)]), rtol=1e-12)
+    assert sol.t[-1] == sol.T and sol.sd[0] == 0.0 and sol.sd[-1] == 0.0
+    assert np.all(np.diff(sol.t) > 0)
+    assert np.all(np.isnan(sol.mvc)) and sol.mvc.shape == sol.s.shape
+
+
+def test_deterministic():
+    prob = load_problem("two-link-pulley-arm")
+    a = solve(prob, method="convex", grid=200)
+    b = solve(prob, method="convex", grid=200)
+    assert a.T == b.T and np.array_equal(a.sd, b.sd)
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "clarabel"])
+def test_gravity_that_cannot_be_held_is_infeasible(tmp_path, solver):
+    """Tendons of 10 N cannot hold the vertical pulley link (r f_y < m g a/2): no profile.
+
+    All constraints are linear, so Ipopt's infeasibility verdict is a certificate."""
+    src = open(load_problem("pulley-link-vertical").source).read()
+    f = tmp_path / "weak.toml"
+    f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
+    sol = solve(load_problem(str(f)), method="convex", grid=100, solver=solver)
+    assert sol.status is Status.INFEASIBLE
+    assert math.isnan(sol.T)
+    assert "no admissible profile" in sol.message and solver.capitalize()[:5] in sol.message
+    assert main(["solve", str(f), "--method", "convex", "--grid", "50"]) == 1
+
+
+def test_ipopt_failure_is_a_failed_solution():
+    sol = solve(load_problem("tensegrity-link"), method="convex", grid=200, max_iter=3)
+    assert sol.status is Status.FAILED and math.isnan(sol.T)
+    assert "Maximum_Iterations_Exceeded" in sol.message
+    assert sol.stats["iterations"] == 3
+
+
+def test_rank_loss_is_infeasible_at_its_path_point(tmp_path):
+    """tensegrity-link through θ = 0: G = 0 there (both tendons along the bar)."""
+    src = open(load_problem("tensegrity-link").source).read().replace("start_deg = [30.0]", "start_deg = [-30.0]")
+    f = tmp_path / "through-zero.toml"
+    f.write_text(src)
+    sol = solve(load_problem(str(f)), method="convex", grid=181)  # θ = 0 at s = 1/6, on the grid
+    assert sol.status is Status.INFEASIBLE
+    assert sol.infeasible_at == pytest.approx(1 / 6, abs=1e-9)
+    assert "G loses rank" in sol.message
+
+
+@pytest.mark.parametrize("kwargs,error,match", [
+    ({"grid": 2}, ValueError, "grid must be an integer >= 3"),
+    ({"grid": 10.5}, ValueError, "grid must be an integer"),
+    ({"solver": "scs"}, ValueError, r"solver must be one of \('ipopt', 'clarabel'\)"),
+    ({"tol": 0.0}, ValueError, "tol must lie in"),
+    ({"max_iter": 0}, ValueError, "max_iter must be >= 1"),
+    ({"gird": 10}, TypeError, "gird"),
+])
+def test_bad_options(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        ConvexOptions(**kwargs)
+
+
+def test_solver_default_tolerances():
+    assert ConvexOptions().tol == 1e-9
+    assert ConvexOptions(solver="clarabel").tol == 1e-8
+    assert ConvexOptions(solver="clarabel", tol=1e-7).tol == 1e-7
+
+
+def test_cli_solver_flag(capsys):
+    assert main(["solve", "tensegrity-link", "--method", "convex", "--solver", "clarabel", "--grid", "200",
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["method"] == "convex" and data["status"] == "ok" and data["grid"] == 200
+    assert data["stats"]["solver"] == "clarabel"
+    assert data["T"] == pytest.approx(solve(load_problem("tensegrity-link"), method="convex", grid=200).T, rel=1e-6)
+    assert main(["solve", "tensegrity-link", "--solver", "clarabel"]) == 1
+    assert "--solver applies to --method convex only" in capsys.readouterr().err
