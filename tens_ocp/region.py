@@ -227,6 +227,7 @@ class AdmissibleRegion:
         self.lp_polygons = 0
         self.facet_polygons = 0
         self._facets: dict[tuple[int, ...], None] = {}
+        self.facet_version = 0
         self._interior: np.ndarray | None = None
 
     # ------------------------------------------------------------------ one point
@@ -306,67 +307,124 @@ class AdmissibleRegion:
         for j in range(G.shape[1]):
             if j not in S:
                 self._facets[tuple(sorted(S + [j]))] = None
+        self.facet_version += 1
         while len(self._facets) > 4000:
             self._facets.pop(next(iter(self._facets)))
 
-    def _halfplanes_facets(self, u, v2, v0, G, scale) -> HalfPlanes | None:
-        """Polygon from known zonotope facets, certified exact, or None.
+    @property
+    def point_certified(self) -> bool:
+        """True when single queries use certified candidate facets (allocation "inf", n ≥ 3)."""
+        return self.allocation == "inf" and self.n >= 3
+
+    def candidate_halfplanes(self, u, v2, v0, G) -> HalfPlanes | None:
+        """Outer polygon from the remembered zonotope facets (valid, not yet certified).
 
         Every y ∈ Rⁿ gives a valid inequality ``yᵀ(u a + v2 b + v0) ≤ h_Z(y)`` with
         ``h_Z(y) = yᵀG t_c + Σ r_i |yᵀG_i|``; for y normal to n − 1 generators it is a
-        facet of Z = G·box. The polygon of the known facets contains the admissible one,
-        and equals it when all its vertices are admissible — checked exactly by the
-        min-max allocation (S ≤ 1 at every vertex). Facets are learnt from LP duals.
+        facet of Z = G·box. The polygon of any set of them contains the admissible one.
         """
-        if not self._facets or self._interior is None:
+        if not self._facets:
             return None
-        from .allocation import allocate_batch
-
         lo, hi = self.lower, self.upper
         tc, r = G @ ((lo + hi) / 2.0), (hi - lo) / 2.0
+        subs = np.array(list(self._facets))
+        # normal of each facet: the last column of a complete QR of its n − 1 generators
+        Q, _ = np.linalg.qr(np.swapaxes(G.T[subs], 1, 2), mode="complete")
+        Y = Q[:, :, -1]
+        Y = np.vstack([Y, -Y])
+        h = Y @ tc + np.abs(Y @ G) @ r
+        scale = float(max(np.abs(u).max(initial=0), np.abs(v2).max(initial=0), 1e-300))
+        hp = _normalize(Y @ u, Y @ v2, h - Y @ v0, scale)
+        object.__setattr__(hp, "_subs", subs)
+        return hp
+
+    def certify(self, u, v2, v0, G, points: np.ndarray) -> bool:
+        """Are all (a, b) ``points`` admissible? Learns the facets that cut off the others.
+
+        Admissibility is decided exactly by the min-max allocation (S ≤ 1 up to 1e-9,
+        the round-off of the facet normals). At an inadmissible τ the allocation has
+        ρ + 1 tendons at the largest deviation; its dual z (supported on them) satisfies
+        G⊥ᵀz = 0, so z = Gᵀy with y ⟂ the other n − 1 generators: the zonotope facet that
+        separates τ, remembered with no LP. Returns False also when nothing new was
+        learnt (the caller then falls back to LPs).
+        """
+        from .allocation import allocate_batch
+
+        P = np.atleast_2d(points)
+        lo, hi = self.lower, self.upper
+        tau = np.outer(P[:, 0], u) + np.outer(P[:, 1], v2) + v0
+        res = allocate_batch(G, tau - G @ lo, hi - lo, method="inf")
+        if np.any(res.range_residual > 1e-9 * (1 + np.abs(tau).max())):
+            return False
+        bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
+        if bad.size == 0:
+            return True
+        m = G.shape[1]
+        for k in bad:
+            # rows of the epigraph LP: i and i + m are the two sides of tendon i
+            act = {int(i) % m for i in np.asarray(res.active_set[k]).ravel() if int(i) >= 0}
+            rest = tuple(sorted(set(range(m)) - act))
+            if len(rest) == G.shape[0] - 1 and rest not in self._facets:
+                self._facets[rest] = None
+                self.facet_version += 1
+        return False
+
+    def certify_many(self, queries: list[tuple[tuple, np.ndarray]]) -> bool:
+        """:meth:`certify` for many (path dynamics, points) at once: one batched allocation."""
+        from .allocation import allocate_batch
+
+        Gs, taus, owners = [], [], []
+        for (u, v2, v0, G), P in queries:
+            P = np.atleast_2d(P)
+            if P.size == 0:
+                continue
+            tau = np.outer(P[:, 0], u) + np.outer(P[:, 1], v2) + v0
+            Gs.append(np.broadcast_to(G, (P.shape[0],) + G.shape))
+            taus.append(tau - G @ self.lower)
+            owners += [G] * P.shape[0]
+        if not taus:
+            return True
+        G_stack, T = np.concatenate(Gs), np.concatenate(taus)
+        res = allocate_batch(G_stack, T, self.upper - self.lower, method="inf")
+        if np.any(res.range_residual > 1e-9 * (1 + np.abs(T).max())):
+            return False
+        bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
+        m = self.m
+        for k in bad:
+            act = {int(i) % m for i in np.asarray(res.active_set[k]).ravel() if int(i) >= 0}
+            rest = tuple(sorted(set(range(m)) - act))
+            if len(rest) == self.n - 1 and rest not in self._facets:
+                self._facets[rest] = None
+                self.facet_version += 1
+        return bad.size == 0
+
+    def _halfplanes_facets(self, u, v2, v0, G, scale) -> HalfPlanes | None:
+        """Polygon from known zonotope facets, certified exact (all vertices admissible), or None."""
+        if not self._facets or self._interior is None:
+            return None
         interior = self._interior
         for _round in range(8):
-            subs = np.array(list(self._facets))
-            _, _, Vt = np.linalg.svd(G.T[subs])  # (K, n−1, n): last right singular vectors ⟂ generators
-            Y = Vt[:, -1, :]
-            Y = np.vstack([Y, -Y])
-            h = Y @ tc + np.abs(Y @ G) @ r
-            hp = _normalize(Y @ u, Y @ v2, h - Y @ v0, scale)
-            if not hp.feasible:
+            version = self.facet_version
+            hp = self.candidate_halfplanes(u, v2, v0, G)
+            if hp is None or not hp.feasible:
                 return None
             V = hp.vertices_fast(interior)
             if V is None or V.shape[0] < 3:
                 return None
-            tau = np.outer(V[:, 0], u) + np.outer(V[:, 1], v2) + v0
-            res = allocate_batch(G, tau - G @ lo, hi - lo, method="inf")
-            if np.any(res.range_residual > 1e-9 * (1 + np.abs(tau).max())):
-                return None
-            # true vertices lie on the boundary (S = 1) up to the round-off of the normals
-            bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
-            if bad.size == 0:
+            if self.certify(u, v2, v0, G, V):
                 # keep the facets that are tight at a vertex (and so define the polygon)
-                A = np.column_stack([Y @ u, Y @ v2])
-                slack = (h - Y @ v0)[:, None] - A @ V.T
-                tight = np.abs(slack) <= 1e-7 * (1.0 + np.abs(h - Y @ v0))[:, None]
+                subs = hp._subs  # type: ignore[attr-defined]
+                if len(hp.alpha) != 2 * len(subs) + 1:  # rows were dropped: keep every facet
+                    return hp
+                slack = hp.gamma[:, None] - np.column_stack([hp.alpha, hp.beta]) @ V.T
+                tight = np.abs(slack[:-1]) <= 1e-7 * (1.0 + np.abs(hp.gamma[:-1]))[:, None]
                 keep = np.nonzero(tight.any(axis=1))[0] % len(subs)
                 self._facets = {tuple(subs[i].tolist()): None for i in np.unique(keep)}
+                self.facet_version += 1
                 return hp
-            # Cut each inadmissible vertex off. The min-max allocation at that τ has
-            # ρ + 1 tendons at the largest deviation; its dual z (supported on them)
-            # satisfies G⊥ᵀz = 0, so z = Gᵀy with y ⟂ the other n − 1 generators: the
-            # zonotope facet that separates τ. Learning it needs no LP.
-            m = G.shape[1]
-            learnt = False
-            for k in bad:
-                # rows of the epigraph LP: i and i + m are the two sides of tendon i
-                act = {int(i) % m for i in np.asarray(res.active_set[k]).ravel() if int(i) >= 0}
-                rest = sorted(set(range(m)) - act)
-                if len(rest) == G.shape[0] - 1 and tuple(rest) not in self._facets:
-                    self._facets[tuple(rest)] = None
-                    learnt = True
-            if not learnt:  # degenerate active sets: ask an LP
+            if self.facet_version == version:  # degenerate active sets: ask an LP
                 c = V.mean(axis=0)
-                for k in bad:
+                for k in range(V.shape[0]):
                     d = V[k] - c
                     nd = np.linalg.norm(d)
                     if nd == 0 or self._support(d / nd, u, v2, v0, G)[0] != "ok":

@@ -32,7 +32,7 @@ from scipy.integrate import solve_ivp
 
 from ..dynamics import PathDynamics
 from ..problem import Problem
-from ..region import AdmissibleRegion, HalfPlanes, top_of
+from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
 from .common import finish_solution, make_region
 
@@ -70,12 +70,23 @@ class PhasePlaneOptions:
 
 
 class _Oracle:
-    """Exact region queries at arbitrary s, with a small cache (ODE stages repeat s)."""
+    """Exact region queries at arbitrary s, with small caches (ODE stages repeat s).
+
+    For allocation "inf" with n ≥ 3 a query does not build the whole polygon: the bounds
+    come from the remembered zonotope facets (an outer polygon) and are certified by
+    allocating at the one or two points that answer the query (exact when admissible;
+    otherwise the cutting facet is learnt and the query repeated).
+    """
 
     def __init__(self, region: AdmissibleRegion) -> None:
         self.region = region
         self._cache: dict[float, HalfPlanes] = {}
+        self._cand: dict[float, tuple[int, HalfPlanes | None, tuple]] = {}
         self.evaluations = 0
+        self.certified_queries = 0
+        self.deferred = False  # record the points to certify instead of certifying each query
+        self._pending: list[tuple[tuple, np.ndarray]] = []
+        self.recomputed_arcs = 0
 
     def hp(self, s: float) -> HalfPlanes:
         s = float(min(max(s, 0.0), 1.0))
@@ -88,16 +99,74 @@ class _Oracle:
             self._cache[s] = hp
         return hp
 
+    def _candidate(self, s: float) -> tuple[HalfPlanes | None, tuple]:
+        s = float(min(max(s, 0.0), 1.0))
+        got = self._cand.get(s)
+        if got is not None and got[0] == self.region.facet_version:
+            return got[1], got[2]
+        data = got[2] if got is not None else self.region.dynamics.at(s)
+        hp = self.region.candidate_halfplanes(*data)
+        if len(self._cand) > 4096:
+            self._cand.clear()
+        self._cand[s] = (self.region.facet_version, hp, data)
+        return hp, data
+
+    def _certified(self, s: float, query):
+        """Run ``query(hp) -> (answer, points)`` on certified candidates, else on the exact hp."""
+        if self.region.point_certified and s not in self._cache:
+            for _ in range(6):
+                hp, data = self._candidate(s)
+                if hp is None or not hp.feasible:
+                    break
+                answer, points = query(hp)
+                if points is None:  # nothing to certify (e.g. outside the outer polygon)
+                    return answer
+                if self.deferred and points.size:
+                    self._pending.append((data, points))
+                    return answer
+                if self.region.certify(*data, points):
+                    self.certified_queries += 1
+                    return answer
+        return query(self.hp(s))[0]
+
+    def flush(self) -> bool:
+        """Certify every deferred query in one batched allocation (learning facets if not)."""
+        pending, self._pending = self._pending, []
+        ok = self.region.certify_many(pending)
+        if ok:
+            self.certified_queries += len(pending)
+        return ok
+
     def bounds(self, s: float, b: float) -> tuple[float, float]:
-        return self.hp(s).accel_bounds(b)
+        def q(hp):
+            lo, hi = hp.accel_bounds(b)
+            if lo > hi:  # outside the outer polygon: outside the admissible one too
+                return (lo, hi), None
+            if not (np.isfinite(lo) and np.isfinite(hi)):
+                return (lo, hi), np.zeros((0, 2))  # unbounded: let the exact polygon decide
+            return (lo, hi), np.array([[lo, b], [hi, b]])
+
+        return self._certified(s, q) if self.region.point_certified else self.hp(s).accel_bounds(b)
+
+    def top(self, s: float) -> Top:
+        def q(hp):
+            t = top_of(hp)
+            if not np.isfinite(t.b_max):
+                return t, np.zeros((0, 2)) if t.b_max == np.inf else None
+            return t, np.array([[t.a_lo, t.b_max], [t.a_hi, t.b_max]])
+
+        return self._certified(s, q) if self.region.point_certified else top_of(self.hp(s))
 
     def mvc(self, s: float) -> float:
-        return top_of(self.hp(s)).b_max
+        return self.top(s).b_max
 
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
-        hp = self.hp(s)
-        lo, hi = hp.accel_bounds(b)
+        lo, hi = self.bounds(s, b)
+        if self.region.point_certified:
+            hp = self._candidate(s)[0] or self.hp(s)
+        else:
+            hp = self.hp(s)
         zer = np.abs(hp.alpha) <= 1e-12
         slack = hp.gamma[zer] - hp.beta[zer] * b
         vel = float(slack.min()) if slack.size else np.inf
@@ -149,11 +218,30 @@ class _Piece:
 
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,
          opts: PhasePlaneOptions):
+    """One switching curve. With certified facets (allocation "inf", n ≥ 3) the region
+    queries of the whole integration are certified together afterwards; if any fails, the
+    facets it teaches are added and the curve is integrated again (last resort: certify
+    every query as it is made)."""
+
     def rhs(s, y):
         return [2.0 * oracle.accel(s, y[0], which)]
 
-    return solve_ivp(rhs, (s0, s_end), [b0], method="DOP853", rtol=opts.rtol, atol=opts.atol,
-                     dense_output=True, events=events)
+    def run():
+        return solve_ivp(rhs, (s0, s_end), [b0], method="DOP853", rtol=opts.rtol, atol=opts.atol,
+                         dense_output=True, events=events)
+
+    if not oracle.region.point_certified:
+        return run()
+    for _ in range(5):
+        oracle.deferred = True
+        try:
+            sol = run()
+        finally:
+            oracle.deferred = False
+        if oracle.flush():
+            return sol
+        oracle.recomputed_arcs += 1
+    return run()
 
 
 def _slope_left(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
@@ -174,8 +262,7 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
     """
 
     def f(s: float) -> float:
-        top = top_of(oracle.hp(s))
-        return 2.0 * top.a_lo - _slope_left(oracle, s)
+        return 2.0 * oracle.top(s).a_lo - _slope_left(oracle, s)
 
     ks = np.nonzero(grid < s_hit)[0][::-1]
     prev = s_hit
@@ -197,7 +284,7 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
 
 
 def _classify(oracle: _Oracle, s: float) -> str:
-    top = top_of(oracle.hp(s))
+    top = oracle.top(s)
     if top.a_hi - top.a_lo > 1e-9 * (1 + abs(top.a_hi)):
         return "singular"
     left, right = _slope_left(oracle, s), _slope_right(oracle, s)
@@ -446,6 +533,8 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     stats = {
         "wall_s": time.perf_counter() - t0,
         "region_evaluations": oracle.evaluations,
+        "certified_queries": oracle.certified_queries,
+        "recomputed_arcs": oracle.recomputed_arcs,
         "lp_count": region.lp_count,
         "arcs": len(pieces),
         "switching_points": len(switches),
