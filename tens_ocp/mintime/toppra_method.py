@@ -140,7 +140,15 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     stats = {"wall_s": time.perf_counter() - t0, "region_s": t_region, "toppra_s": t_solve,
              "discretization": opts.discretization, "return_code": str(code)}
     if sd_vec is None or code != ta.ParameterizationReturnCode.Ok or not np.all(np.isfinite(sd_vec)):
-        return Solution(status=Status.INFEASIBLE, message=f"toppra found no admissible profile ({code})",
+        where, at = "", None
+        if _K is not None:  # controllable sets of the backward pass: the first empty one
+            K = np.asarray(_K, float)
+            empty = np.nonzero(~np.all(np.isfinite(K), axis=1) | (K[:, 0] > K[:, 1] + 1e-12))[0]
+            if empty.size:
+                at = float(grid[empty.max()])
+                where = f": no state at s = {at:.6g} can reach the end"
+        return Solution(status=Status.INFEASIBLE, infeasible_at=at,
+                        message=f"toppra found no admissible profile ({code.value if hasattr(code, 'value') else code}){where}",
                         stats=stats, **base)
     sd = np.asarray(sd_vec, float)
     traj = toppra.parametrizer.ParametrizeConstAccel(_toppra_path(problem.path), grid, sd)
