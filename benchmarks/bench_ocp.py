@@ -6,8 +6,9 @@ iteration count, T relative to the phase-plane reference, and toppra's time on t
 problem and N in the same run (``solve(prob, method="toppra", grid=N)``). For the convex
 method N is the number of grid points; for collocation it is the number of intervals
 (degree 3, Radau: 3N + 1 points). The model and its path-dynamics Function are built once
-per problem before timing (every method shares them). ``µs/pt`` is the convex wall time
-per grid point, constant when the cost grows linearly in N.
+per problem before timing (every method shares them). ``cpu s`` is this process's CPU
+time (the machine may be shared); ``µs/pt`` is the convex CPU time per grid point,
+constant when the cost grows linearly in N.
 
 Goals (issue 5): convex at N = 1000 under 1 s, growing no faster than linearly in N;
 collocation at N = 100 under 2 s. No assertion: the numbers are printed.
@@ -26,17 +27,21 @@ from tens_ocp.problem import list_problems, load_problem
 
 
 def timed(prob, method: str, **opts):
-    t0 = time.perf_counter()
+    """Solution, wall time and CPU time of this process (less sensitive to a busy machine)."""
+    t0, c0 = time.perf_counter(), time.process_time()
     sol = solve(prob, method=method, **opts)
-    return sol, time.perf_counter() - t0
+    return sol, time.perf_counter() - t0, time.process_time() - c0
 
 
-def row(name: str, method: str, N: int, sol, wall: float, ref: float, tp, t_tp: float, per_point: str = "") -> str:
+def row(name: str, method: str, N: int, run, ref: float, toppra_run) -> str:
+    sol, wall, cpu = run
+    tp, t_tp, _ = toppra_run
     it = sol.stats.get("iterations", -1)
     solver_s = sol.stats.get("ipopt_wall_s", sol.stats.get("clarabel_wall_s", float("nan")))
     err = f"{(sol.T - ref) / ref:+.2e}" if sol.ok else sol.status.value
     tp_err = f"{(tp.T - ref) / ref:+.2e}" if tp.ok else tp.status.value
-    return (f"{name:<17}{method:<13}{N:>6}{wall:>9.3f}{solver_s:>9.3f}{it:>6}{err:>11}{per_point:>8}"
+    per_point = f"{1e6 * cpu / N:.0f}" if method.startswith("convex") else ""
+    return (f"{name:<17}{method:<13}{N:>6}{wall:>9.3f}{cpu:>8.3f}{solver_s:>9.3f}{it:>6}{err:>11}{per_point:>8}"
             f"{t_tp:>10.3f}{tp_err:>11}")
 
 
@@ -48,7 +53,7 @@ def main() -> None:
     convex_N = [100, 1000] if args.quick else [100, 250, 500, 1000, 2000, 4000]
     colloc_N = [50, 100] if args.quick else [25, 50, 100, 200]
     available = list_problems()
-    print(f"{'problem':<17}{'method':<13}{'N':>6}{'wall s':>9}{'solver s':>9}{'iter':>6}{'rel err':>11}"
+    print(f"{'problem':<17}{'method':<13}{'N':>6}{'wall s':>9}{'cpu s':>8}{'solver s':>9}{'iter':>6}{'rel err':>11}"
           f"{'µs/pt':>8}{'toppra s':>10}{'toppra err':>11}")
     for name in args.problems:
         if name not in available:
@@ -61,17 +66,14 @@ def main() -> None:
             solve(prob, method=method, **opts)  # warm-up: imports and first-call costs
         ref = solve(prob, method="phase-plane").T
         for N in convex_N:
-            sol, wall = timed(prob, "convex", grid=N)
-            tp, t_tp = timed(prob, "toppra", grid=N)
-            print(row(name, "convex", N, sol, wall, ref, tp, t_tp, f"{1e6 * wall / N:.0f}"), flush=True)
-        for N in convex_N[:1] + [1000]:
-            sol, wall = timed(prob, "convex", grid=N, solver="clarabel")
-            tp, t_tp = timed(prob, "toppra", grid=N)
-            print(row(name, "convex/clar.", N, sol, wall, ref, tp, t_tp, f"{1e6 * wall / N:.0f}"), flush=True)
+            print(row(name, "convex", N, timed(prob, "convex", grid=N), ref, timed(prob, "toppra", grid=N)),
+                  flush=True)
+        for N in (100, 1000):
+            print(row(name, "convex/clar.", N, timed(prob, "convex", grid=N, solver="clarabel"), ref,
+                      timed(prob, "toppra", grid=N)), flush=True)
         for N in colloc_N:
-            sol, wall = timed(prob, "collocation", grid=N)
-            tp, t_tp = timed(prob, "toppra", grid=N)
-            print(row(name, "collocation", N, sol, wall, ref, tp, t_tp), flush=True)
+            print(row(name, "collocation", N, timed(prob, "collocation", grid=N), ref,
+                      timed(prob, "toppra", grid=N)), flush=True)
 
 
 if __name__ == "__main__":
