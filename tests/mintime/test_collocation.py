@@ -18,7 +18,7 @@ two-link-pulley-arm        5.1e-5    3.3e-6    3.7e-6
 helix-mcmp                 1.3e-7    n/m       n/m
 =========================  ========  ========  ========
 
-(n/m: not measured, 11–30 s per solve.)
+(n/m: not measured, 20–30 s per solve.)
 
 The optimal s̈ is bang-bang, so the error comes from switches inside an interval. The
 one-link problems are symmetric in time with one switch at T/2, which is an interval
@@ -48,8 +48,8 @@ from tens_ocp.solution import Status
 PROBLEMS = ["pulley-link", "pulley-link-vertical", "tensegrity-link", "tensegrity-link-vertical",
             "two-link-arm", "two-link-pulley-arm"]
 HELIX = "helix-mcmp"
+# ~11 s (phase-plane reference ~5 s, collocation N = 100 ~7 s with L-BFGS): run by default
 helix_case = pytest.param(HELIX, marks=[
-    pytest.mark.slow,  # ~30 s: phase-plane reference ~20 s, collocation ~11 s (12 coordinates, L-BFGS)
     pytest.mark.skipif(HELIX not in list_problems(), reason="helix-mcmp problem not available"),
 ])
 

@@ -44,8 +44,8 @@ from tens_ocp.solution import Status
 PROBLEMS = ["pulley-link", "pulley-link-vertical", "tensegrity-link", "tensegrity-link-vertical",
             "two-link-arm", "two-link-pulley-arm"]
 HELIX = "helix-mcmp"
+# ~8 s (phase-plane reference ~5 s, convex N = 1000 ~1.5 s): fast enough to run by default
 helix_case = pytest.param(HELIX, marks=[
-    pytest.mark.slow,  # the phase-plane reference takes minutes (LP polygons, 12 coordinates)
     pytest.mark.skipif(HELIX not in list_problems(), reason="helix-mcmp problem not available"),
 ])
 
