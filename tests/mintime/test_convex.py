@@ -10,13 +10,13 @@ Measured grid convergence (|T_N − T_pp|/T_pp, phase-plane reference; N grid po
 =========================  ========  ========  ========  ========  =====
 problem                    N = 100   N = 200   N = 400   N = 1000  order
 =========================  ========  ========  ========  ========  =====
-pulley-link                1.3e-5    3.2e-6    7.9e-7    2.8e-7    2.0
-pulley-link-vertical       2.1e-4    7.4e-5    2.6e-5    6.3e-6    1.5
+pulley-link                1.3e-5    3.2e-6    7.9e-7    1.3e-7    2.0
+pulley-link-vertical       2.1e-4    7.4e-5    2.6e-5    6.7e-6    1.5
 tensegrity-link            1.1e-3    4.1e-4    1.5e-4    3.9e-5    1.4
 tensegrity-link-vertical   1.5e-3    5.7e-4    2.1e-4    5.5e-5    1.4
 two-link-arm               4.8e-3    2.6e-3    1.4e-3    5.7e-4    0.91
-two-link-pulley-arm        4.7e-4    1.2e-4    2.3e-5    3.2e-6    2.2
-helix-mcmp                 2.5e-4    1.4e-4    7.0e-5    2.2e-5    0.9
+two-link-pulley-arm        4.7e-4    1.2e-4    2.3e-5    3.4e-6    2.2
+helix-mcmp                 2.5e-4    1.4e-4    7.3e-5    3.1e-5    0.88
 =========================  ========  ========  ========  ========  =====
 
 The scheme holds a_k over [s_k, s_{k+1}] but imposes the tendon constraint at s_k only,
@@ -94,7 +94,7 @@ def test_registered_method():
 @pytest.mark.parametrize("name", PROBLEMS + [helix_case])
 def test_time_matches_phase_plane_at_N_1000(name):
     """Acceptance: within 0.1 % at N = 1000. The measured errors (module table) follow
-    C N^-p with p ≥ 0.9 and are at most 5.7e-4 (two-link-arm, first order), so 1e-3 holds
+    C N^-p with p ≥ 0.88 and are at most 5.7e-4 (two-link-arm, first order), so 1e-3 holds
     with margin 1.75 on the worst problem and far more on the others."""
     prob = load_problem(name)
     sol = solve(prob, method="convex", grid=1000)
@@ -111,7 +111,7 @@ def test_observed_order_of_grid_convergence(name, record_property):
     """Fit log|T_N − T_pp| against log N over N = 100, 200, 400 (see the module table).
 
     The scheme is first order in general (explicit-Euler-like use of a_k over an interval),
-    so the fitted order must be at least 0.8 (measured 0.91 to 2.2), and the error must
+    so the fitted order must be at least 0.8 (measured 0.88 to 2.2), and the error must
     shrink at every refinement."""
     prob = load_problem(name)
     Ns = np.array([100, 200, 400])
