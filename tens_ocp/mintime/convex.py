@@ -395,8 +395,16 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     t_grid = np.concatenate([[0.0], np.cumsum(dt)])
     T = float(t_grid[-1])
     viol, resid = decision_check(g, t, sqb, a, box)
-    stats.update(decision_tensions=t, decision_index=np.arange(N), decision_violation=viol,
+    stats.update(decision_tensions=t, decision_sdd=a, decision_index=np.arange(N), decision_violation=viol,
                  decision_residual=resid, a_ref=data.a_ref)
     stats["wall_s"] = time.perf_counter() - t0
-    return finish_solution(problem, "convex", grid, g, t_grid, sqb, a, T, np.full(N, np.nan), [], stats,
-                           bare_region(problem, box))
+    # a_{N−1} is a free variable of the last point (no interval follows it); the profile's
+    # acceleration there is the left limit a_{N−2}, which the NLP does not constrain at
+    # s_{N−1}, so the tension check skips that last pair (as for toppra's collocation).
+    a_profile = a.copy()
+    if N >= 2:
+        a_profile[-1] = a[-2]
+    checked = np.ones(N, bool)
+    checked[-1] = False
+    return finish_solution(problem, "convex", grid, g, t_grid, sqb, a_profile, T, np.full(N, np.nan), [], stats,
+                           bare_region(problem, box), checked=checked)
