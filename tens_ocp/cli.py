@@ -210,15 +210,17 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         if alloc is not None:
             prob = prob.with_limits(allocation=alloc)
         res = compare(prob, args.methods, args.grid, resimulate_solutions=not args.no_resim)
-        if alloc is None or alloc == load_problem(name).limits.allocation:
+        primary = alloc is None or alloc == load_problem(name).limits.allocation
+        if primary:
             files = write_compare(res, Path(args.out) / prob.name)
             results.append((res, files))
         for e in res.entries:
             s = e.solution
-            if not s.ok:
+            if not s.ok and primary:  # the other allocation's outcome is recorded, not an error
                 status = EXIT_FAIL
             golden.append({"problem": prob.name, "method": s.method, "allocation": s.allocation,
-                           "grid": s.grid, "status": s.status.value, "T": s.T if s.ok else None})
+                           "grid": s.grid, "grid_option": args.grid,
+                           "status": s.status.value, "T": s.T if s.ok else None})
     if args.update_golden:
         path = write_golden(golden, Path(args.out) / "mintimes.json")
         if not args.json:

@@ -31,7 +31,12 @@ def load_golden(path: Path | str = GOLDEN_FILE) -> dict[str, dict[str, Any]]:
 
 
 def write_golden(entries: Iterable[dict[str, Any]], path: Path | str = GOLDEN_FILE) -> Path:
-    """Merge ``entries`` (problem, method, allocation, grid, status, T) into the file."""
+    """Merge ``entries`` into the file.
+
+    Each entry: ``problem``, ``method``, ``allocation``, ``grid`` (points of the solution's
+    grid), ``grid_option`` (the ``grid`` option it was solved with; None = the method's
+    default, e.g. 100 intervals for collocation), ``status`` and ``T`` (seconds or None).
+    """
     p = Path(path)
     current = load_golden(p)
     for e in entries:

@@ -52,7 +52,8 @@ def test_minimum_time_reproduces_golden(entry):
     if "helix" in entry["problem"] and entry["method"] == "collocation":
         pytest.skip("collocation on the 12-coordinate helix is covered by its own slow test")
     prob = load_problem(entry["problem"]).with_limits(allocation=entry["allocation"])
-    sol = solve(prob, method=entry["method"], grid=entry["grid"])
+    opts = {} if entry.get("grid_option") is None else {"grid": entry["grid_option"]}
+    sol = solve(prob, method=entry["method"], **opts)
     assert sol.status.value == entry["status"], sol.message
     if entry["status"] == "ok":
         assert sol.T == pytest.approx(entry["T"], rel=REPRODUCE[entry["method"]])
@@ -62,6 +63,8 @@ def test_minimum_time_reproduces_golden(entry):
 def test_golden_methods_agree_with_phase_plane(entry):
     ref = next(e for e in ENTRIES if e["problem"] == entry["problem"] and e["method"] == "phase-plane"
                and e["allocation"] == entry["allocation"])
-    assert entry["status"] == ref["status"]
     if ref["status"] == "ok":
+        assert entry["status"] == "ok"
         assert abs(entry["T"] - ref["T"]) / ref["T"] <= AGREE[entry["method"]]
+    else:  # no admissible maneuver: no method may claim a minimum time
+        assert entry["status"] != "ok"
