@@ -519,8 +519,8 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
         times = _piece_times(p, np.concatenate([grid[inside], [p.s1]]))
         t_grid[inside] = T + times[:-1]
+        b_grid[inside] = np.maximum(np.asarray(p.fn(grid[inside]), float).ravel(), 0.0)
         for k in inside:
-            b_grid[k] = p.b(grid[k])
             if p.kind == "mvc":
                 a_grid[k] = 0.5 * (_slope_right(oracle, grid[k]) if grid[k] < 1 else _slope_left(oracle, grid[k]))
             else:  # the polygon at the grid point is already known
