@@ -47,7 +47,10 @@ def plot_phase_plane(solutions: Sequence[Solution], path: Path, title: str = "")
     if any(s.switching_points for s in solutions):
         ax.plot([], [], "o", mfc="none", color="C3", label="switching points")
     ax.set_xlim(0, 1)
-    ax.set_ylim(0, 1.15 * top if np.isfinite(top) and top > 0 else 1)
+    ymax = 1.15 * top if np.isfinite(top) and top > 0 else 1.0
+    if mvc.size and np.any(np.isfinite(mvc)):  # show the MVC where it is within reach
+        ymax = max(ymax, min(1.1 * float(np.nanmin(np.where(np.isfinite(mvc), mvc, np.nan))), 3.0 * ymax))
+    ax.set_ylim(0, ymax)
     ax.set_xlabel("path parameter s (–)")
     ax.set_ylabel("path speed ṡ (1/s)")
     ax.set_title(title or f"{ref.problem}: phase plane")
