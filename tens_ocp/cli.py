@@ -207,10 +207,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     work = [(n, a) for n in names for a in allocations]
     for name, alloc in _progress(work, "compare", not args.json and len(work) > 1):
         prob = load_problem(name)
+        primary = alloc is None or alloc == prob.limits.allocation
         if alloc is not None:
             prob = prob.with_limits(allocation=alloc)
         res = compare(prob, args.methods, args.grid, resimulate_solutions=not args.no_resim)
-        primary = alloc is None or alloc == load_problem(name).limits.allocation
         if primary:
             files = write_compare(res, Path(args.out) / prob.name)
             results.append((res, files))

@@ -29,9 +29,10 @@ REPRODUCE = {
     "convex": 1e-6,        # Ipopt tol 1e-8 on a convex problem; BLAS threading changes iterates
     "collocation": 1e-6,   # same, nonconvex: the same local optimum from the same warm start
 }
-# Agreement with phase-plane (relative), from the measured grid convergence at the golden
-# grid: toppra's interpolation error is ≈ 0.7/N (1e-3 at N = 1000), convex's ≈ 1/N² ·const,
-# collocation's at 100 intervals below 5e-3 (issue acceptance levels).
+# Agreement with phase-plane (relative) at the golden grids (N = 1000; 100 collocation
+# intervals), the issue acceptance levels. Measured worst cases: toppra (collocation
+# discretization) 5.7e-4 and convex 5.7e-4 (two-link-arm, first order in 1/N),
+# collocation 5.1e-5 (two-link-pulley-arm) — all inside with margin.
 AGREE = {"toppra": 1e-3, "convex": 1e-3, "collocation": 5e-3}
 
 

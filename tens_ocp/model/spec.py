@@ -247,8 +247,7 @@ class ModelSpec:
 
         for b in self.bars:
             if b.kind == "serial":
-                assert b.base is not None
-                ref = check_ref(b.base, f"bar {b.name!r} base")
+                ref = check_ref(b.base or "", f"bar {b.name!r} base")
                 if ref.bar == b.name:
                     raise ModelError(f"bar {b.name!r}: its base cannot be one of its own nodes")
         # serial bars must form a tree (no cycles through bases)
@@ -265,9 +264,8 @@ class ModelSpec:
                 cur = bars[ref.bar]
         for t in self.tendons:
             if t.kind == "cable":
-                assert t.from_node is not None and t.to_node is not None
-                check_ref(t.from_node, f"tendon {t.name!r} 'from'")
-                check_ref(t.to_node, f"tendon {t.name!r} 'to'")
+                check_ref(t.from_node or "", f"tendon {t.name!r} 'from'")
+                check_ref(t.to_node or "", f"tendon {t.name!r} 'to'")
             else:
                 for key, name in (("bar", t.bar), ("relative_to", t.relative_to)):
                     if name is not None and name not in bars:

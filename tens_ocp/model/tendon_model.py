@@ -184,7 +184,8 @@ class TendonModel:
         def node_expr(ref: NodeRef, stack: tuple[str, ...] = ()) -> ca.SX:
             if ref.anchor is not None:
                 return ca.SX(anchors[ref.anchor])
-            assert ref.bar is not None
+            if ref.bar is None:  # unreachable: a NodeRef names an anchor or a bar
+                raise ModelError(f"node reference {ref.text!r} names neither an anchor nor a bar")
             if ref.bar in stack:  # guarded by ModelSpec, kept for safety
                 raise ModelError(f"serial bars form a cycle through {ref.bar!r}")
             b = bars[ref.bar]
