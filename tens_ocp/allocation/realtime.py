@@ -1,0 +1,525 @@
+"""Tendon force allocation inside a control loop: one (G, τ) per step, state kept.
+
+:func:`~tens_ocp.allocation.allocate` decomposes every ``G`` from scratch (an SVD) and
+validates every argument, which costs a few hundred microseconds per call. Along a
+trajectory ``G(q(t))`` changes little from one control step to the next and the optimal
+LP basis of the min-max allocation usually does not change at all. :class:`RealTimeAllocator`
+uses both facts; its result is the one of :func:`allocate` for the same ``(G, τ, method)``.
+
+One step with a full-row-rank, well-conditioned ``G`` (n × m, ``ρ = m − n``):
+
+1. ``C = G Gᵀ = Rᵀ R`` (Cholesky, LAPACK ``potrf``) and an estimate of ``cond₁(C)``
+   (``pocon``). ``cond₁(C) > COND_MAX`` (``G`` near rank loss) or a failed Cholesky sends
+   the step to :func:`allocate`'s SVD path, which decides the rank and handles
+   out-of-range τ exactly.
+2. The null-space basis is carried over: the previous basis ``N₀`` is projected onto
+   null(G), ``N₁ = N₀ − Gᵀ C⁻¹ G N₀``, and re-orthonormalised by a Cholesky QR,
+   ``N = N₁ R₁⁻¹`` with ``R₁ᵀR₁ = N₁ᵀN₁``. With principal angles ``φ_k`` between the old
+   and new null spaces, ``tr(N₁ᵀN₁) = ρ − Σ sin² φ_k``; the update is used only while
+   ``Σ sin² φ_k ≤ 1/2``, so ``σ_min(N₁)² ≥ 1/2`` and the Cholesky QR loses no accuracy.
+   Otherwise (a jump in G) the basis is recomputed from a QR decomposition of ``Gᵀ``.
+   The basis then varies continuously along the trajectory, and so does
+   ``η = G⊥ᵀ t`` (seed eq. 2 with ``G⊥ᵀ G⁺ = 0``).
+3. The minimizer of seed §4:
+
+   ``"2"``
+       closed form ``t = t_d + Gᵀ C⁻¹ (τ − G t_d)`` (``= G⁺τ + G⊥G⊥ᵀ t_d``, Corollary 2).
+   ``"inf"``, ``"inf-min-force"``
+       the previous optimal basis — ``ρ + 1`` active lines ``a_j t_{i_j} + c_j = w_j θ``
+       on distinct tendons ``I`` (for η∞*: ``±(D t − e)_i = θ``; for η∞†: ``t_i = θ`` or
+       ``t_i = t_min,i``) — is evaluated in the *tension space*, without any null-space
+       basis: with ``J`` the other ``n − 1`` tendons, ``G t = τ`` becomes the n × n system
+
+       .. math::  \\bigl[G_J \\;\\; Σ_{j∈B} g_{i_j} w_j / a_j\\bigr] \\begin{bmatrix} t_J \\\\ θ
+                  \\end{bmatrix} = τ + Σ_{j∈B} g_{i_j} c_j / a_j = M x,
+
+       and the LP multipliers follow from ``Mᵀ ν = e_n``, ``λ_j = g_{i_j}ᵀ ν / a_j``
+       (stationarity of ``θ + Σ λ_j (a_j t_{i_j} + c_j − w_j θ) − νᵀ(G t − τ)``). The
+       basis is accepted when it is certified optimal with the same test as the exact
+       solver (:data:`~tens_ocp.allocation.minmax.CERT_RTOL`): every line feasible,
+       ``λ ≥ 0`` and the duality gap ``θ(t) − (λᵀc_B + νᵀτ)`` at round-off.
+   ``"2-min-force"``
+       the previous active set ``A`` (tendons at ``t_min``) gives ``t_A = t_min,A``,
+       ``t_F = G_Fᵀ ν`` with ``G_F G_Fᵀ ν = τ − G_A t_min,A``; accepted when ``t_F ≥ t_min,F``
+       and the multipliers ``μ_A = t_min,A − G_Aᵀ ν ≥ 0`` (the KKT conditions of the strictly
+       convex QP, so the solution is its unique minimizer; tolerance
+       :data:`~tens_ocp.allocation.least_squares.KKT_RTOL`).
+
+   When the certificate fails (the active set changed) the exact solver of
+   :func:`allocate` runs on the updated null space (warm-started from the previous basis);
+   it is the same solver, only ``G⁺``, ``G⊥`` come from step 2 instead of an SVD.
+
+Routes of a step (``RealTimeAllocation.route``): ``"fast"`` (closed form or certified
+warm basis/active set), ``"solve"`` (exact LP/QP solver on the updated null space) and
+``"exact"`` (:func:`allocate` itself: rank loss, ill-conditioning, the first step of the
+rank-deficient case).
+
+Agreement with :func:`allocate`: the tensions of ``"2"`` and ``"2-min-force"`` (unique
+minimizers) and the optimal values ``S`` of ``"inf"`` and ``max t`` of ``"inf-min-force"``
+agree to round-off (≲ 1e-9 relative, the certificate tolerance; the minimizing tensions of
+the two LPs need not be unique). ``η`` is expressed in the allocator's own basis
+``RealTimeAllocation.G_perp``, not in :func:`allocate`'s SVD basis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import lapack
+
+from .core import RANGE_RTOL, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
+from .least_squares import KKT_RTOL
+from .minmax import CERT_RTOL
+from .nullspace import clean_null_space
+from .result import AllocationResult, AllocationStatus
+
+__all__ = ["RealTimeAllocator", "RealTimeAllocation", "COND_MAX"]
+
+#: Largest accepted 1-norm condition estimate of ``C = G Gᵀ`` (``cond(G)`` up to ~1e3).
+#: ``G⁺τ = Gᵀ C⁻¹ τ`` through the normal equations has a relative error of about
+#: ``eps · cond(C)`` ≈ 2e-10 there, below the 1e-9 agreement asked of the results; more
+#: ill-conditioned steps take :func:`allocate`'s SVD path.
+COND_MAX = 1e6
+# The basis update is used while Σ sin² φ_k ≤ 1/2 (principal angles between consecutive
+# null spaces): σ_min(N₁)² ≥ 1/2, so the Cholesky QR is accurate to a few ulp.
+_MAX_SIN2 = 0.5
+# A warm LP basis whose n × n matrix M has a reciprocal condition estimate below this is
+# not trusted (its multipliers would carry ~1e-16 / rcond relative error); 1e-10 keeps
+# that error below the 1e-9 certificate tolerance by an order of magnitude... and is
+# far from the conditioning of any basis the exact solver returns for cond(G) ≤ 1e3.
+_M_RCOND_MIN = 1e-10
+
+_OK = AllocationStatus.OK
+_SATURATED = AllocationStatus.SATURATED
+_OUT_OF_RANGE = AllocationStatus.OUT_OF_RANGE
+_INFEASIBLE = AllocationStatus.INFEASIBLE
+
+
+@dataclass(frozen=True, slots=True)
+class RealTimeAllocation:
+    """Tendon tensions of one control step, ``t = G⁺τ + G⊥η`` (seed eq. 2).
+
+    Attributes
+    ----------
+    tensions : ndarray, shape (m,)
+        Tendon tensions ``t``, N.
+    eta : ndarray, shape (ρ,)
+        ``η = G⊥ᵀ t`` in the basis ``G_perp``.
+    saturation : float
+        Percent saturation ``S = ‖D t − e‖∞`` (seed eq. 3).
+    margin : float
+        Saturation margin ``γ = min_i min(t_i, f_yi − t_i)``, N (Corollary 1).
+    status : AllocationStatus
+        ``ok``, ``saturated``, ``out_of_range`` or ``infeasible``, as for :func:`allocate`.
+    range_residual : float
+        ``‖τ − G G⁺ τ‖₂`` (round-off unless τ is outside the range of G).
+    optimality_gap : float
+        Certified duality gap of the LP (``"inf"``: in units of S; ``"inf-min-force"``:
+        N), the QP's complementarity for ``"2-min-force"`` (N², zero by construction on the
+        ``"fast"`` route), 0 for ``"2"``.
+    route : str
+        ``"fast"``, ``"solve"`` or ``"exact"`` (see :mod:`tens_ocp.allocation.realtime`).
+    G_perp : ndarray, shape (m, ρ)
+        Orthonormal basis of null(G) in which ``eta`` is expressed (read-only).
+    """
+
+    tensions: np.ndarray
+    eta: np.ndarray
+    saturation: float
+    margin: float
+    status: AllocationStatus
+    range_residual: float
+    optimality_gap: float
+    route: str
+    G_perp: np.ndarray
+
+    @property
+    def feasible(self) -> bool:
+        """``status is AllocationStatus.OK``."""
+        return self.status is _OK
+
+
+class _Basis:
+    """Cached data of an LP basis in the tension space (see the module docstring)."""
+
+    __slots__ = ("lines", "perm", "wa", "ca", "inv_a", "cB")
+
+    def __init__(self, lines: tuple[int, ...], perm: np.ndarray, wa, ca, inv_a, cB) -> None:
+        self.lines = lines
+        self.perm = perm  # tendon order [J, I]: n − 1 free tendons, then the ρ + 1 active ones
+        self.wa = wa  # w_j / a_j on the active lines
+        self.ca = ca  # c_j / a_j
+        self.inv_a = inv_a  # 1 / a_j
+        self.cB = cB  # c_j
+
+
+class RealTimeAllocator:
+    """Stateful :func:`~tens_ocp.allocation.allocate` for one (G, τ) per control step.
+
+    Parameters
+    ----------
+    yield_force : float or array_like, shape (m,)
+        Yield forces ``f_y`` (> 0, N); ``D = diag(2/f_yi)``, ``t_d = f_y/2``.
+    method : {"inf", "2", "inf-min-force", "2-min-force"}
+        The minimizer of seed §4, as in :func:`allocate`.
+    min_tension : float or array_like, shape (m,), optional
+        Tautness bound ``t_min`` (0 ≤ t_min < f_y, N) of the min-force methods.
+    range_rtol : float
+        Relative tolerance of the range test, as in :func:`allocate`.
+    cond_max : float
+        Largest condition estimate of ``G Gᵀ`` handled by the fast path (default
+        :data:`COND_MAX`); beyond it a step uses :func:`allocate`'s SVD path.
+
+    Raises
+    ------
+    ValueError
+        As :func:`allocate` for the method and the forces; ``m`` is the length of
+        ``yield_force`` (or of ``min_tension``), or, when both are scalars, the number of
+        columns of the first ``G`` passed to :meth:`step`.
+
+    Notes
+    -----
+    Arguments are validated here and at the first step; later steps only check shapes
+    (non-finite entries make the fast path's tests fail and reach :func:`allocate`, which
+    raises). See :mod:`tens_ocp.allocation.realtime` for the algorithm and tolerances.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> alloc = RealTimeAllocator(10.0, "inf")
+    >>> G = np.array([[0.1, -0.1]])
+    >>> res = alloc.step(G, np.array([0.5]))
+    >>> np.round(res.tensions, 12), round(res.saturation, 12), str(res.status)
+    (array([7.5, 2.5]), 0.5, 'ok')
+    """
+
+    def __init__(
+        self,
+        yield_force: float | np.ndarray,
+        method: str = "inf",
+        min_tension: float | np.ndarray | None = None,
+        *,
+        range_rtol: float = RANGE_RTOL,
+        cond_max: float = COND_MAX,
+    ) -> None:
+        _check_method(method, min_tension)
+        self.method = method
+        self._rr = _check_range_rtol(range_rtol)
+        cm = float(cond_max)
+        if not (np.isfinite(cm) and cm >= 1.0):
+            raise ValueError(f"cond_max must be a finite number ≥ 1, got {cond_max!r}")
+        self._rcond_min = 1.0 / cm
+        self._yield_arg, self._tmin_arg = yield_force, min_tension
+        sizes = {np.size(x) for x in (yield_force, min_tension) if x is not None and np.ndim(x) > 0}
+        if len(sizes) > 1:
+            raise ValueError(f"yield_force and min_tension have different lengths {sorted(sizes)}; "
+                             "give one value per tendon for both (or scalars)")
+        self._m: int | None = None
+        self._n: int | None = None
+        if sizes:
+            self._configure(sizes.pop())
+        else:  # scalars: check them now, expand them at the first step
+            _check_forces(yield_force, min_tension, 1)
+        self._counts = {"fast": 0, "solve": 0, "exact": 0}
+        self.reset()
+
+    # ----------------------------------------------------------------------------------
+    # set-up
+    # ----------------------------------------------------------------------------------
+    def _configure(self, m: int) -> None:
+        fy, tmin = _check_forces(self._yield_arg, self._tmin_arg, m)
+        self._m = m
+        self.yield_force = fy
+        self.min_tension = tmin
+        self._D = 2.0 / fy
+        self._td = 0.5 * fy
+        self._fy_max = float(fy.max())
+
+    def _set_shape(self, G: np.ndarray, tau: np.ndarray) -> None:
+        """Validate the first (G, τ) and fix the dimensions (n, m)."""
+        res = allocate(G, tau, self._yield_arg if self._m is None else self.yield_force, self.method,
+                       self._tmin_arg if self._m is None else self.min_tension, range_rtol=self._rr)
+        n, m = res.G_pinv.shape[1], res.G_pinv.shape[0]
+        if self._m is None:
+            self._configure(m)
+        self._n = n
+        self._shape = (n, m)
+        self._tau_shape = (n,)
+        self._e_n = np.zeros(n)
+        self._e_n[-1] = 1.0
+
+    def reset(self) -> None:
+        """Forget the trajectory state (null-space basis, LP basis, active set).
+
+        The dimensions fixed by the first step stay.
+        """
+        self._N: np.ndarray | None = None  # orthonormal basis of null(G) of the last step
+        self._basis: _Basis | None = None  # LP basis ("inf", "inf-min-force")
+        self._active: np.ndarray | None = None  # tendons at t_min ("2-min-force"), bool (m,)
+        self._warm_lines: np.ndarray | None = None  # last basis as (1, ρ+1) for the solver
+
+    @property
+    def route_counts(self) -> dict[str, int]:
+        """Number of steps taken by each route since construction."""
+        return dict(self._counts)
+
+    # ----------------------------------------------------------------------------------
+    # one control step
+    # ----------------------------------------------------------------------------------
+    def step(self, G: np.ndarray, tau: np.ndarray) -> RealTimeAllocation:
+        """Tensions for ``G t = τ`` chosen by the allocator's minimizer (seed §4).
+
+        Parameters
+        ----------
+        G : ndarray, shape (n, m)
+            Tendon coupling matrix of this step (seed eq. 1).
+        tau : ndarray, shape (n,)
+            Generalized force τ.
+
+        Returns
+        -------
+        RealTimeAllocation
+            Never raises for an infeasible request; ``status`` says what happened, as for
+            :func:`allocate`.
+
+        Raises
+        ------
+        ValueError
+            Shapes different from the first step's, non-finite entries.
+        """
+        G = np.asarray(G, dtype=float)
+        tau = np.asarray(tau, dtype=float)
+        if self._n is None:
+            self._set_shape(G, tau)
+        if G.shape != self._shape or tau.shape != self._tau_shape:
+            raise ValueError(f"G and tau must have shapes {self._shape} and {self._tau_shape} "
+                             f"(fixed by the first step), got {G.shape} and {tau.shape}; "
+                             "use a new RealTimeAllocator for another model")
+        out = self._step(G, tau)
+        self._counts[out.route] += 1
+        return out
+
+    def _step(self, G: np.ndarray, tau: np.ndarray) -> RealTimeAllocation:
+        C = G @ G.T
+        R, info = lapack.dpotrf(C)
+        if info != 0:
+            return self._exact(G, tau)
+        rcond, info = lapack.dpocon(R, np.abs(C).sum(axis=0).max())
+        if not rcond >= self._rcond_min:  # also catches NaN
+            return self._exact(G, tau)
+        self._gnorm = math.sqrt(C.trace())  # ‖G‖_F for the range test
+        N = self._update_null_space(G, R)
+        method = self.method
+        if N.shape[1] == 0:
+            out = self._fast_square(G, tau, R, N)
+        elif method == "2":
+            out = self._fast_2(G, tau, R, N)
+        elif method == "2-min-force":
+            out = self._fast_2_min_force(G, tau, R, N) if self._active is not None else None
+        else:
+            out = self._fast_lp(G, tau, N) if self._basis is not None else None
+        if out is None:
+            out = self._solve(G, tau, R, N)
+        return out
+
+    # ----------------------------------------------------------------------------------
+    # the pieces
+    # ----------------------------------------------------------------------------------
+    def _update_null_space(self, G: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """Orthonormal basis of null(G) close to the previous one (module docstring, 2)."""
+        N0 = self._N
+        n, m = self._shape
+        if N0 is not None and N0.shape[1] > 0:
+            Y, _ = lapack.dpotrs(R, G @ N0)
+            N1 = N0 - G.T @ Y
+            K = N1.T @ N1
+            if K.trace() >= N0.shape[1] - _MAX_SIN2:
+                R1, info = lapack.dpotrf(K)
+                if info == 0:
+                    # N = N₁ R₁⁻¹ through the explicit inverse of the small triangle: a
+                    # triangular solve with m right-hand sides (trtrs) would be handed to
+                    # BLAS threads, whose wake-up costs far more than the solve
+                    R1inv, info = lapack.dtrtri(R1)
+                    if info == 0:
+                        N = N1 @ R1inv
+                        N.flags.writeable = False
+                        self._N = N
+                        return N
+        # first step, or a jump: a fresh basis from the complete QR of Gᵀ
+        Q = np.linalg.qr(G.T, mode="complete")[0]
+        N = np.ascontiguousarray(Q[:, n:])
+        N.flags.writeable = False
+        self._N = N
+        return N
+
+    def _finish(self, G, tau, t, N, S, gap) -> RealTimeAllocation:
+        """Range test and status (as :func:`allocate`) and the result object of a fast step."""
+        if not S == S:  # NaN from non-finite input: allocate raises
+            return self._exact(G, tau)
+        r = tau - G @ t
+        residual = math.sqrt(r @ r)
+        if residual > self._rr * (math.sqrt(tau @ tau) + self._gnorm * self._fy_max):
+            status = _OUT_OF_RANGE
+        elif S > 1.0:
+            status = _SATURATED
+        else:
+            status = _OK
+        margin = float(np.minimum(t, self.yield_force - t).min())
+        return RealTimeAllocation(t, N.T @ t, S, margin, status, residual, gap, "fast", N)
+
+    def _fast_square(self, G, tau, R, N) -> RealTimeAllocation:
+        """ρ = 0: ``t = G⁻¹ τ`` is the only allocation."""
+        y, _ = lapack.dpotrs(R, tau)
+        t = G.T @ y
+        S = float(np.abs(self._D * t - 1.0).max())
+        return self._finish(G, tau, t, N, S, 0.0)
+
+    def _fast_2(self, G, tau, R, N) -> RealTimeAllocation:
+        """η₂*: ``t = t_d + Gᵀ C⁻¹ (τ − G t_d)`` (Corollary 2)."""
+        td = self._td
+        y, _ = lapack.dpotrs(R, tau - G @ td)
+        t = td + G.T @ y
+        S = float(np.abs(self._D * t - 1.0).max())
+        return self._finish(G, tau, t, N, S, 0.0)
+
+    def _fast_lp(self, G, tau, N) -> RealTimeAllocation | None:
+        """Warm LP basis evaluated and certified in the tension space (module docstring, 3)."""
+        B = self._basis
+        n, m = self._shape
+        GP = G.take(B.perm, axis=1)  # [G_J | G_I]
+        GI = GP[:, n - 1:]
+        M = np.empty((n, n), order="F")
+        M[:, : n - 1] = GP[:, : n - 1]
+        M[:, n - 1] = GI @ B.wa
+        anorm = np.abs(M).sum(axis=0).max()
+        lu, piv, info = lapack.dgetrf(M, overwrite_a=1)
+        if info != 0:
+            return None
+        rc, info = lapack.dgecon(lu, anorm)
+        if not rc >= _M_RCOND_MIN:
+            return None
+        x, _ = lapack.dgetrs(lu, piv, tau + GI @ B.ca)
+        nu, _ = lapack.dgetrs(lu, piv, self._e_n, trans=1)
+        theta = x[n - 1]
+        xp = np.empty(m)
+        xp[: n - 1] = x[: n - 1]
+        xp[n - 1:] = theta * B.wa - B.ca
+        t = np.empty(m)
+        t[B.perm] = xp
+        lam = (GI.T @ nu) * B.inv_a
+        bound = float(lam @ B.cB + nu @ tau)
+        if self.method == "inf":
+            S = float(np.abs(self._D * t - 1.0).max())
+            value, violation, scale = S, 0.0, 1.0 + S
+        else:
+            value = float(t.max())
+            violation = max(float((self.min_tension - t).max()), 0.0)
+            scale = 1.0 + max(abs(value), float(np.abs(self.min_tension - t).max()))
+            S = float(np.abs(self._D * t - 1.0).max())
+        gap = value - bound
+        tol = CERT_RTOL * scale
+        if not (gap <= tol and violation <= tol and lam.min() >= -CERT_RTOL):
+            return None
+        return self._finish(G, tau, t, N, S, max(gap, 0.0))
+
+    def _fast_2_min_force(self, G, tau, R, N) -> RealTimeAllocation | None:
+        """η₂† from the previous active set, accepted when its KKT conditions hold."""
+        A = self._active
+        tmin = self.min_tension
+        n, m = self._shape
+        if A.any():
+            F = ~A
+            GF, GA = G[:, F], G[:, A]
+            CF = GF @ GF.T
+            RF, info = lapack.dpotrf(CF)
+            if info != 0:
+                return None
+            rc, info = lapack.dpocon(RF, np.abs(CF).sum(axis=0).max())
+            if not rc >= self._rcond_min:
+                return None
+            nu, _ = lapack.dpotrs(RF, tau - GA @ tmin[A])
+            t = tmin.copy()
+            t[F] = GF.T @ nu
+            mu_min = float((tmin[A] - GA.T @ nu).min())
+        else:
+            nu, _ = lapack.dpotrs(R, tau)
+            t = G.T @ nu
+            mu_min = 0.0
+        scale = 1.0 + float(np.abs(t).max())
+        slack_min = float((t - tmin).min())
+        if not (slack_min >= -KKT_RTOL * scale and mu_min >= -KKT_RTOL * scale):
+            return None
+        S = float(np.abs(self._D * t - 1.0).max())
+        return self._finish(G, tau, t, N, S, 0.0)
+
+    # ----------------------------------------------------------------------------------
+    # slow routes
+    # ----------------------------------------------------------------------------------
+    def _solve(self, G, tau, R, N) -> RealTimeAllocation:
+        """The exact solver of :func:`allocate` on the updated null space, warm-started."""
+        n, m = self._shape
+        Y, _ = lapack.dpotrs(R, G)  # C⁻¹ G = (G⁺)ᵀ
+        G_pinv = np.ascontiguousarray(Y.T)
+        G_perp = clean_null_space(G, G_pinv, N)
+        res = _core_single(G, tau, n, G_pinv, G_perp, self.yield_force, self.min_tension, self.method,
+                           self._warm_lines, self._rr)
+        t = res.tensions
+        if not np.isfinite(t).all():
+            return self._exact(G, tau)
+        self._remember(res, N.shape[1])
+        return RealTimeAllocation(t, N.T @ t, res.saturation, res.margin, res.status, res.range_residual,
+                                  res.optimality_gap, "solve", N)
+
+    def _exact(self, G, tau) -> RealTimeAllocation:
+        """:func:`allocate` itself (validates the input: raises for non-finite entries)."""
+        res = allocate(G, tau, self.yield_force, self.method, self.min_tension, range_rtol=self._rr)
+        self._N = None  # the next well-conditioned step starts a fresh basis
+        self._remember(res, self._shape[1] - self._shape[0] if res.rank == self._shape[0] else -1)
+        return RealTimeAllocation(res.tensions, res.eta, res.saturation, res.margin, res.status,
+                                  res.range_residual, res.optimality_gap, "exact", res.G_perp)
+
+    def _remember(self, res: AllocationResult, rho: int) -> None:
+        """Keep the optimal basis / active set of an exact solve for the next step."""
+        self._basis = None
+        self._warm_lines = None
+        self._active = None
+        if rho < 0 or res.status is _INFEASIBLE:
+            return
+        if self.method == "2-min-force":
+            tmin = self.min_tension
+            self._active = res.tensions - tmin <= KKT_RTOL * (1.0 + float(np.abs(res.tensions).max()))
+            if int((~self._active).sum()) < self._shape[0]:
+                self._active = None
+            return
+        if self.method == "2" or len(res.active_set) != rho + 1 or rho == 0:
+            return
+        lines = res.active_set
+        self._warm_lines = np.array(lines, dtype=np.intp)[None, :]
+        self._basis = self._make_basis(lines)
+
+    def _make_basis(self, lines: tuple[int, ...]) -> _Basis | None:
+        """Tension-space data of an LP basis; None when two lines share a tendon."""
+        n, m = self._shape
+        ln = np.array(lines, dtype=np.intp)
+        tendons = ln % m
+        if np.unique(tendons).size != tendons.size:
+            return None
+        upper = ln < m
+        if self.method == "inf":
+            # ±(D_i t_i − 1) ≤ θ: a = ±D_i, c = ∓1, w = 1
+            sigma = np.where(upper, 1.0, -1.0)
+            a = sigma * self._D[tendons]
+            c = -sigma
+            w = np.ones(tendons.size)
+        else:
+            # t_i ≤ θ (a = 1, c = 0, w = 1) or t_min,i − t_i ≤ 0 (a = −1, c = t_min,i, w = 0)
+            a = np.where(upper, 1.0, -1.0)
+            c = np.where(upper, 0.0, self.min_tension[tendons])
+            w = np.where(upper, 1.0, 0.0)
+            if not upper.any():
+                return None
+        free = np.setdiff1d(np.arange(m), tendons)
+        perm = np.concatenate([free, tendons])
+        return _Basis(lines, perm, w / a, c / a, 1.0 / a, c)
