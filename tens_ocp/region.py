@@ -20,7 +20,7 @@ Constraints whose α vanishes bound b alone: they are the velocity limits at the
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -29,11 +29,12 @@ from scipy.optimize import linprog
 from .dynamics import PathDynamics
 from .linalg import range_and_null_space
 
-__all__ = ["HalfPlanes", "AdmissibleRegion", "Top"]
+__all__ = ["HalfPlanes", "AdmissibleRegion", "Top", "PolygonStack"]
 
 log = logging.getLogger(__name__)
 
 _GEOM_TOL = 1e-10  # feasibility slack on normalized half-planes (relative to the data scale)
+_ALPHA_ZERO = 1e-12  # |α| below this: the row bounds b alone (a velocity limit)
 
 
 @dataclass(frozen=True)
@@ -55,20 +56,30 @@ class HalfPlanes:
     gamma: np.ndarray
     feasible: bool = True
     reason: str = ""
+    top: "Top | None" = field(default=None, compare=False, repr=False)
+    """The :func:`top_of` result when it was computed with the polygon (batched builds)."""
+
+    def _rows_by_sign(self) -> tuple:
+        """Rows split by the sign of α (computed once per polygon: queries repeat)."""
+        split = self.__dict__.get("_split")
+        if split is None:
+            al, be, ga = self.alpha, self.beta, self.gamma
+            pos, neg = al > _ALPHA_ZERO, al < -_ALPHA_ZERO
+            zer = ~(pos | neg)
+            split = (al[pos], be[pos], ga[pos], al[neg], be[neg], ga[neg], be[zer], ga[zer])
+            object.__setattr__(self, "_split", split)
+        return split
 
     def accel_bounds(self, b: float) -> tuple[float, float]:
         """Smallest and largest admissible ``a`` at speed² ``b`` (``lo > hi``: none)."""
+        ap, bp, gp, an, bn, gn, bz, gz = self._rows_by_sign()
         lo, hi = -np.inf, np.inf
-        rhs = self.gamma - self.beta * b
-        pos = self.alpha > 1e-12
-        neg = self.alpha < -1e-12
-        zer = ~(pos | neg)
-        if np.any(rhs[zer] < -_GEOM_TOL * (1.0 + abs(b))):
+        if bz.size and np.any(gz - bz * b < -_GEOM_TOL * (1.0 + abs(b))):
             return np.inf, -np.inf
-        if pos.any():
-            hi = float(np.min(rhs[pos] / self.alpha[pos]))
-        if neg.any():
-            lo = float(np.max(rhs[neg] / self.alpha[neg]))
+        if ap.size:
+            hi = float(np.min((gp - bp * b) / ap))
+        if an.size:
+            lo = float(np.max((gn - bn * b) / an))
         return lo, hi
 
     def vertices_fast(self, interior: np.ndarray | None = None) -> np.ndarray | None:
@@ -138,6 +149,8 @@ def top_of(hp: HalfPlanes) -> Top:
     admissible iff every pair satisfies ``hi_j(b) ≥ lo_k(b)`` (a linear inequality in
     b) and the rows with α = 0 hold. The MVC is the smallest upper bound these give.
     """
+    if hp.top is not None:
+        return hp.top
     if not hp.feasible:
         return Top(-np.inf, np.nan, np.nan)
     al, be, ga = hp.alpha, hp.beta, hp.gamma
@@ -192,6 +205,157 @@ def _normalize(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, scale: fl
     if top_of(hp).b_max < 0:
         return HalfPlanes(al, be, ga, False, "no admissible tensions at any speed")
     return hp
+
+
+def _signs(al: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    pos = valid & (al > _ALPHA_ZERO)
+    neg = valid & (al < -_ALPHA_ZERO)
+    return pos, neg, valid & ~(pos | neg)
+
+
+def _bounds_rows(al, be, ga, valid, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`HalfPlanes.accel_bounds` for stacked rows (N, K) at speeds² ``b`` (N,)."""
+    pos, neg, zer = _signs(al, valid)
+    rhs = ga - be * b[:, None]
+    ratio = rhs / np.where(pos | neg, al, 1.0)
+    hi = np.where(pos, ratio, np.inf).min(axis=1, initial=np.inf)
+    lo = np.where(neg, ratio, -np.inf).max(axis=1, initial=-np.inf)
+    bad = np.any(zer & (rhs < (-_GEOM_TOL * (1.0 + np.abs(b)))[:, None]), axis=1)
+    lo[bad], hi[bad] = np.inf, -np.inf
+    return lo, hi
+
+
+def _first(mask: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per row of ``mask`` (N, K), move the selected entries first and keep as many columns
+    as the largest selection: ``(mask', *arrays')`` with shape (N, K')."""
+    order = np.argsort(~mask, axis=1, kind="stable")
+    width = int(mask.sum(axis=1).max(initial=0))
+    order = order[:, :width]
+    return tuple(np.take_along_axis(a, order, axis=1) for a in (mask,) + arrays)
+
+
+def _tops_rows(al, be, ga, valid, feasible) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`top_of` for stacked rows (N, K): ``(b_max, a_lo, a_hi)``, same rules and
+    tolerances; the test of every pair of rows with α > 0 and α < 0 is an (N, K₊, K₋) array."""
+    pos, neg, zer = _signs(al, valid)
+    up, dn = zer & (be > 0), zer & (be < 0)
+    ratio_b = ga / np.where(up | dn, be, 1.0)
+    b_hi = np.where(up, ratio_b, np.inf).min(axis=1, initial=np.inf)
+    b_lo = np.where(dn, ratio_b, -np.inf).max(axis=1, initial=-np.inf)
+    safe = np.where(pos | neg, al, 1.0)
+    c, d = ga / safe, -be / safe  # a = c + d b on each row's boundary
+    pos_k, c_p, d_p = _first(pos, c, d)
+    neg_k, c_n, d_n = _first(neg, c, d)
+    pair = pos_k[:, :, None] & neg_k[:, None, :]
+    C = c_p[:, :, None] - c_n[:, None, :]
+    D = d_p[:, :, None] - d_n[:, None, :]
+    tol = 1e-13 * (1.0 + np.abs(D))
+    dec, inc = pair & (D < -tol), pair & (D > tol)
+    flat = pair & (np.abs(D) <= tol)
+    empty = np.any(flat & (C < -_GEOM_TOL * (1.0 + np.abs(C))), axis=(1, 2))
+    safe_d = np.where(dec | inc, D, 1.0)
+    b_hi = np.minimum(b_hi, np.where(dec, C / -safe_d, np.inf).min(axis=(1, 2), initial=np.inf))
+    b_lo = np.maximum(b_lo, np.where(inc, -C / safe_d, -np.inf).max(axis=(1, 2), initial=-np.inf))
+    with np.errstate(invalid="ignore"):  # b_lo = -inf
+        empty |= (b_hi < b_lo - _GEOM_TOL * (1.0 + np.abs(b_lo))) | (b_hi < -_GEOM_TOL) | ~feasible
+    finite = np.isfinite(b_hi) & ~empty
+    lo, hi = _bounds_rows(al, be, ga, valid, np.where(finite, b_hi, 0.0))
+    mid = 0.5 * (lo + hi)
+    swap = lo > hi  # round-off at the vertex
+    lo, hi = np.where(swap, mid, lo), np.where(swap, mid, hi)
+    b_max = np.where(empty, -np.inf, b_hi)
+    return b_max, np.where(finite, lo, np.nan), np.where(finite, hi, np.nan)
+
+
+@dataclass(frozen=True)
+class PolygonStack:
+    """Polygons at N path points as padded row arrays (one numpy pass over the grid).
+
+    Attributes
+    ----------
+    alpha, beta, gamma : ndarray, shape (N, K)
+        Normalized rows; ``valid[k]`` selects the rows of polygon k (the others are padding).
+    valid : ndarray of bool, shape (N, K)
+    feasible : ndarray of bool, shape (N,)
+    reasons : list of str
+    b_max, a_lo, a_hi : ndarray, shape (N,)
+        :func:`top_of` of every polygon (the maximum velocity curve and the a-range there).
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    valid: np.ndarray
+    feasible: np.ndarray
+    reasons: list
+    b_max: np.ndarray
+    a_lo: np.ndarray
+    a_hi: np.ndarray
+
+    @classmethod
+    def from_rows(cls, alpha, beta, gamma, valid, feasible, reasons) -> "PolygonStack":
+        """Stack from row arrays; the tops are computed here, in chunks of bounded memory."""
+        N, K = alpha.shape
+        tops = [np.empty(N), np.empty(N), np.empty(N)]
+        step = max(1, 2_000_000 // max(K * K, 1))
+        for i in range(0, N, step):
+            sl = slice(i, i + step)
+            for out, val in zip(tops, _tops_rows(alpha[sl], beta[sl], gamma[sl], valid[sl], feasible[sl])):
+                out[sl] = val
+        return cls(alpha, beta, gamma, valid, feasible, reasons, *tops)
+
+    @classmethod
+    def from_list(cls, polys: list[HalfPlanes]) -> "PolygonStack":
+        """Stack of already built polygons (padded with rows ``0 ≤ 1``)."""
+        N, K = len(polys), max((len(hp.alpha) for hp in polys), default=0)
+        al, be, ga = np.zeros((N, K)), np.zeros((N, K)), np.ones((N, K))
+        valid = np.zeros((N, K), bool)
+        for k, hp in enumerate(polys):
+            r = len(hp.alpha)
+            al[k, :r], be[k, :r], ga[k, :r], valid[k, :r] = hp.alpha, hp.beta, hp.gamma, True
+        feasible = np.array([hp.feasible for hp in polys], bool)
+        return cls.from_rows(al, be, ga, valid, feasible, [hp.reason for hp in polys])
+
+    def accel_bounds(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`HalfPlanes.accel_bounds` of every polygon at its own speed² ``b[k]``."""
+        return _bounds_rows(self.alpha, self.beta, self.gamma, self.valid, np.asarray(b, float))
+
+    def halfplanes(self) -> list[HalfPlanes]:
+        """One :class:`HalfPlanes` per point (views of the rows where none is padding)."""
+        out = []
+        full = self.valid.all(axis=1)
+        for k in range(self.alpha.shape[0]):
+            top = Top(float(self.b_max[k]), float(self.a_lo[k]), float(self.a_hi[k]))
+            if full[k]:
+                rows = self.alpha[k], self.beta[k], self.gamma[k]
+            else:
+                v = self.valid[k]
+                rows = self.alpha[k, v], self.beta[k, v], self.gamma[k, v]
+            out.append(HalfPlanes(*rows, bool(self.feasible[k]), self.reasons[k], top))
+        return out
+
+
+def _normalize_rows(alpha, beta, gamma, ok, scale) -> tuple[np.ndarray, ...]:
+    """:func:`_normalize` for stacked rows (N, K) with row mask ``ok`` and scales (N,).
+
+    Returns normalized rows with the row ``b ≥ 0`` appended, their mask, and a code per
+    point: 0 feasible so far, 1 a tendon limit violated whatever the motion (no rows).
+    """
+    nrm = np.hypot(alpha, beta)
+    sc = np.maximum(scale, 1e-300)[:, None]
+    tiny = ok & (nrm <= 1e-13 * sc)
+    g_tiny = np.where(tiny, np.abs(gamma), 0.0).max(axis=1, initial=0.0)
+    lim = -1e-9 * np.maximum(scale, 1.0) * (1.0 + g_tiny)
+    violated = np.any(tiny & (gamma < lim[:, None]), axis=1)
+    keep = ok & ~tiny
+    inv = 1.0 / np.where(keep, nrm, 1.0)
+    N = alpha.shape[0]
+    al = np.column_stack([np.where(keep, alpha * inv, 0.0), np.zeros(N)])
+    be = np.column_stack([np.where(keep, beta * inv, 0.0), -np.ones(N)])
+    ga = np.column_stack([np.where(keep, gamma * inv, 1.0), np.zeros(N)])
+    valid = np.column_stack([keep, np.ones(N, bool)])
+    valid[violated] = False
+    return al, be, ga, valid, violated
 
 
 class AdmissibleRegion:
@@ -289,6 +453,74 @@ class AdmissibleRegion:
             if V is not None and V.shape[0] >= 3:
                 self._interior = V.mean(axis=0)
         return hp
+
+    # ------------------------------------------------------------------ many points
+    def polygons_from(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray, G: np.ndarray) -> PolygonStack:
+        """Polygons at N points from stacked path dynamics (u, v2, v0: (N, n); G: (N, n, m)).
+
+        The same rows and rules as :meth:`halfplanes_from`, computed by numpy over all the
+        points at once for n ≤ 2 and for allocation "2"; for allocation "inf" with n ≥ 3
+        the polygons are certified point by point (:meth:`halfplanes_from`).
+        """
+        u, v2, v0, G = (np.asarray(x, float) for x in (u, v2, v0, G))
+        N, n = u.shape
+        if self.allocation == "inf" and n >= 3:
+            return PolygonStack.from_list([self.halfplanes_from(u[k], v2[k], v0[k], G[k]) for k in range(N)])
+        rows, ok, scale, rank_reason = self._rows_stack(u, v2, v0, G)
+        al, be, ga, valid, violated = _normalize_rows(*rows, ok, scale)
+        reasons = [""] * N
+        for k in np.nonzero(violated)[0]:
+            reasons[k] = "a tendon limit is violated whatever the motion (tensions fixed by G here)"
+        for k, why in rank_reason.items():
+            valid[k], violated[k], reasons[k] = False, True, why
+        stack = PolygonStack.from_rows(al, be, ga, valid, ~violated, reasons)
+        lo0, hi0 = stack.accel_bounds(np.zeros(N))
+        never = stack.feasible & (lo0 > hi0) & (stack.b_max < 0)  # not even at rest, at no speed
+        for k in np.nonzero(never)[0]:
+            stack.feasible[k], reasons[k] = False, "no admissible tensions at any speed"
+            stack.b_max[k], stack.a_lo[k], stack.a_hi[k] = -np.inf, np.nan, np.nan
+        return stack
+
+    def _rows_stack(self, u, v2, v0, G) -> tuple[tuple, np.ndarray, np.ndarray, dict[int, str]]:
+        """Unnormalized rows (N, K), their mask, the scale per point and rank-loss reasons."""
+        N, n = u.shape
+        lo, hi = self.lower, self.upper
+        rank_reason: dict[int, str] = {}
+        if self.allocation == "2":
+            from .allocation import batch_range_and_null_space
+
+            ns = batch_range_and_null_space(G)
+            for k in np.nonzero(ns.rank < n)[0]:
+                rank_reason[int(k)] = f"G loses rank (rank {ns.rank[k]} < {n} coordinates)"
+            Gp, Gperp = ns.G_pinv, ns.G_perp
+            c = np.einsum("kmn,kn->km", Gp, u)
+            d = np.einsum("kmn,kn->km", Gp, v2)
+            e = np.einsum("kmn,kn->km", Gp, v0) + np.einsum("kmr,kr->km", Gperp,
+                                                             np.einsum("kmr,m->kr", Gperp, self.center))
+            rows = (np.hstack([c, -c]), np.hstack([d, -d]), np.hstack([hi - e, e - lo]))
+            scale = np.maximum(np.abs(c).max(axis=1), np.abs(d).max(axis=1))
+            return rows, np.ones(rows[0].shape, bool), scale, rank_reason
+        scale = np.maximum(np.abs(u).max(axis=1, initial=0), np.abs(v2).max(axis=1, initial=0))
+        tc = G @ ((lo + hi) / 2.0)
+        r = (hi - lo) / 2.0
+        if n == 1:
+            half = np.abs(G[:, 0, :]) @ r
+            rows = (np.column_stack([u[:, 0], -u[:, 0]]), np.column_stack([v2[:, 0], -v2[:, 0]]),
+                    np.column_stack([tc[:, 0] + half - v0[:, 0], -(tc[:, 0] - half - v0[:, 0])]))
+            return rows, np.ones((N, 2), bool), scale, rank_reason
+        # n == 2: zonotope facets normal to the generators (the columns of G)
+        sv = np.linalg.svd(G, compute_uv=False)
+        for k in np.nonzero(sv[:, -1] <= 1e-12 * np.maximum(sv[:, 0], 1e-300))[0]:
+            rank_reason[int(k)] = "G loses rank (rank < 2 coordinates)"
+        cols = np.swapaxes(G, 1, 2)  # (N, m, 2)
+        nrm = np.hypot(cols[..., 0], cols[..., 1])
+        use = nrm > 1e-12 * nrm.max(axis=1, keepdims=True)
+        W = np.stack([-cols[..., 1], cols[..., 0]], axis=-1) / np.where(use, nrm, 1.0)[..., None]
+        W = np.concatenate([W, -W], axis=1)  # (N, 2m, 2)
+        h = np.einsum("kjn,kn->kj", W, tc) + np.abs(W @ G) @ r
+        rows = (np.einsum("kjn,kn->kj", W, u), np.einsum("kjn,kn->kj", W, v2),
+                h - np.einsum("kjn,kn->kj", W, v0))
+        return rows, np.concatenate([use, use], axis=1), scale, rank_reason
 
     # ------------------------------------------------------------------ n >= 3
     def _learn_facet(self, y: np.ndarray, G: np.ndarray) -> None:
@@ -546,7 +778,7 @@ class AdmissibleRegion:
     def on_grid(self, s: np.ndarray) -> list[HalfPlanes]:
         """Polygons at every grid point (path dynamics evaluated in one mapped call)."""
         grid = self.dynamics.evaluate(s)
-        return [self.halfplanes_from(grid.u[k], grid.v2[k], grid.v0[k], grid.G[k]) for k in range(len(grid.s))]
+        return self.polygons_from(grid.u, grid.v2, grid.v0, grid.G).halfplanes()
 
 
 def _hull(P: np.ndarray) -> np.ndarray:

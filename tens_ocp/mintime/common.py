@@ -6,10 +6,10 @@ import numpy as np
 
 from ..dynamics import PathDynamics, PathDynamicsGrid
 from ..problem import Problem
-from ..region import AdmissibleRegion, HalfPlanes
+from ..region import AdmissibleRegion, HalfPlanes, PolygonStack
 from ..solution import Solution, Status, SwitchingPoint
 
-__all__ = ["path_dynamics", "make_region", "allocate_profile", "finish_solution", "violation_tolerance"]
+__all__ = ["path_dynamics", "make_region", "make_region_stack", "allocate_profile", "finish_solution", "violation_tolerance"]
 
 
 def path_dynamics(problem: Problem) -> PathDynamics:
@@ -22,11 +22,21 @@ def path_dynamics(problem: Problem) -> PathDynamics:
 
 def make_region(problem: Problem, grid: np.ndarray) -> tuple[AdmissibleRegion, PathDynamicsGrid, list[HalfPlanes]]:
     """Admissible region of ``problem``, the path dynamics on ``grid`` and its polygons."""
+    region, g, polys, _stack = make_region_stack(problem, grid)
+    return region, g, polys
+
+
+def make_region_stack(problem: Problem, grid: np.ndarray) -> tuple[
+        AdmissibleRegion, PathDynamicsGrid, list[HalfPlanes], PolygonStack]:
+    """:func:`make_region` and the polygons also as one :class:`PolygonStack` (built first,
+    over the whole grid at once; the stack does not carry the rank-loss verdicts below,
+    which only a feasible-everywhere caller can ignore)."""
     dyn = path_dynamics(problem)
     lo, hi = problem.tension_bounds()
     region = AdmissibleRegion(dyn, lo, hi, problem.limits.allocation, center=(lo + hi) / 2.0)
     g = dyn.evaluate(grid)
-    polys = [region.halfplanes_from(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(grid.size)]
+    stack = region.polygons_from(g.u, g.v2, g.v0, g.G)
+    polys = stack.halfplanes()
     # Rank loss is judged against the scale of G along the whole path: a G that vanishes
     # uniformly (tendons aligned with the bars) has full rank relative to itself.
     sv = np.linalg.svd(g.G, compute_uv=False)  # (N, n), descending
@@ -35,7 +45,7 @@ def make_region(problem: Problem, grid: np.ndarray) -> tuple[AdmissibleRegion, P
         polys[k] = HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
                               f"G loses rank (smallest singular value {sv[k, -1]:.3g} vs "
                               f"{scale:.3g} along the path)")
-    return region, g, polys
+    return region, g, polys, stack
 
 
 def violation_tolerance(upper: np.ndarray) -> float:

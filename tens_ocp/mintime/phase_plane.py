@@ -32,9 +32,9 @@ from scipy.integrate import solve_ivp
 
 from ..dynamics import PathDynamics
 from ..problem import Problem
-from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
+from ..region import AdmissibleRegion, HalfPlanes, PolygonStack, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
-from .common import finish_solution, make_region
+from .common import finish_solution, make_region_stack
 
 __all__ = ["PhasePlaneOptions", "solve"]
 
@@ -160,6 +160,20 @@ class _Oracle:
     def mvc(self, s: float) -> float:
         return self.top(s).b_max
 
+    def tops_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """MVC and ``a_lo`` at the top at many points: ``(b_max, a_lo)``, shape (len(s),).
+
+        One mapped evaluation of the path dynamics and one stacked polygon build, except
+        for certified queries (allocation "inf", n ≥ 3), which are made point by point.
+        """
+        s = np.clip(np.asarray(s, float), 0.0, 1.0)
+        if self.region.point_certified:
+            tops = [self.top(float(x)) for x in s]
+            return np.array([t.b_max for t in tops]), np.array([t.a_lo for t in tops])
+        g = self.region.dynamics.evaluate(s)
+        st = self.region.polygons_from(g.u, g.v2, g.v0, g.G)
+        return st.b_max, st.a_lo
+
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
         lo, hi = self.bounds(s, b)
@@ -254,22 +268,37 @@ def _slope_right(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
     return (oracle.mvc(s + h) - oracle.mvc(s)) / h
 
 
+def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_slope_left` at many points, and ``a_lo`` at the top there: ``(slope, a_lo)``."""
+    sc = np.maximum(s, h)
+    b, a_lo = oracle.tops_many(np.concatenate([s, sc, sc - h]))
+    k = s.size
+    return (b[k:2 * k] - b[2 * k:]) / h, a_lo[:k]
+
+
 def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.ndarray) -> float:
     """From a point where a backward curve met the MVC, ride left while controllable.
 
     Returns the switching point: the largest s < s_hit where ``2 a_lo − MVC′ > 0``
-    (0.0 if the MVC is controllable all the way to the start).
+    (0.0 if the MVC is controllable all the way to the start). The grid is scanned
+    leftwards in growing blocks of points evaluated together; the switching point is then
+    bisected between the first grid point where the test holds and its right neighbour.
     """
 
     def f(s: float) -> float:
         return 2.0 * oracle.top(s).a_lo - _slope_left(oracle, s)
 
     ks = np.nonzero(grid < s_hit)[0][::-1]
-    prev = s_hit
-    for k in ks:
-        sk = float(grid[k])
-        if not np.isfinite(mvc_grid[k]) or f(sk) > 0:
-            lo, hi = sk, prev  # f(lo) > 0 >= f(hi) (or MVC unbounded at lo)
+    block, start = 32, 0
+    while start < ks.size:
+        kb = ks[start:start + block]
+        slope, a_lo = _slopes_left(oracle, grid[kb])
+        with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
+            hit = ~np.isfinite(mvc_grid[kb]) | (2.0 * a_lo - slope > 0)
+        if hit.any():
+            j = start + int(np.argmax(hit))
+            lo, hi = float(grid[ks[j]]), (float(grid[ks[j - 1]]) if j > 0 else s_hit)
+            # f(lo) > 0 >= f(hi) (or MVC unbounded at lo)
             for _ in range(60):
                 mid = 0.5 * (lo + hi)
                 if not np.isfinite(oracle.mvc(mid)) or f(mid) > 0:
@@ -279,7 +308,8 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
                 if hi - lo < 1e-13:
                     break
             return hi
-        prev = sk
+        start += block
+        block *= 2
     return 0.0
 
 
@@ -444,6 +474,28 @@ def _piece_times(p: _Piece, nodes: np.ndarray) -> np.ndarray:
     return np.interp(nodes, pts, cum)
 
 
+def _profile_accel(oracle: _Oracle, stack: PolygonStack, grid: np.ndarray, b_grid: np.ndarray,
+                   kind: np.ndarray, h: float = 1e-7) -> np.ndarray:
+    """s̈ on the grid: the bound of the polygon at each point on the switching curves and
+    half the MVC slope (one-sided, :func:`_slope_right`, left at s = 1) on MVC arcs."""
+    lo, hi = stack.accel_bounds(b_grid)
+    swap = lo > hi  # on the MVC up to round-off
+    mid = 0.5 * (lo + hi)
+    lo, hi = np.where(swap, mid, lo), np.where(swap, mid, hi)
+    a = np.where(kind == "accel", hi, lo)
+    on_mvc = np.nonzero(kind == "mvc")[0]
+    if on_mvc.size:
+        s = grid[on_mvc]
+        left = s >= 1.0
+        right_base = np.minimum(s, 1.0 - h)
+        upper = np.where(left, np.maximum(s, h), right_base + h)
+        lower = np.where(left, np.maximum(s, h) - h, right_base)
+        b, _ = oracle.tops_many(np.concatenate([lower, upper]))
+        k = on_mvc.size
+        a[on_mvc] = 0.5 * (b[k:] - b[:k]) / h
+    return a
+
+
 def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solution:
     """Minimum-time maneuver of ``problem`` by the phase-plane switching-point method.
 
@@ -462,7 +514,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     t0 = time.perf_counter()
     N = opts.grid or problem.solver.grid
     grid = np.linspace(0.0, 1.0, N)
-    region, dyn_grid, polys = make_region(problem, grid)
+    region, dyn_grid, polys, stack = make_region_stack(problem, grid)
     base = dict(problem=problem.name, method="phase-plane", allocation=problem.limits.allocation)
     lo_t, hi_t = region.lower, region.upper
     bad = [k for k, hp in enumerate(polys) if not hp.feasible]
@@ -514,22 +566,16 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     T = 0.0
     t_grid = np.zeros(N)
     b_grid = np.zeros(N)
-    a_grid = np.zeros(N)
+    kind = np.empty(N, object)
     for p in pieces:
         inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
         times = _piece_times(p, np.concatenate([grid[inside], [p.s1]]))
         t_grid[inside] = T + times[:-1]
         b_grid[inside] = np.maximum(np.asarray(p.fn(grid[inside]), float).ravel(), 0.0)
-        for k in inside:
-            if p.kind == "mvc":
-                a_grid[k] = 0.5 * (_slope_right(oracle, grid[k]) if grid[k] < 1 else _slope_left(oracle, grid[k]))
-            else:  # the polygon at the grid point is already known
-                lo, hi = polys[k].accel_bounds(b_grid[k])
-                if lo > hi:  # on the MVC up to round-off
-                    lo = hi = 0.5 * (lo + hi)
-                a_grid[k] = hi if p.kind == "accel" else lo
+        kind[inside] = p.kind
         T += float(times[-1])
     t_grid[-1] = T
+    a_grid = _profile_accel(oracle, stack, grid, b_grid, kind)
     stats = {
         "wall_s": time.perf_counter() - t0,
         "region_evaluations": oracle.evaluations,
