@@ -356,7 +356,7 @@ class RealTimeAllocator:
 
     def _finish(self, G, tau, t, N, S, gap) -> RealTimeAllocation:
         """Range test and status (as :func:`allocate`) and the result object of a fast step."""
-        if not S == S:  # NaN from non-finite input: allocate raises
+        if not S < math.inf:  # NaN or inf from non-finite input: allocate raises
             return self._exact(G, tau)
         r = tau - G @ t
         residual = math.sqrt(r @ r)

@@ -1,0 +1,264 @@
+"""RealTimeAllocator against allocate (the independent, SVD-based path).
+
+Along a smooth helix-mcmp trajectory, on random G, rank-deficient G, out-of-range τ, jumps
+in G and infeasible tautness bounds, for all four minimizers of seed §4. What is compared:
+
+* ``"2"`` and ``"2-min-force"``: the tensions (unique minimizers);
+* ``"inf"``: the optimal value S (eq. 3) and the feasibility of t (``G t = τ``); η∞* need
+  not be unique;
+* ``"inf-min-force"``: the optimal value ``max t`` and ``t ≥ t_min``, ``G t = τ``;
+* the status of every step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tens_ocp
+from tens_ocp.allocation import AllocationStatus, RealTimeAllocation, RealTimeAllocator, allocate
+from tens_ocp.allocation.minmax import CERT_RTOL
+
+METHODS = [("inf", None), ("2", None), ("inf-min-force", 2.0), ("2-min-force", 2.0)]
+METHOD_IDS = [m for m, _ in METHODS]
+
+# Both LP results carry a certificate with duality gap ≤ CERT_RTOL (1 + S) (the exact
+# solver's and the warm basis's), so their optimal values differ by at most twice that.
+VALUE_RTOL = 2 * CERT_RTOL
+# η₂*: t = t_d + Gᵀ(GGᵀ)⁻¹(τ − G t_d) against the SVD formula; the normal equations add
+# ~eps·cond(GGᵀ) ≤ 2e-10 relative for the accepted cond(GGᵀ) ≤ 1e6 (helix-mcmp: ~1e2).
+CLOSED_FORM_RTOL = 1e-9
+# η₂†: allocate's NNLS accepts its KKT conditions at 1e-9 relative (least_squares.KKT_RTOL);
+# measured along the helix trajectory its tensions deviate up to 2e-8 N (≈ 1e-9 relative
+# to ‖t‖∞ ≈ 25 N) from the exact active-set solution. 1e-7 relative to ‖t‖∞ covers that.
+MIN_NORM_RTOL = 1e-7
+# G t = τ: t is formed from LU/Cholesky factors of n × n matrices; round-off relative to
+# ‖G‖‖t‖ + ‖τ‖ is ~1e-14 for cond(G) ≲ 1e2; 1e-10 leaves room for cond(G) up to 1e3.
+EQ_RTOL = 1e-10
+
+
+def _compare(method, t_min, fy, G, tau, got: RealTimeAllocation, ref) -> None:
+    """One step of the allocator against allocate for the same (G, τ, method)."""
+    assert got.status == ref.status
+    scale = np.abs(G).max() * np.abs(ref.tensions).max() + np.abs(tau).max()
+    np.testing.assert_allclose(G @ got.tensions, G @ ref.tensions, atol=EQ_RTOL * scale)
+    if method == "inf":
+        assert got.saturation == pytest.approx(ref.saturation, rel=VALUE_RTOL, abs=VALUE_RTOL)
+    elif method == "inf-min-force":
+        assert got.tensions.max() == pytest.approx(ref.tensions.max(), rel=VALUE_RTOL, abs=VALUE_RTOL)
+        # (for ρ = 0, allocate does not test t ≥ t_min: t = G⁻¹τ is returned as it is)
+        if ref.status is not AllocationStatus.INFEASIBLE and got.eta.size:
+            assert got.tensions.min() >= t_min - VALUE_RTOL * (1 + np.abs(got.tensions).max())
+    elif method == "2":
+        np.testing.assert_allclose(got.tensions, ref.tensions, rtol=0, atol=CLOSED_FORM_RTOL * np.abs(ref.tensions).max())
+    else:
+        np.testing.assert_allclose(got.tensions, ref.tensions, rtol=0, atol=MIN_NORM_RTOL * np.abs(ref.tensions).max())
+    assert got.saturation == pytest.approx(float(np.abs(2 * got.tensions / fy - 1).max()), rel=1e-12)
+
+
+def _run(alloc: RealTimeAllocator, method, t_min, fy, Gs, taus) -> list[RealTimeAllocation]:
+    out = []
+    for G, tau in zip(Gs, taus):
+        got = alloc.step(G, tau)
+        _compare(method, t_min, fy, G, tau, got, allocate(G, tau, fy, method, t_min))
+        out.append(got)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# a real trajectory: helix-mcmp, rest to rest in 0.1 s with a smoothstep s(t)
+# --------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def helix():
+    prob = tens_ocp.load_problem("helix-mcmp")
+    dyn = tens_ocp.PathDynamics(prob.model, prob.path)
+    T, K = 0.1, 400  # 0.1 s (the min time is 0.095 s): S > 1 on about a quarter of the steps
+    x = np.linspace(0.0, 1.0, K)
+    s = 3 * x**2 - 2 * x**3
+    grid = dyn.evaluate(s)
+    tau = grid.tau((6 - 12 * x) / T**2, (6 * x - 6 * x**2) / T)
+    return prob.model.yield_forces, grid.G, tau
+
+
+@pytest.mark.parametrize("method,t_min", METHODS, ids=METHOD_IDS)
+def test_helix_trajectory_matches_allocate(helix, method, t_min):
+    fy, Gs, taus = helix
+    alloc = RealTimeAllocator(fy, method, t_min)
+    out = _run(alloc, method, t_min, fy, Gs, taus)
+    statuses = {str(o.status) for o in out}
+    assert statuses >= {"ok", "saturated"}, "the trajectory should exercise both statuses"
+    counts = alloc.route_counts
+    assert counts["exact"] == 0  # G(q) keeps full row rank with cond ≈ 10 along this path
+    # the warm basis / active set is reused on most steps (that is the point of the class)
+    assert counts["fast"] >= 0.9 * len(Gs), counts
+
+
+def test_helix_null_space_basis_is_continuous(helix):
+    """G⊥ is orthonormal, spans null(G), varies smoothly, and η = G⊥ᵀ t."""
+    fy, Gs, taus = helix
+    alloc = RealTimeAllocator(fy, "inf")
+    prev = None
+    for G, tau in zip(Gs, taus):
+        r = alloc.step(G, tau)
+        N = r.G_perp
+        assert N.shape == (21, 9)
+        np.testing.assert_allclose(N.T @ N, np.eye(9), atol=1e-13)  # Cholesky QR, cond(N₁) ≤ √2
+        np.testing.assert_allclose(G @ N, 0.0, atol=1e-12 * np.abs(G).max())
+        np.testing.assert_allclose(r.eta, N.T @ r.tensions, atol=1e-12)
+        if prev is not None:
+            # consecutive path points differ by Δs = 1/400: the basis moves by O(Δs)
+            assert np.abs(N - prev).max() < 0.05
+        prev = N
+    assert not N.flags.writeable
+
+
+# --------------------------------------------------------------------------------------
+# random G: independent problems (every step is a jump), slowly varying sequences
+# --------------------------------------------------------------------------------------
+def _random_sequence(rng, K, n, m, drift):
+    G0 = rng.standard_normal((n, m))
+    Gs, taus = [], []
+    for k in range(K):
+        G = G0 + drift * k * rng.standard_normal((n, m)) if drift else rng.standard_normal((n, m))
+        if drift:
+            G0 = G
+        t0 = rng.uniform(-2.0, 12.0, m)  # some steps need S > 1 (f_y = 10)
+        Gs.append(G)
+        taus.append(G @ t0)
+    return Gs, taus
+
+
+@pytest.mark.parametrize("method,t_min", METHODS, ids=METHOD_IDS)
+@pytest.mark.parametrize("n,m", [(1, 2), (2, 3), (3, 7), (6, 9), (12, 21)])
+@pytest.mark.parametrize("drift", [0.0, 0.002], ids=["independent", "drifting"])
+def test_random_sequences_match_allocate(method, t_min, n, m, drift):
+    rng = np.random.default_rng(100 * n + m)
+    Gs, taus = _random_sequence(rng, 60, n, m, drift)
+    alloc = RealTimeAllocator(10.0, method, t_min)
+    _run(alloc, method, t_min, 10.0, Gs, taus)
+
+
+def test_square_G_has_one_allocation():
+    rng = np.random.default_rng(3)
+    for method, t_min in METHODS:
+        alloc = RealTimeAllocator(10.0, method, t_min)
+        Gs, taus = _random_sequence(rng, 10, 4, 4, 0.001)
+        out = _run(alloc, method, t_min, 10.0, Gs, taus)
+        assert all(o.eta.shape == (0,) for o in out)
+
+
+# --------------------------------------------------------------------------------------
+# rank loss, out-of-range τ, jumps, infeasible tautness
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("method,t_min", METHODS, ids=METHOD_IDS)
+def test_rank_loss_and_recovery(helix, method, t_min):
+    """A step with a rank-deficient G takes allocate's path; the next ones are right again."""
+    fy, Gs, taus = helix
+    alloc = RealTimeAllocator(fy, method, t_min)
+    _run(alloc, method, t_min, fy, Gs[:20], taus[:20])
+    G = Gs[20].copy()
+    G[3] = G[5]  # rank 11 < 12
+    tau_in = G @ np.full(21, 20.0)
+    tau_out = tau_in.copy()
+    tau_out[3] += 1.0  # not in the range of G (rows 3 and 5 equal, τ₃ ≠ τ₅)
+    r_in, r_out = _run(alloc, method, t_min, fy, [G, G], [tau_in, tau_out])
+    assert r_in.route == "exact" and r_out.route == "exact"
+    assert r_in.status is not AllocationStatus.OUT_OF_RANGE
+    assert r_out.status is AllocationStatus.OUT_OF_RANGE
+    assert r_out.range_residual > 0.1
+    # nearly rank-deficient (cond(G) ~ 1e5 > 1e3): the SVD path too
+    G2 = Gs[21].copy()
+    G2[3] = G2[5] + 1e-5 * G2[3]
+    (r_near,) = _run(alloc, method, t_min, fy, [G2], [G2 @ np.full(21, 20.0)])
+    assert r_near.route == "exact"
+    out = _run(alloc, method, t_min, fy, Gs[22:60], taus[22:60])
+    assert out[-1].route in ("fast", "solve")
+
+
+@pytest.mark.parametrize("method,t_min", METHODS, ids=METHOD_IDS)
+def test_jumps_in_G(helix, method, t_min):
+    """Alternating between far-apart configurations and random G of the same size."""
+    fy, Gs, taus = helix
+    rng = np.random.default_rng(5)
+    seq_G, seq_tau = [], []
+    for k in range(30):
+        j = (k * 131) % len(Gs)  # far-apart path points
+        seq_G.append(Gs[j])
+        seq_tau.append(taus[j])
+        if k % 3 == 0:
+            G = rng.standard_normal((12, 21))
+            seq_G.append(G)
+            seq_tau.append(G @ rng.uniform(5.0, 45.0, 21))
+    alloc = RealTimeAllocator(fy, method, t_min)
+    _run(alloc, method, t_min, fy, seq_G, seq_tau)
+
+
+@pytest.mark.parametrize("method", ["inf-min-force", "2-min-force"])
+def test_infeasible_tautness(method):
+    """No η gives t ≥ t_min (G has no positive self-stress): infeasible, as allocate says.
+
+    helix-mcmp has a strictly positive self-stress, so any t_min is reachable there; random
+    G with ρ = 2 often have none.
+    """
+    rng = np.random.default_rng(11)
+    Gs, taus = _random_sequence(rng, 80, 3, 5, 0.01)
+    alloc = RealTimeAllocator(10.0, method, 1.0)
+    out = _run(alloc, method, 1.0, 10.0, Gs, taus)
+    statuses = {str(o.status) for o in out}
+    assert "infeasible" in statuses and statuses - {"infeasible"}, statuses
+
+
+def test_reset_forgets_the_basis(helix):
+    fy, Gs, taus = helix
+    alloc = RealTimeAllocator(fy, "inf")
+    for G, tau in zip(Gs[:5], taus[:5]):
+        alloc.step(G, tau)
+    assert alloc.step(Gs[5], taus[5]).route == "fast"
+    alloc.reset()
+    assert alloc.step(Gs[6], taus[6]).route == "solve"
+
+
+def test_result_is_frozen():
+    alloc = RealTimeAllocator(10.0)
+    r = alloc.step(np.array([[0.1, -0.1]]), np.array([0.5]))
+    np.testing.assert_allclose(r.tensions, [7.5, 2.5], atol=1e-14)
+    assert r.saturation == pytest.approx(0.5, abs=1e-14) and r.feasible
+    with pytest.raises(AttributeError):
+        r.saturation = 0.0  # type: ignore[misc]
+    assert not hasattr(r, "__dict__")
+
+
+# --------------------------------------------------------------------------------------
+# bad input
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "args,kwargs,match",
+    [
+        ((10.0, "linf"), {}, "unknown method"),
+        ((10.0, "inf-min-force"), {}, "needs min_tension"),
+        ((10.0, "inf", 1.0), {}, "only used by the min-force"),
+        ((-1.0,), {}, "yield_force must be > 0"),
+        (([10.0, 10.0], "2-min-force", [1.0, 1.0, 1.0]), {}, "different lengths"),
+        (([10.0, 10.0], "2-min-force", [1.0, 11.0]), {}, "below yield_force"),
+        ((10.0,), {"range_rtol": 0.0}, "range_rtol"),
+        ((10.0,), {"cond_max": float("nan")}, "cond_max"),
+    ],
+)
+def test_bad_arguments(args, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        RealTimeAllocator(*args, **kwargs)
+
+
+def test_bad_steps():
+    alloc = RealTimeAllocator([10.0, 10.0, 10.0])
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        alloc.step(np.ones((1, 4)), np.ones(1))  # m ≠ len(yield_force), checked by allocate
+    alloc.step(np.array([[1.0, -1.0, 0.5]]), np.array([1.0]))
+    with pytest.raises(ValueError, match="fixed by the first step"):
+        alloc.step(np.ones((2, 3)), np.ones(2))
+    with pytest.raises(ValueError, match="finite"):
+        alloc.step(np.array([[1.0, np.nan, 0.5]]), np.array([1.0]))
+    with pytest.raises(ValueError, match="finite"):
+        alloc.step(np.array([[1.0, -1.0, 0.5]]), np.array([np.inf]))
+    with pytest.raises(TypeError):
+        RealTimeAllocator(10.0, "inf", None, bogus=1)  # type: ignore[call-arg]
