@@ -112,6 +112,8 @@ class TendonModel:
     kinetic_energy(q, qd) -> T, potential_energy(q) -> U
     dynamics_parts(q, qd, t) -> (M, G t − h)
         Both sides of the forward dynamics in one call (``q̈ = M⁻¹ (G t − h)``).
+    control_parts(q, qd) -> (M, V, g, G)
+        What a model-based controller needs at one state, in one call.
 
     Attributes
     ----------
@@ -276,6 +278,8 @@ class TendonModel:
         tt = ca.SX.sym("t", self.m)
         self.dynamics_parts = ca.Function("dynamics_parts", [q, qd, tt], [M, G @ tt - h],
                                           ["q", "qd", "t"], ["M", "rhs"])
+        self.control_parts = ca.Function("control_parts", [q, qd], [M, V, g, G],
+                                         ["q", "qd"], ["M", "V", "g", "G"])
         self.kinetic_energy = ca.Function("kinetic_energy", [q, qd], [T], ["q", "qd"], ["T"])
         self.potential_energy = ca.Function("potential_energy", [q], [U], ["q"], ["U"])
 

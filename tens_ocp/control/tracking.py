@@ -1,0 +1,627 @@
+"""Closed-loop tracking of a min-time trajectory with tendons as the only actuators.
+
+The plant is the true model ``M q̈ + V q̇ + g + d_w = G t`` with the applied tensions
+physically limited to ``[0, f_y]`` (a tendon cannot push, nor carry more than its yield
+force): a commanded allocation outside that box is clipped and the time it happens is
+counted as saturated. The controller (:mod:`tens_ocp.control.laws`) computes with the
+estimated model (:class:`~tens_ocp.control.uncertainty.Uncertainty`) and allocates its
+generalized force ``τ`` to tensions with ``Ĝ(q)`` at every control step (real-time
+allocation, seed §3–4: η∞* by default).
+
+Two loop types:
+
+``rate_hz=None`` — continuous-time feedback
+    The law runs inside the right-hand side of an adaptive integrator (scipy DOP853):
+    the ideal limit of a fast digital loop, in which the exact-model computed-torque loop
+    reproduces the linear error dynamics to integrator tolerance.
+``rate_hz=f`` — digital feedback
+    The law runs every ``1/f`` seconds and its tensions are held (zero-order hold); the
+    plant is integrated between samples by ``substeps`` classical Runge–Kutta steps with
+    the held tensions, and ν by the controller's own rectangle rule. The sign law needs
+    this mode.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..allocation import allocate
+from ..errors import TensOcpError
+from ..model import TendonModel
+from ..problem import Problem, load_problem
+from ..solution import Solution
+from .gain import GainCheck, gain_requirement
+from .laws import CONTROLLERS, ComputedTorque, RobustLyapunov, _BoundRobust
+from .reference import Reference, reference_from_solution
+from .uncertainty import Disturbance, DisturbanceSignal, Uncertainty
+
+__all__ = ["TrackingMetrics", "TrackingResult", "track"]
+
+logger = logging.getLogger(__name__)
+
+
+# --------------------------------------------------------------------------------------
+# results
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TrackingMetrics:
+    """Scalar measures of one closed-loop run (coordinate units: rad for angles, m for
+    positions; tensions in N).
+
+    Attributes
+    ----------
+    rms_error : float
+        Root mean square of ``z = q − q_d`` over the recorded samples (uniform in time)
+        and the coordinates.
+    max_error : float
+        ``max_t max_i |z_i(t)|``.
+    worst_coordinate : str
+        Name of the coordinate where ``max_error`` occurs.
+    final_error : float
+        ``max_i |z_i|`` at the end of the run.
+    saturated_s : float
+        Time with some commanded tension outside ``[0, f_y]`` (clipped), seconds,
+        measured on the recorded samples.
+    saturated_fraction : float
+        ``saturated_s`` over the run's duration.
+    max_tension_n, min_tension_n : float
+        Extremes of the commanded tensions (before clipping).
+    effort_n2_s : float
+        Control effort ``∫ ‖t_applied‖₂² dt``.
+    chattering_n_per_s : float
+        Total variation of the commanded tensions per second, ``Σ_k ‖t_{k+1} − t_k‖₁ / T``:
+        small for smooth laws, large when the sign law chatters.
+    sign_switches_per_s : float
+        Sign changes of the components of ``r`` per second (robust law; 0 otherwise).
+    """
+
+    rms_error: float
+    max_error: float
+    worst_coordinate: str
+    final_error: float
+    saturated_s: float
+    saturated_fraction: float
+    max_tension_n: float
+    min_tension_n: float
+    effort_n2_s: float
+    chattering_n_per_s: float
+    sign_switches_per_s: float
+
+    def summary(self) -> dict[str, float | str]:
+        return dict(self.__dict__)
+
+
+@dataclass
+class TrackingResult:
+    """A closed-loop tracking run.
+
+    Attributes
+    ----------
+    problem, controller, allocation : str
+    delta : float
+        The tension-limit fraction the reference was planned with.
+    T_reference_s : float
+        Duration of the reference maneuver (its minimum time).
+    status : str
+        ``"ok"`` (the run reached its end) or ``"failed"`` (integration failure or a
+        non-finite state; ``message`` says where).
+    message : str
+    mode : str
+        ``"continuous"`` or ``"digital F Hz"``.
+    t : ndarray, shape (K,)
+        Recorded times, seconds.
+    q, qd, q_ref, error : ndarray, shape (K, n)
+        State, reference and error ``z = q − q_d``.
+    tensions_cmd, tensions_applied : ndarray, shape (K, m)
+        Commanded allocation and the clipped tensions the plant received, N.
+    yield_forces : ndarray, shape (m,)
+    lyapunov : ndarray, shape (K,)
+        ``V₁ = ½ rᵀ M r`` with the true M (robust law; empty otherwise).
+    required_gain : ndarray, shape (K,)
+        ``‖d_t‖∞ / (1 − ḡ)`` along the run (robust law; empty otherwise).
+    metrics : TrackingMetrics
+    gain : GainCheck or None
+        The gain condition (5) (robust law).
+    uncertainty : Uncertainty
+    disturbance_bound : float
+        ``max ‖d_w‖∞`` (generalized-force units).
+    stats : dict
+        ``wall_s``, ``control_steps`` (law evaluations), ``allocation_wall_s``.
+    coordinate_names, tendon_names : tuple of str
+    """
+
+    problem: str
+    controller: str
+    allocation: str
+    delta: float
+    T_reference_s: float
+    status: str
+    message: str
+    mode: str
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_ref: np.ndarray
+    error: np.ndarray
+    tensions_cmd: np.ndarray
+    tensions_applied: np.ndarray
+    yield_forces: np.ndarray
+    lyapunov: np.ndarray
+    required_gain: np.ndarray
+    metrics: TrackingMetrics | None
+    gain: GainCheck | None
+    uncertainty: Uncertainty
+    disturbance_bound: float
+    stats: dict[str, Any] = field(default_factory=dict)
+    coordinate_names: tuple[str, ...] = ()
+    tendon_names: tuple[str, ...] = ()
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def summary(self) -> dict[str, Any]:
+        """The fields ``tens-ocp track --json`` prints."""
+        return {
+            "problem": self.problem,
+            "controller": self.controller,
+            "allocation": self.allocation,
+            "delta": self.delta,
+            "T_reference_s": self.T_reference_s,
+            "duration_s": float(self.t[-1]) if self.t.size else 0.0,
+            "mode": self.mode,
+            "status": self.status,
+            "message": self.message,
+            "uncertainty": self.uncertainty.describe(),
+            "disturbance_bound": self.disturbance_bound,
+            "metrics": self.metrics.summary() if self.metrics else None,
+            "gain_condition": self.gain.summary() if self.gain else None,
+            "stats": {k: v for k, v in self.stats.items() if isinstance(v, (int, float, str, bool))},
+        }
+
+
+# --------------------------------------------------------------------------------------
+# the loop
+# --------------------------------------------------------------------------------------
+class _Allocator:
+    """Real-time allocation with the controller's Ĝ, warm-started along the run."""
+
+    def __init__(self, fy: np.ndarray, method: str, min_tension: float | None) -> None:
+        self.fy, self.method, self.min_tension = fy, method, min_tension
+        self.last = None
+        self.wall = 0.0
+
+    def __call__(self, G: np.ndarray, tau: np.ndarray):
+        c0 = time.perf_counter()
+        res = allocate(G, tau, self.fy, self.method, self.min_tension, warm_start=self.last)
+        self.wall += time.perf_counter() - c0
+        self.last = res
+        return res
+
+
+def _parts(model: TendonModel, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
+    return tuple(np.array(o) for o in model.control_parts(q, v))  # M, V, g(n,1), G
+
+
+class _Fused:
+    """One CasADi call per control step: the controller's model parts at (q, q̇) and the
+    path at s, stacked in one column (a single conversion to numpy)."""
+
+    def __init__(self, model: TendonModel, path) -> None:
+        n, m = model.n, model.m
+        q, v, s = ca.MX.sym("q", n), ca.MX.sym("v", n), ca.MX.sym("s")
+        M, V, g, G = model.control_parts(q, v)
+        pq, pdq, pddq = path.function(s)
+        self.fn = ca.Function("tracking_step", [q, v, s],
+                              [ca.vertcat(ca.vec(M), ca.vec(V), g, ca.vec(G), pq, pdq, pddq)]).expand()
+        self.n, self.m = n, m
+        cuts = np.cumsum([n * n, n * n, n, n * m, n, n, n])
+        self.cuts = [0, *cuts.tolist()]
+
+    def __call__(self, q: np.ndarray, v: np.ndarray, s: float):
+        out = np.asarray(self.fn(q, v, s)).ravel()
+        c, n, m = self.cuts, self.n, self.m
+        M = out[c[0]:c[1]].reshape(n, n, order="F")
+        V = out[c[1]:c[2]].reshape(n, n, order="F")
+        G = out[c[3]:c[4]].reshape(n, m, order="F")
+        return M, V, out[c[2]:c[3]], G, out[c[4]:c[5]], out[c[5]:c[6]], out[c[6]:c[7]]
+
+
+class _Plant:
+    """The true model's forward dynamics ``q̈ = M⁻¹ (G t − V q̇ − g − d_w)`` in one call."""
+
+    def __init__(self, model: TendonModel, d_w: DisturbanceSignal) -> None:
+        n = model.n
+        q, v, t = ca.MX.sym("q", n), ca.MX.sym("v", n), ca.MX.sym("t", model.m)
+        M, rhs = model.dynamics_parts(q, v, t)
+        self.fn = ca.Function("plant", [q, v, t], [ca.vertcat(ca.vec(M), rhs)])
+        self.n, self.d_w = n, d_w
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+        out = np.asarray(self.fn(q, v, tensions)).ravel()
+        n = self.n
+        rhs = out[n * n:] if self.d_w.zero else out[n * n:] - self.d_w(t)
+        return np.linalg.solve(out[: n * n].reshape(n, n, order="F"), rhs)
+
+
+@dataclass
+class _Loop:
+    """Everything one evaluation of the closed loop needs."""
+
+    true: TendonModel
+    est: TendonModel
+    ref: Reference
+    law: Any
+    alloc: _Allocator
+    d_w: DisturbanceSignal
+    fy: np.ndarray
+    steps: int = 0
+
+    def __post_init__(self) -> None:
+        self.fused = _Fused(self.est, self.ref.path)
+        self.plant_accel = _Plant(self.true, self.d_w)
+
+    def control(self, t: float, q: np.ndarray, v: np.ndarray, nu: np.ndarray):
+        """Commanded and applied tensions at one state, and the pieces for diagnostics."""
+        s, sd, sdd = self.ref.path_state(t)
+        M, V, g, G, q_ref, dq, ddq = self.fused(q, v, s)
+        v_ref, a_ref = dq * sd, dq * sdd + ddq * (sd * sd)
+        z, zd = q - q_ref, v - v_ref
+        out = self.law(z, zd, nu, q_ref, v_ref, a_ref, v, M, V, g)
+        res = self.alloc(G, out.tau)
+        self.steps += 1
+        t_cmd = res.tensions
+        t_app = np.clip(t_cmd, 0.0, self.fy)
+        return t_cmd, t_app, z, zd, (q_ref, v_ref, a_ref), out, G
+
+
+def _coerce_controller(controller: Any):
+    if isinstance(controller, (ComputedTorque, RobustLyapunov)):
+        return controller
+    if controller == "computed-torque":
+        return ComputedTorque()
+    if controller == "robust":
+        return RobustLyapunov()
+    raise ValueError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLERS)} "
+                     "or pass a ComputedTorque / RobustLyapunov instance")
+
+
+def _reference_torques(model: TendonModel, ref: Reference, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Reference velocities q̇_d and forces τ_d = M q̈_d + V q̇_d + g (true model), (K, n) each."""
+    q, v, a = ref.sample(np.linspace(0.0, ref.T, samples))
+    taus = []
+    for k in range(samples):
+        M, V, g, _ = _parts(model, q[k], v[k])
+        taus.append(M @ a[k] + V @ v[k] + g.ravel())
+    return v, np.array(taus)
+
+
+def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, samples: int = 201):
+    """|k_d| from (5) along the reference with zero error and d_w at its bound."""
+    times = np.linspace(0.0, T, samples)
+    q, v, a = loop.ref.sample(times)
+    probe = law.bind(T, 0.0, peak_speed)
+    worst, worst_t = 0.0, 0.0
+    zero = np.zeros(loop.true.n)
+    for k, tk in enumerate(times):
+        Mh, Vh, gh, Gh = _parts(loop.est, q[k], v[k])
+        M, V, g, G = _parts(loop.true, q[k], v[k])
+        tau_hat = probe(zero, zero, zero, q[k], v[k], a[k], v[k], Mh, Vh, gh.ravel()).tau
+        res = loop.alloc(Gh, tau_hat)
+        tau_true = probe.ideal(zero, zero, zero, v[k], a[k], v[k], M, V, g.ravel(), Mh)
+        _, g_bar, d_inf = gain_requirement(G, np.linalg.pinv(Gh), tau_true, res.tensions, zero)
+        if g_bar >= 1.0:
+            raise TensOcpError(
+                f"gain condition (5) cannot hold at t = {tk:.4g} s: ḡ = ‖G G̃⁺‖∞ = {g_bar:.3g} ≥ 1 "
+                "(the estimated tendon geometry is too far from the plant's)")
+        # ‖d_w + x‖∞ ≤ ‖x‖∞ + ‖d_w‖∞: the disturbance at its bound, whatever its phase
+        req = (d_inf + loop.d_w.bound) / (1.0 - g_bar)
+        if req > worst:
+            worst, worst_t = req, tk
+    logger.info("gain condition (5): |k_d| >= %.4g (worst at t = %.4g s)", worst, worst_t)
+    loop.alloc.last = None
+    return worst
+
+
+def track(
+    problem: Problem | str,
+    controller: str | ComputedTorque | RobustLyapunov = "computed-torque",
+    *,
+    reference: Solution | None = None,
+    uncertainty: Uncertainty | float | None = None,
+    disturbance: Disturbance | float | None = None,
+    allocation: str | None = None,
+    rate_hz: float | None = None,
+    settle_s: float | None = None,
+    initial_error: float | np.ndarray = 0.0,
+    samples: int = 2001,
+    substeps: int = 4,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    grid: int | None = None,
+    progress: bool = False,
+) -> TrackingResult:
+    """Simulate tracking control of a min-time trajectory (seed §3, §6).
+
+    Parameters
+    ----------
+    problem : Problem or str
+        A problem or the name/file of one.
+    controller : {"computed-torque", "robust"} or a law instance
+        :class:`~tens_ocp.control.laws.ComputedTorque` (seed eq. 1, integral action) or
+        :class:`~tens_ocp.control.laws.RobustLyapunov` (seed §6), with default gains.
+    reference : Solution, optional
+        The trajectory to follow; default: the phase-plane min-time solution of
+        ``problem`` (with its limits) on ``grid`` points.
+    uncertainty : Uncertainty or float, optional
+        Errors of the controller's model; a float is a relative mass error.
+    disturbance : Disturbance or float, optional
+        External generalized force d_w; a float is the amplitude relative to the peak
+        reference generalized force (sinusoid, 4 periods per maneuver).
+    allocation : str, optional
+        Real-time allocation method (``"inf"``, ``"2"``, ``"inf-min-force"``,
+        ``"2-min-force"``); default: the problem's.
+    rate_hz : float, optional
+        Digital control rate; ``None`` runs continuous-time feedback.
+    settle_s : float, optional
+        Time simulated after the maneuver (reference at rest); default ``T/4`` for
+        rest-to-rest maneuvers, 0 otherwise.
+    initial_error : float or ndarray, shape (n,)
+        ``z(0)`` added to the start configuration (coordinate units).
+    samples : int
+        Recorded samples of a continuous run (uniform in time).
+    substeps : int
+        Runge–Kutta steps per control period of a digital run.
+    rtol, atol : float
+        DOP853 tolerances of a continuous run.
+    grid : int, optional
+        Grid of the default reference solve.
+    progress : bool
+        Show a progress bar on stderr (digital runs).
+
+    Returns
+    -------
+    TrackingResult
+
+    Raises
+    ------
+    TensOcpError
+        The reference maneuver is infeasible or failed, or the gain condition (5) cannot
+        hold (``ḡ ≥ 1``).
+    ValueError
+        Bad options (unknown controller or allocation, the sign law in a continuous run,
+        non-positive rate, wrong initial-error shape).
+    """
+    wall0 = time.perf_counter()
+    prob = load_problem(problem) if isinstance(problem, str) else problem
+    law_spec = _coerce_controller(controller)
+    if isinstance(law_spec, RobustLyapunov) and law_spec.robust_input == "sign" and rate_hz is None:
+        raise ValueError("the sign law k_d sgn(r) is discontinuous: run it digitally (rate_hz, "
+                         "--rate-hz) or use the boundary-layer law robust_input='saturation'")
+    if rate_hz is not None and not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be a positive number, got {rate_hz}")
+    if samples < 2 or substeps < 1:
+        raise ValueError(f"samples must be >= 2 and substeps >= 1, got {samples} and {substeps}")
+    unc = uncertainty if isinstance(uncertainty, Uncertainty) else Uncertainty(mass=float(uncertainty or 0.0))
+    dist = disturbance if isinstance(disturbance, Disturbance) else Disturbance(fraction=float(disturbance or 0.0))
+    method = allocation or prob.limits.allocation
+    min_tension = prob.limits.min_tension_n if method.endswith("min-force") else None
+    if method.endswith("min-force") and min_tension is None:
+        raise ValueError(f"allocation {method!r} needs the problem's [limits] min_tension_n")
+
+    if reference is None:
+        from ..mintime import solve
+
+        opts = {} if grid is None else {"grid": grid}
+        reference = solve(prob, method="phase-plane", **opts)
+    if not reference.ok:
+        raise TensOcpError(f"{prob.name}: no reference to track: {reference.message}")
+    ref = reference_from_solution(reference)
+    T = ref.T
+    true = prob.model
+    est = true if unc.exact else TendonModel(unc.apply(prob.model_spec))
+    fy = true.yield_forces
+    n = true.n
+    z0 = np.broadcast_to(np.asarray(initial_error, float), (n,)).copy() if np.ndim(initial_error) == 0 \
+        else np.asarray(initial_error, float)
+    if z0.shape != (n,):
+        raise ValueError(f"initial_error must be a number or have {n} entries, got shape {z0.shape}")
+
+    v_s, tau_s = _reference_torques(true, ref, 201)
+    d_w = dist.resolve(np.abs(tau_s).max(axis=0), T)
+    peak_speed = float(np.abs(v_s).max())
+    alloc = _Allocator(fy, method, min_tension)
+    loop = _Loop(true, est, ref, None, alloc, d_w, fy)
+    if isinstance(law_spec, RobustLyapunov):
+        design = 0.0 if (unc.exact and d_w.zero) else _design_gain(loop, law_spec, T, peak_speed)
+        k_d = law_spec.gain if law_spec.gain is not None else -law_spec.gain_margin * design
+        loop.law = law_spec.bind(T, k_d, peak_speed)
+    else:
+        design, k_d = 0.0, 0.0
+        loop.law = law_spec.bind(T)
+
+    if settle_s is None:
+        settle_s = 0.25 * T if ref.end_speed == 0.0 else 0.0
+    t_end = T + float(settle_s)
+    q0, v0, _ = ref.at(0.0)
+    x0 = np.concatenate([q0 + z0, v0, np.zeros(n)])
+
+    if rate_hz is None:
+        rec, status, message = _run_continuous(loop, x0, t_end, samples, rtol, atol)
+        mode = "continuous"
+    else:
+        rec, status, message = _run_digital(loop, x0, t_end, float(rate_hz), substeps, progress)
+        mode = f"digital {rate_hz:g} Hz"
+    result = _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, d_w,
+                       design, k_d, float(np.abs(tau_s).max()))
+    result.stats.update(wall_s=time.perf_counter() - wall0, control_steps=loop.steps,
+                        allocation_wall_s=alloc.wall)
+    return result
+
+
+def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rtol: float, atol: float):
+    n = loop.true.n
+
+    def rhs(t, x):
+        q, v, nu = x[:n], x[n:2 * n], x[2 * n:]
+        _, t_app, z, *_ = loop.control(t, q, v, nu)
+        return np.concatenate([v, loop.plant_accel(t, q, v, t_app), z])
+
+    times = np.linspace(0.0, t_end, samples)
+    sol = solve_ivp(rhs, (0.0, t_end), x0, method="DOP853", rtol=rtol, atol=atol, t_eval=times)
+    X = sol.y.T
+    ok = sol.success and X.shape[0] == times.size and np.all(np.isfinite(X))
+    message = "reached the end of the run" if ok else f"integration failed: {sol.message}"
+    return _record(loop, sol.t, X), ("ok" if ok else "failed"), message
+
+
+def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substeps: int, progress: bool):
+    n = loop.true.n
+    h = 1.0 / rate
+    K = int(math.ceil(t_end * rate - 1e-9))
+    q, v, nu = x0[:n].copy(), x0[n:2 * n].copy(), x0[2 * n:].copy()
+    times, states = [], []
+    steps = range(K + 1)
+    if progress:
+        try:
+            from tqdm import tqdm
+
+            steps = tqdm(steps, desc="track", leave=False)
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            pass
+    hs = h / substeps
+    status, message = "ok", "reached the end of the run"
+    for k in steps:
+        tk = k * h
+        times.append(tk)
+        states.append(np.concatenate([q, v, nu]))
+        if k == K:
+            break
+        _, t_app, z, *_ = loop.control(tk, q, v, nu)
+        ts = tk
+        for _ in range(substeps):  # classical RK4 with the held tensions
+            a1 = loop.plant_accel(ts, q, v, t_app)
+            q2, v2 = q + 0.5 * hs * v, v + 0.5 * hs * a1
+            a2 = loop.plant_accel(ts + 0.5 * hs, q2, v2, t_app)
+            q3, v3 = q + 0.5 * hs * v2, v + 0.5 * hs * a2
+            a3 = loop.plant_accel(ts + 0.5 * hs, q3, v3, t_app)
+            q4, v4 = q + hs * v3, v + hs * a3
+            a4 = loop.plant_accel(ts + hs, q4, v4, t_app)
+            q = q + hs / 6.0 * (v + 2 * v2 + 2 * v3 + v4)
+            v = v + hs / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+            ts += hs
+        nu = nu + h * z
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            status, message = "failed", f"the state became non-finite at t = {tk:.6g} s"
+            break
+    return _record(loop, np.array(times), np.array(states)), status, message
+
+
+@dataclass
+class _Record:
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_ref: np.ndarray
+    z: np.ndarray
+    t_cmd: np.ndarray
+    t_app: np.ndarray
+    r: np.ndarray
+    lyapunov: np.ndarray
+    required: np.ndarray
+    g_bar: np.ndarray
+
+
+def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
+    """Re-evaluate the law at the recorded states (tensions, r, V₁, the gain condition)."""
+    n = loop.true.n
+    robust = isinstance(loop.law, _BoundRobust)
+    cols: dict[str, list] = {k: [] for k in ("q_ref", "z", "t_cmd", "t_app", "r", "V", "req", "gbar")}
+    for tk, x in zip(times, X):
+        q, v, nu = x[:n], x[n:2 * n], x[2 * n:]
+        t_cmd, t_app, z, zd, (q_ref, v_ref, a_ref), out, Gh = loop.control(float(tk), q, v, nu)
+        cols["q_ref"].append(q_ref)
+        cols["z"].append(z)
+        cols["t_cmd"].append(t_cmd)
+        cols["t_app"].append(t_app)
+        if robust:
+            M, V, g, G = _parts(loop.true, q, v)
+            Mh = np.array(loop.est.M(q))
+            tau_true = loop.law.ideal(z, zd, nu, v_ref, a_ref, v, M, V, g.ravel(), Mh)
+            Gh_pinv = np.linalg.pinv(Gh)
+            t_nom = t_cmd - Gh_pinv @ out.tau_robust
+            req, g_bar, _ = gain_requirement(G, Gh_pinv, tau_true, t_nom, loop.d_w(float(tk)))
+            cols["r"].append(out.r)
+            cols["V"].append(0.5 * float(out.r @ M @ out.r))
+            cols["req"].append(req)
+            cols["gbar"].append(g_bar)
+    def arr(key, shape):
+        return np.array(cols[key]) if cols[key] else np.zeros(shape)
+    K = times.size
+    return _Record(times, X[:, :n], X[:, n:2 * n], arr("q_ref", (K, n)), arr("z", (K, n)),
+                   arr("t_cmd", (K, loop.true.m)), arr("t_app", (K, loop.true.m)),
+                   arr("r", (0, n)), arr("V", (0,)), arr("req", (0,)), arr("gbar", (0,)))
+
+
+def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMetrics:
+    t, z = rec.t, rec.z
+    duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    absz = np.abs(z)
+    i_max = np.unravel_index(int(np.argmax(absz)), absz.shape) if absz.size else (0, 0)
+    sat = np.any((rec.t_cmd < 0.0) | (rec.t_cmd > fy), axis=1)
+    dt = np.diff(t)
+    # a sample's saturation flag stands for the interval that follows it
+    sat_s = float(np.sum(dt[sat[:-1]])) if t.size > 1 else 0.0
+    effort = float(np.trapezoid((rec.t_app ** 2).sum(axis=1), t)) if t.size > 1 else 0.0
+    tv = float(np.abs(np.diff(rec.t_cmd, axis=0)).sum()) / duration if duration > 0 else 0.0
+    switches = 0.0
+    if rec.r.size and duration > 0:
+        # components at round-off level (exact-model runs) have no meaningful sign
+        noise = 1e-9 * (1.0 + float(np.abs(rec.qd).max()))
+        sg = np.where(np.abs(rec.r) > noise, np.sign(rec.r), 0.0)
+        switches = float(np.sum(sg[1:] * sg[:-1] < 0)) / duration
+    return TrackingMetrics(
+        rms_error=float(np.sqrt(np.mean(z ** 2))),
+        max_error=float(absz.max()),
+        worst_coordinate=names[int(i_max[1])] if names else "",
+        final_error=float(absz[-1].max()),
+        saturated_s=sat_s,
+        saturated_fraction=sat_s / duration if duration > 0 else 0.0,
+        max_tension_n=float(rec.t_cmd.max()),
+        min_tension_n=float(rec.t_cmd.min()),
+        effort_n2_s=effort,
+        chattering_n_per_s=tv,
+        sign_switches_per_s=switches,
+    )
+
+
+def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, d_w, design, k_d,
+              tau_scale):
+    gain = None
+    if rec.required.size:
+        # d_t is a difference of two torque evaluations; with the exact model it is
+        # round-off (~1e-15 of the torque scale). 1e-9 of the peak reference torque separates
+        # that from any model error that matters.
+        holds = np.abs(k_d) >= rec.required - 1e-9 * tau_scale
+        gain = GainCheck(k_d=float(k_d), design_required=float(design),
+                         run_required_max=float(rec.required.max()),
+                         g_bar_max=float(rec.g_bar.max()), holds_fraction=float(holds.mean()))
+    metrics = _metrics(rec, loop.fy, loop.true.coordinate_names) if rec.t.size else None
+    delta = reference.source.limits.delta if reference.source is not None else prob.limits.delta
+    return TrackingResult(
+        problem=prob.name, controller=law_spec.name, allocation=loop.alloc.method, delta=float(delta),
+        T_reference_s=loop.ref.T, status=status, message=message, mode=mode,
+        t=rec.t, q=rec.q, qd=rec.qd, q_ref=rec.q_ref, error=rec.z,
+        tensions_cmd=rec.t_cmd, tensions_applied=rec.t_app, yield_forces=loop.fy.copy(),
+        lyapunov=rec.lyapunov, required_gain=rec.required, metrics=metrics, gain=gain,
+        uncertainty=unc, disturbance_bound=d_w.bound,
+        coordinate_names=loop.true.coordinate_names, tendon_names=loop.true.tendon_names,
+    )
