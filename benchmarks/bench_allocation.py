@@ -17,6 +17,16 @@ and prints the time ratio and the largest relative difference of the optimal val
 ``allocate(..., method="inf")`` at a tracking-control size (n = 18, m = 30, ρ = 12), cold
 and warm-started from the previous step along a smooth trajectory.
 
+Finally (``--realtime`` runs only this part) it measures control steps per second of
+``tens_ocp.allocation.RealTimeAllocator.step`` along the helix-mcmp minimum-time maneuver
+(the toppra profile at 200 path points, sampled at 2000 uniform instants, i.e. a 21 kHz
+loop over T ≈ 0.095 s; τ = u s̈ + v₂ ṡ² + v₀ from ``tens_ocp.PathDynamics``), against
+``allocate`` cold and ``allocate(..., warm_start=previous)`` in the same run, for the four
+minimizers (t_min = 1 N for the min-force ones). Rates are given in wall-clock time and in
+process CPU time (the machine may be shared), with the routes the allocator took and its
+largest deviation from ``allocate`` (optimal value S for "inf", max t for "inf-min-force",
+tensions for "2" and "2-min-force").
+
 The numbers printed are measurements on the machine at hand, not assertions.
 """
 
@@ -27,7 +37,7 @@ import time
 
 import numpy as np
 
-from tens_ocp.allocation import allocate, allocate_batch
+from tens_ocp.allocation import RealTimeAllocator, allocate, allocate_batch
 from tens_ocp.allocation.minmax import chebyshev_batch
 from tens_ocp.linalg import range_and_null_space
 
@@ -135,14 +145,138 @@ def bench_latency(calls: int, seed: int, n: int = 18, m: int = 30) -> dict:
                 pivots=float(np.mean(pivots)), warm_pivots=float(np.mean(warm_pivots[1:])))
 
 
+REALTIME_METHODS = [("inf", None), ("2", None), ("inf-min-force", 1.0), ("2-min-force", 1.0)]
+
+
+def helix_maneuver(steps: int) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray], float]:
+    """(f_y, G_k, τ_k, T) along the helix-mcmp minimum-time maneuver at ``steps`` instants.
+
+    The toppra profile has a constant s̈ on each grid interval, so between grid times
+    ``s = s_i + ṡ_i Δt + s̈_i Δt²/2`` and ``ṡ = ṡ_i + s̈_i Δt``.
+    """
+    import tens_ocp
+
+    prob = tens_ocp.load_problem("helix-mcmp")
+    sol = tens_ocp.solve(prob, method="toppra", grid=200)
+    if not sol.ok:
+        raise RuntimeError(f"toppra failed on helix-mcmp: {sol.message}")
+    T = float(sol.t[-1])
+    times = np.linspace(0.0, T, steps)
+    i = np.clip(np.searchsorted(sol.t, times, side="right") - 1, 0, sol.t.size - 2)
+    dt = times - sol.t[i]
+    sdd = sol.sdd[i]
+    sd = np.maximum(sol.sd[i] + sdd * dt, 0.0)
+    s = np.clip(sol.s[i] + sol.sd[i] * dt + 0.5 * sdd * dt**2, sol.s[0], sol.s[-1])
+    grid = tens_ocp.PathDynamics(prob.model, prob.path).evaluate(s)
+    tau = grid.tau(sdd, sd)
+    return prob.model.yield_forces, list(grid.G), list(tau), T
+
+
+def _rates(run, steps: int, repeat: int) -> tuple[float, float]:
+    """Steps per second of ``run()`` in wall-clock and process CPU time, best of ``repeat``
+    runs (the machine may be shared: the fastest run is the least disturbed one)."""
+    wall, cpu = np.inf, np.inf
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        run()
+        wall = min(wall, time.perf_counter() - w0)
+        cpu = min(cpu, time.process_time() - c0)
+    return steps / wall, steps / max(cpu, 1e-9)
+
+
+def _deviation(method: str, got, ref) -> float:
+    """Deviation of one allocator step from allocate in the compared quantity."""
+    if method == "inf":
+        return abs(got.saturation - ref.saturation)
+    if method == "inf-min-force":
+        return abs(float(got.tensions.max()) - float(ref.tensions.max()))
+    return float(np.abs(got.tensions - ref.tensions).max())
+
+
+def bench_realtime(steps: int, repeat: int = 3) -> tuple[list[dict], float]:
+    """Steps/s of allocate (cold, warm) and RealTimeAllocator.step along the maneuver.
+
+    The timed loops keep only the last result, as a control loop does: retaining thousands
+    of result objects makes Python's cyclic garbage collector walk them again and again
+    (measured: the allocator's rate halves with 2000 allocate results alive).
+    """
+    fy, Gs, taus, T = helix_maneuver(steps)
+    rows = []
+    for method, t_min in REALTIME_METHODS:
+        for k in range(20):  # warm up imports and caches
+            allocate(Gs[k], taus[k], fy, method, t_min)
+
+        def cold_run():
+            for G, tau in zip(Gs, taus):
+                allocate(G, tau, fy, method, t_min)
+
+        def warm_run():
+            prev = None
+            for G, tau in zip(Gs, taus):
+                prev = allocate(G, tau, fy, method, t_min, warm_start=prev)
+
+        routes = {}
+
+        def rt_run():
+            alloc = RealTimeAllocator(fy, method, t_min)  # a fresh one per run: same start
+            for G, tau in zip(Gs, taus):
+                alloc.step(G, tau)
+            routes.update(alloc.route_counts)
+
+        cold, warm, rt = (_rates(run, steps, repeat) for run in (cold_run, warm_run, rt_run))
+        # per-step latency of a fresh allocator (its own pass: nothing else runs in between)
+        alloc = RealTimeAllocator(fy, method, t_min)
+        lat = np.empty(steps)
+        for k, (G, tau) in enumerate(zip(Gs, taus)):
+            t0 = time.perf_counter()
+            alloc.step(G, tau)
+            lat[k] = time.perf_counter() - t0
+        # untimed pass: deviation from allocate
+        alloc = RealTimeAllocator(fy, method, t_min)
+        dev, not_ok = 0.0, 0
+        for G, tau in zip(Gs, taus):
+            ref = allocate(G, tau, fy, method, t_min)
+            dev = max(dev, _deviation(method, alloc.step(G, tau), ref))
+            not_ok += ref.status != "ok"
+        rows.append(dict(method=method, cold=cold, warm=warm, rt=rt, routes=routes, dev=dev, not_ok=not_ok,
+                         p50=float(np.median(lat)), p99=float(np.quantile(lat, 0.99)), worst=float(lat.max())))
+    return rows, T
+
+
+def print_realtime(rows: list[dict], steps: int, T: float) -> None:
+    print(f"control steps along helix-mcmp (n = 12, m = 21, ρ = 9): {steps} steps over the "
+          f"min-time maneuver T = {T:.4f} s ({steps / T / 1e3:.0f} kHz loop)")
+    print("steps/s, best run, wall clock (process CPU time in parentheses); ratios of the wall-clock rates")
+    print(f"{'method':>14} | {'allocate cold':>17} {'allocate warm':>17} {'RealTimeAllocator':>19} | "
+          f"{'vs cold':>7} {'vs warm':>7} | {'fast/solve/exact':>16} {'max dev':>8} {'not ok':>6}")
+    for r in rows:
+        c, w, t = r["cold"], r["warm"], r["rt"]
+        routes = "/".join(str(r["routes"][k]) for k in ("fast", "solve", "exact"))
+        print(f"{r['method']:>14} | {c[0]:7.0f} ({c[1]:7.0f}) {w[0]:7.0f} ({w[1]:7.0f}) {t[0]:8.0f} ({t[1]:8.0f}) | "
+              f"{t[0] / c[0]:6.1f}x {t[0] / w[0]:6.1f}x | {routes:>16} {r['dev']:8.1e} {r['not_ok']:>6}")
+    print("RealTimeAllocator.step latency, µs (median / 99th percentile / worst):")
+    for r in rows:
+        print(f"{r['method']:>14} : {r['p50'] * 1e6:6.0f} / {r['p99'] * 1e6:6.0f} / {r['worst'] * 1e6:6.0f}")
+    print("max dev: |ΔS| (inf), |Δ max t| N (inf-min-force), max |Δt| N (2, 2-min-force) against allocate; "
+          "not ok: steps allocate reports as saturated/infeasible")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="500 problems per size instead of 10⁴")
     parser.add_argument("--n", type=int, default=None, help="problems per size (overrides --quick)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--realtime", action="store_true",
+                        help="only the control-loop benchmark of RealTimeAllocator along helix-mcmp")
+    parser.add_argument("--steps", type=int, default=2000, help="control steps along the helix-mcmp maneuver")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per control-loop rate (the best is printed)")
     args = parser.parse_args(argv)
     N = args.n or (500 if args.quick else 10_000)
     calls = 500 if args.quick else 3000
+    if args.realtime:
+        rows, T = bench_realtime(args.steps, args.repeat)
+        print_realtime(rows, args.steps, T)
+        return 0
 
     print(f"min-max allocation η∞*: {N} random (G, τ) per size, f_y = {YIELD_FORCE} N")
     print(f"{'n':>3} {'m':>3} {'ρ':>3} | {'ours [s]':>9} {'linprog [s]':>11} {'ratio':>8} | "
@@ -157,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  cold start : {lat['cold']:8.0f} calls/s  ({lat['pivots']:.1f} simplex pivots on average)")
     print(f"  warm start : {lat['warm']:8.0f} calls/s  ({lat['warm_pivots']:.2f} pivots, smooth trajectory at 1 kHz)")
     print(f"  SVD only   : {lat['svd']:8.0f} calls/s  (tens_ocp.linalg.range_and_null_space, the floor)")
+    print()
+    rows, T = bench_realtime(args.steps, 1 if args.quick else args.repeat)
+    print_realtime(rows, args.steps, T)
     return 0
 
 

@@ -85,10 +85,10 @@ COND_MAX = 1e6
 # The basis update is used while Σ sin² φ_k ≤ 1/2 (principal angles between consecutive
 # null spaces): σ_min(N₁)² ≥ 1/2, so the Cholesky QR is accurate to a few ulp.
 _MAX_SIN2 = 0.5
-# A warm LP basis whose n × n matrix M has a reciprocal condition estimate below this is
-# not trusted (its multipliers would carry ~1e-16 / rcond relative error); 1e-10 keeps
-# that error below the 1e-9 certificate tolerance by an order of magnitude... and is
-# far from the conditioning of any basis the exact solver returns for cond(G) ≤ 1e3.
+# A warm LP basis whose n × n matrix M has a reciprocal condition estimate (LAPACK gecon)
+# below this is not trusted: x and ν would carry ~eps / rcond ≈ 1e-6 relative error, which
+# the certificate could not be relied on to see. Bases the exact solver returns for
+# cond(G) ≤ 1e3 are far better conditioned; a rejected basis only costs a re-solve.
 _M_RCOND_MIN = 1e-10
 
 _OK = AllocationStatus.OK
@@ -309,7 +309,7 @@ class RealTimeAllocator:
         rcond, info = lapack.dpocon(R, np.abs(C).sum(axis=0).max())
         if not rcond >= self._rcond_min:  # also catches NaN
             return self._exact(G, tau)
-        self._gnorm = math.sqrt(C.trace())  # ‖G‖_F for the range test
+        self._C = C  # ‖G‖_F² = tr C, for the range test
         N = self._update_null_space(G, R)
         method = self.method
         if N.shape[1] == 0:
@@ -360,7 +360,9 @@ class RealTimeAllocator:
             return self._exact(G, tau)
         r = tau - G @ t
         residual = math.sqrt(r @ r)
-        if residual > self._rr * (math.sqrt(tau @ tau) + self._gnorm * self._fy_max):
+        bound = self._rr * math.sqrt(tau @ tau)
+        # the range test of allocate; ‖G‖_F is only needed when the residual is not tiny
+        if residual > bound and residual > bound + self._rr * math.sqrt(self._C.trace()) * self._fy_max:
             status = _OUT_OF_RANGE
         elif S > 1.0:
             status = _SATURATED
