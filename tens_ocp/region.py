@@ -35,6 +35,7 @@ log = logging.getLogger(__name__)
 
 _GEOM_TOL = 1e-10  # feasibility slack on normalized half-planes (relative to the data scale)
 _ALPHA_ZERO = 1e-12  # |α| below this: the row bounds b alone (a velocity limit)
+_FLOAT_ROWS = 24  # polygons with at most this many rows answer queries in plain Python floats
 
 
 @dataclass(frozen=True)
@@ -70,8 +71,28 @@ class HalfPlanes:
             object.__setattr__(self, "_split", split)
         return split
 
+    def _rows_as_floats(self) -> tuple | None:
+        """The split rows as Python floats (small polygons: cheaper than numpy calls)."""
+        rows = self.__dict__.get("_floats", False)
+        if rows is False:
+            rows = None
+            if len(self.alpha) <= _FLOAT_ROWS:
+                ap, bp, gp, an, bn, gn, bz, gz = (x.tolist() for x in self._rows_by_sign())
+                rows = (list(zip(ap, bp, gp)), list(zip(an, bn, gn)), list(zip(bz, gz)))
+            object.__setattr__(self, "_floats", rows)
+        return rows
+
     def accel_bounds(self, b: float) -> tuple[float, float]:
         """Smallest and largest admissible ``a`` at speed² ``b`` (``lo > hi``: none)."""
+        rows = self._rows_as_floats()
+        if rows is not None:
+            pos, neg, zer = rows
+            tol = -_GEOM_TOL * (1.0 + abs(b))
+            if any(g - be * b < tol for be, g in zer):
+                return np.inf, -np.inf
+            hi = min([(g - be * b) / a for a, be, g in pos], default=np.inf)
+            lo = max([(g - be * b) / a for a, be, g in neg], default=-np.inf)
+            return lo, hi
         ap, bp, gp, an, bn, gn, bz, gz = self._rows_by_sign()
         lo, hi = -np.inf, np.inf
         if bz.size and np.any(gz - bz * b < -_GEOM_TOL * (1.0 + abs(b))):
@@ -278,8 +299,6 @@ class PolygonStack:
     valid : ndarray of bool, shape (N, K)
     feasible : ndarray of bool, shape (N,)
     reasons : list of str
-    b_max, a_lo, a_hi : ndarray, shape (N,)
-        :func:`top_of` of every polygon (the maximum velocity curve and the a-range there).
     """
 
     alpha: np.ndarray
@@ -288,21 +307,6 @@ class PolygonStack:
     valid: np.ndarray
     feasible: np.ndarray
     reasons: list
-    b_max: np.ndarray
-    a_lo: np.ndarray
-    a_hi: np.ndarray
-
-    @classmethod
-    def from_rows(cls, alpha, beta, gamma, valid, feasible, reasons) -> "PolygonStack":
-        """Stack from row arrays; the tops are computed here, in chunks of bounded memory."""
-        N, K = alpha.shape
-        tops = [np.empty(N), np.empty(N), np.empty(N)]
-        step = max(1, 2_000_000 // max(K * K, 1))
-        for i in range(0, N, step):
-            sl = slice(i, i + step)
-            for out, val in zip(tops, _tops_rows(alpha[sl], beta[sl], gamma[sl], valid[sl], feasible[sl])):
-                out[sl] = val
-        return cls(alpha, beta, gamma, valid, feasible, reasons, *tops)
 
     @classmethod
     def from_list(cls, polys: list[HalfPlanes]) -> "PolygonStack":
@@ -314,18 +318,45 @@ class PolygonStack:
             r = len(hp.alpha)
             al[k, :r], be[k, :r], ga[k, :r], valid[k, :r] = hp.alpha, hp.beta, hp.gamma, True
         feasible = np.array([hp.feasible for hp in polys], bool)
-        return cls.from_rows(al, be, ga, valid, feasible, [hp.reason for hp in polys])
+        return cls(al, be, ga, valid, feasible, [hp.reason for hp in polys])
+
+    def tops(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`top_of` of every polygon, ``(b_max, a_lo, a_hi)`` each (N,): the maximum
+        velocity curve and the a-range at its top (computed once, in chunks of bounded memory)."""
+        got = self.__dict__.get("_tops")
+        if got is None:
+            N, K = self.alpha.shape
+            got = (np.empty(N), np.empty(N), np.empty(N))
+            step = max(1, 2_000_000 // max(K * K, 1))
+            for i in range(0, N, step):
+                sl = slice(i, i + step)
+                vals = _tops_rows(self.alpha[sl], self.beta[sl], self.gamma[sl], self.valid[sl], self.feasible[sl])
+                for out, val in zip(got, vals):
+                    out[sl] = val
+            object.__setattr__(self, "_tops", got)
+        return got
+
+    @property
+    def b_max(self) -> np.ndarray:
+        """The maximum velocity curve (speed² at the top of each polygon)."""
+        return self.tops()[0]
+
+    @property
+    def a_lo(self) -> np.ndarray:
+        return self.tops()[1]
 
     def accel_bounds(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`HalfPlanes.accel_bounds` of every polygon at its own speed² ``b[k]``."""
         return _bounds_rows(self.alpha, self.beta, self.gamma, self.valid, np.asarray(b, float))
 
-    def halfplanes(self) -> list[HalfPlanes]:
-        """One :class:`HalfPlanes` per point (views of the rows where none is padding)."""
+    def halfplanes(self, with_tops: bool = True) -> list[HalfPlanes]:
+        """One :class:`HalfPlanes` per point (views of the rows where none is padding),
+        carrying its top when ``with_tops``."""
         out = []
         full = self.valid.all(axis=1)
+        tops = self.tops() if with_tops else None
         for k in range(self.alpha.shape[0]):
-            top = Top(float(self.b_max[k]), float(self.a_lo[k]), float(self.a_hi[k]))
+            top = Top(float(tops[0][k]), float(tops[1][k]), float(tops[2][k])) if with_tops else None
             if full[k]:
                 rows = self.alpha[k], self.beta[k], self.gamma[k]
             else:
@@ -473,12 +504,12 @@ class AdmissibleRegion:
             reasons[k] = "a tendon limit is violated whatever the motion (tensions fixed by G here)"
         for k, why in rank_reason.items():
             valid[k], violated[k], reasons[k] = False, True, why
-        stack = PolygonStack.from_rows(al, be, ga, valid, ~violated, reasons)
+        stack = PolygonStack(al, be, ga, valid, ~violated, reasons)
         lo0, hi0 = stack.accel_bounds(np.zeros(N))
-        never = stack.feasible & (lo0 > hi0) & (stack.b_max < 0)  # not even at rest, at no speed
-        for k in np.nonzero(never)[0]:
-            stack.feasible[k], reasons[k] = False, "no admissible tensions at any speed"
-            stack.b_max[k], stack.a_lo[k], stack.a_hi[k] = -np.inf, np.nan, np.nan
+        for k in np.nonzero(stack.feasible & (lo0 > hi0))[0]:  # not at rest: at any speed?
+            v = valid[k]
+            if top_of(HalfPlanes(al[k, v], be[k, v], ga[k, v])).b_max < 0:
+                stack.feasible[k], reasons[k] = False, "no admissible tensions at any speed"
         return stack
 
     def _rows_stack(self, u, v2, v0, G) -> tuple[tuple, np.ndarray, np.ndarray, dict[int, str]]:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import DOP853, solve_ivp
 
 from ..dynamics import PathDynamics
 from ..problem import Problem
@@ -69,6 +69,13 @@ class PhasePlaneOptions:
             raise ValueError(f"max_arcs must be >= 1, got {self.max_arcs}")
 
 
+_NO_POINTS = np.zeros(0)
+# A retried step's points are predicted from its first stage t + c₁h to |Δs| ≲ ulp/c₁ ≈ 2e-15;
+# answering a query within 1e-14 of one changes the right-hand side by ~1e-14 · |∂ₛ log a|,
+# orders below the integration tolerance (rtol 1e-10).
+_NEAR = 1e-14
+
+
 class _Oracle:
     """Exact region queries at arbitrary s, with small caches (ODE stages repeat s).
 
@@ -87,10 +94,13 @@ class _Oracle:
         self.deferred = False  # record the points to certify instead of certifying each query
         self._pending: list[tuple[tuple, np.ndarray]] = []
         self.recomputed_arcs = 0
+        self._near = _NO_POINTS
 
     def hp(self, s: float) -> HalfPlanes:
         s = float(min(max(s, 0.0), 1.0))
         hp = self._cache.get(s)
+        if hp is None:
+            hp = self._near_hp(s)
         if hp is None:
             self.evaluations += 1
             hp = self.region.halfplanes(s)
@@ -98,6 +108,43 @@ class _Oracle:
                 self._cache.clear()
             self._cache[s] = hp
         return hp
+
+    def _near_hp(self, s: float) -> HalfPlanes | None:
+        """The polygon of an approximately predicted point within ``_NEAR`` of ``s``."""
+        near = self._near
+        if near.size == 0:
+            return None
+        j = int(np.argmin(np.abs(near - s)))
+        if abs(near[j] - s) > _NEAR:
+            return None
+        return self._cache.get(float(near[j]))
+
+    def cached(self, s: float) -> bool:
+        """Is the polygon at ``s`` already built?"""
+        return float(min(max(s, 0.0), 1.0)) in self._cache
+
+    def prefetch(self, s: np.ndarray, approximate: bool = False) -> None:
+        """Build the polygons at points about to be queried in one batch (the stage
+        abscissae of the next Runge–Kutta step): one mapped evaluation of the path dynamics
+        and one stacked polygon build instead of one of each per point.
+
+        ``approximate`` points (a retried step, known to ~1e-15) also serve queries within
+        ``_NEAR`` of them until the next prefetch. Certified queries (allocation "inf",
+        n ≥ 3) are not prefetched.
+        """
+        if self.region.point_certified:
+            return
+        pts = np.clip(np.asarray(s, float), 0.0, 1.0)
+        self._near = pts if approximate else _NO_POINTS
+        new = sorted(set(pts.tolist()) - self._cache.keys())
+        if len(new) < 2:
+            return
+        g = self.region.dynamics.evaluate(np.array(new))
+        hps = self.region.polygons_from(g.u, g.v2, g.v0, g.G).halfplanes(with_tops=False)
+        if len(self._cache) > 4096:
+            self._cache.clear()
+        self._cache.update(zip(new, hps))
+        self.evaluations += len(new)
 
     def _candidate(self, s: float) -> tuple[HalfPlanes | None, tuple]:
         s = float(min(max(s, 0.0), 1.0))
@@ -148,6 +195,14 @@ class _Oracle:
 
         return self._certified(s, q) if self.region.point_certified else self.hp(s).accel_bounds(b)
 
+    def _velocity_slack(self, hp: HalfPlanes, b: float) -> float:
+        """Smallest slack of the rows with α = 0 (velocity limits) at speed² ``b``."""
+        rows = hp._rows_as_floats()
+        if rows is not None:
+            return min([g - be * b for be, g in rows[2]], default=np.inf)
+        bz, gz = hp._rows_by_sign()[6:]
+        return float(np.min(gz - bz * b)) if bz.size else np.inf
+
     def top(self, s: float) -> Top:
         def q(hp):
             t = top_of(hp)
@@ -181,9 +236,7 @@ class _Oracle:
             hp = self._candidate(s)[0] or self.hp(s)
         else:
             hp = self.hp(s)
-        zer = np.abs(hp.alpha) <= 1e-12
-        slack = hp.gamma[zer] - hp.beta[zer] * b
-        vel = float(slack.min()) if slack.size else np.inf
+        vel = self._velocity_slack(hp, b)
         if not np.isfinite(lo) or not np.isfinite(hi):
             width = np.inf
         else:
@@ -230,6 +283,55 @@ class _Piece:
         return max(float(np.asarray(self.fn(s)).ravel()[0]), 0.0)
 
 
+class _PredictingDOP853(DOP853):
+    """DOP853 that announces the abscissae of its next step to the oracle.
+
+    Before a step, the stage points ``t + c_i h`` of the step the solver is about to try
+    (and its dense-output stages) are known exactly, and the oracle builds their polygons
+    in one batch. After a rejected step, the first stage point ``t + c_1 h`` of the retry
+    gives its h to ~1e-15 relative, and the retry's points are announced as approximate
+    (:meth:`_Oracle.prefetch`). A point that no prediction matches is evaluated on its own.
+    """
+
+    oracle: "_Oracle | None" = None
+
+    def __init__(self, fun, t0, y0, t_bound, **options) -> None:
+        super().__init__(fun, t0, y0, t_bound, **options)
+        inner, self._calls = self.fun, -1  # right-hand side calls in the current step (-1: none)
+        per_try = len(self.C)  # stages 2..n and the end point of each try
+
+        def fun_predicted(t, y):
+            if self._calls >= 0:
+                if self._calls and self._calls % per_try == 0 and not self.oracle.cached(t):
+                    self.oracle.prefetch(self._points((t - self.t) / self.C[1]), approximate=True)
+                self._calls += 1
+            return inner(t, y)
+
+        self.fun = fun_predicted
+
+    def _points(self, h: float) -> np.ndarray:
+        """Stage abscissae of a step h from ``self.t``, its end and its dense-output stages."""
+        return np.concatenate([self.t + self.C[1:] * h, [self.t + h], self.t + self.C_EXTRA * h])
+
+    def _first_try(self) -> float:
+        """The step the next :meth:`_step_impl` tries first (its step-size clipping)."""
+        t, d = self.t, self.direction
+        min_step = 10 * np.abs(np.nextafter(t, d * np.inf) - t)
+        h_abs = min(max(self.h_abs, min_step), self.max_step)
+        t_new = t + h_abs * d
+        if d * (t_new - self.t_bound) > 0:
+            t_new = self.t_bound
+        return t_new - t
+
+    def _step_impl(self):
+        self.oracle.prefetch(self._points(self._first_try()))
+        self._calls = 0
+        try:
+            return super()._step_impl()
+        finally:
+            self._calls = -1
+
+
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,
          opts: PhasePlaneOptions):
     """One switching curve. With certified facets (allocation "inf", n ≥ 3) the region
@@ -240,8 +342,10 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
     def rhs(s, y):
         return [2.0 * oracle.accel(s, y[0], which)]
 
+    method = type("_DOP853ForOracle", (_PredictingDOP853,), {"oracle": oracle})
+
     def run():
-        return solve_ivp(rhs, (s0, s_end), [b0], method="DOP853", rtol=opts.rtol, atol=opts.atol,
+        return solve_ivp(rhs, (s0, s_end), [b0], method=method, rtol=opts.rtol, atol=opts.atol,
                          dense_output=True, events=events)
 
     if not oracle.region.point_certified:
