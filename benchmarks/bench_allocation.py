@@ -196,9 +196,7 @@ def _deviation(method: str, got, ref) -> float:
 def bench_realtime(steps: int, repeat: int = 3) -> tuple[list[dict], float]:
     """Steps/s of allocate (cold, warm) and RealTimeAllocator.step along the maneuver.
 
-    The timed loops keep only the last result, as a control loop does: retaining thousands
-    of result objects makes Python's cyclic garbage collector walk them again and again
-    (measured: the allocator's rate halves with 2000 allocate results alive).
+    The timed loops keep only the last result, as a control loop does.
     """
     fy, Gs, taus, T = helix_maneuver(steps)
     rows = []

@@ -51,14 +51,17 @@ One step with a full-row-rank, well-conditioned ``G`` (n × m, ``ρ = m − n``)
 
 Routes of a step (``RealTimeAllocation.route``): ``"fast"`` (closed form or certified
 warm basis/active set), ``"solve"`` (exact LP/QP solver on the updated null space) and
-``"exact"`` (:func:`allocate` itself: rank loss, ill-conditioning, the first step of the
-rank-deficient case).
+``"exact"`` (:func:`allocate` itself, for a rank-deficient ``G`` or ``cond₁(GGᵀ) >
+cond_max``; the next well-conditioned step starts a fresh null-space basis).
 
 Agreement with :func:`allocate`: the tensions of ``"2"`` and ``"2-min-force"`` (unique
 minimizers) and the optimal values ``S`` of ``"inf"`` and ``max t`` of ``"inf-min-force"``
-agree to round-off (≲ 1e-9 relative, the certificate tolerance; the minimizing tensions of
-the two LPs need not be unique). ``η`` is expressed in the allocator's own basis
-``RealTimeAllocation.G_perp``, not in :func:`allocate`'s SVD basis.
+agree to the certificate tolerances (1e-9 relative; the minimizing tensions of the two LPs
+need not be unique). For ``"2-min-force"`` the active-set solution is the more accurate of
+the two: :func:`allocate`'s NNLS accepts its KKT conditions at 1e-9 relative, and its
+tensions were measured up to ~1e-9 relative away from the exact minimizer.
+``η`` is expressed in the allocator's own basis ``RealTimeAllocation.G_perp``, not in
+:func:`allocate`'s SVD basis; the statuses are those of :func:`allocate`.
 """
 
 from __future__ import annotations
