@@ -38,6 +38,14 @@ _ALPHA_ZERO = 1e-12  # |α| below this: the row bounds b alone (a velocity limit
 _FLOAT_ROWS = 24  # polygons with at most this many rows answer queries in plain Python floats
 
 
+def _split_floats(al: list, be: list, ga: list) -> tuple[list, list, list]:
+    """Rows as float tuples split by the sign of α (see :meth:`HalfPlanes._rows_as_floats`)."""
+    pos = [(a, b, g) for a, b, g in zip(al, be, ga) if a > _ALPHA_ZERO]
+    neg = [(a, b, g) for a, b, g in zip(al, be, ga) if a < -_ALPHA_ZERO]
+    zer = [(b, g) for a, b, g in zip(al, be, ga) if -_ALPHA_ZERO <= a <= _ALPHA_ZERO]
+    return pos, neg, zer
+
+
 @dataclass(frozen=True)
 class HalfPlanes:
     """Polygon ``{(a, b): alpha a + beta b <= gamma}`` at one path point.
@@ -72,13 +80,13 @@ class HalfPlanes:
         return split
 
     def _rows_as_floats(self) -> tuple | None:
-        """The split rows as Python floats (small polygons: cheaper than numpy calls)."""
+        """The split rows as Python floats (small polygons: cheaper than numpy calls):
+        ``([(α, β, γ) with α > 0], [(α, β, γ) with α < 0], [(β, γ) with α = 0])``."""
         rows = self.__dict__.get("_floats", False)
         if rows is False:
             rows = None
             if len(self.alpha) <= _FLOAT_ROWS:
-                ap, bp, gp, an, bn, gn, bz, gz = (x.tolist() for x in self._rows_by_sign())
-                rows = (list(zip(ap, bp, gp)), list(zip(an, bn, gn)), list(zip(bz, gz)))
+                rows = _split_floats(self.alpha.tolist(), self.beta.tolist(), self.gamma.tolist())
             object.__setattr__(self, "_floats", rows)
         return rows
 
@@ -349,12 +357,16 @@ class PolygonStack:
         """:meth:`HalfPlanes.accel_bounds` of every polygon at its own speed² ``b[k]``."""
         return _bounds_rows(self.alpha, self.beta, self.gamma, self.valid, np.asarray(b, float))
 
-    def halfplanes(self, with_tops: bool = True) -> list[HalfPlanes]:
+    def halfplanes(self, with_tops: bool = True, with_floats: bool = False) -> list[HalfPlanes]:
         """One :class:`HalfPlanes` per point (views of the rows where none is padding),
-        carrying its top when ``with_tops``."""
+        carrying its top when ``with_tops`` and, for small polygons, its rows as Python
+        floats when ``with_floats`` (for many single queries each)."""
         out = []
         full = self.valid.all(axis=1)
         tops = self.tops() if with_tops else None
+        small = with_floats and self.alpha.shape[1] <= _FLOAT_ROWS
+        if small:
+            al, be, ga, va = (x.tolist() for x in (self.alpha, self.beta, self.gamma, self.valid))
         for k in range(self.alpha.shape[0]):
             top = Top(float(tops[0][k]), float(tops[1][k]), float(tops[2][k])) if with_tops else None
             if full[k]:
@@ -362,7 +374,13 @@ class PolygonStack:
             else:
                 v = self.valid[k]
                 rows = self.alpha[k, v], self.beta[k, v], self.gamma[k, v]
-            out.append(HalfPlanes(*rows, bool(self.feasible[k]), self.reasons[k], top))
+            hp = HalfPlanes(*rows, bool(self.feasible[k]), self.reasons[k], top)
+            if small:
+                row = (al[k], be[k], ga[k])
+                if not full[k]:
+                    row = tuple([x for x, v in zip(r, va[k]) if v] for r in row)
+                object.__setattr__(hp, "_floats", _split_floats(*row))
+            out.append(hp)
         return out
 
 

@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+import casadi as ca
 import numpy as np
 from scipy.integrate import DOP853, solve_ivp
 
@@ -95,6 +96,8 @@ class _Oracle:
         self._pending: list[tuple[tuple, np.ndarray]] = []
         self.recomputed_arcs = 0
         self._near = _NO_POINTS
+        self._flat: ca.Function | None = None
+        self._flat_maps: dict[int, ca.Function] = {}
 
     def hp(self, s: float) -> HalfPlanes:
         s = float(min(max(s, 0.0), 1.0))
@@ -119,6 +122,21 @@ class _Oracle:
             return None
         return self._cache.get(float(near[j]))
 
+    def _dynamics_many(self, s: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(u, v2, v0, G)`` at the points ``s`` from one mapped call of a CasADi function
+        with a single flat output (one conversion to numpy; mapped functions kept per size)."""
+        n, m = self.region.n, self.region.m
+        k = s.size
+        fn = self._flat_maps.get(k)
+        if fn is None:
+            if self._flat is None:
+                x = ca.MX.sym("s")
+                _q, _dq, _ddq, u, v2, v0, G = self.region.dynamics.function(x)
+                self._flat = ca.Function("path_dynamics_flat", [x], [ca.vertcat(u, v2, v0, ca.vec(G))])
+            fn = self._flat_maps[k] = self._flat.map(k)
+        X = np.asarray(fn(s[None, :])).T  # (k, 3n + n m)
+        return X[:, :n], X[:, n:2 * n], X[:, 2 * n:3 * n], X[:, 3 * n:].reshape(k, m, n).transpose(0, 2, 1)
+
     def cached(self, s: float) -> bool:
         """Is the polygon at ``s`` already built?"""
         return float(min(max(s, 0.0), 1.0)) in self._cache
@@ -139,8 +157,8 @@ class _Oracle:
         new = sorted(set(pts.tolist()) - self._cache.keys())
         if len(new) < 2:
             return
-        g = self.region.dynamics.evaluate(np.array(new))
-        hps = self.region.polygons_from(g.u, g.v2, g.v0, g.G).halfplanes(with_tops=False)
+        u, v2, v0, G = self._dynamics_many(np.array(new))
+        hps = self.region.polygons_from(u, v2, v0, G).halfplanes(with_tops=False, with_floats=True)
         if len(self._cache) > 4096:
             self._cache.clear()
         self._cache.update(zip(new, hps))
@@ -225,8 +243,7 @@ class _Oracle:
         if self.region.point_certified:
             tops = [self.top(float(x)) for x in s]
             return np.array([t.b_max for t in tops]), np.array([t.a_lo for t in tops])
-        g = self.region.dynamics.evaluate(s)
-        st = self.region.polygons_from(g.u, g.v2, g.v0, g.G)
+        st = self.region.polygons_from(*self._dynamics_many(s))
         return st.b_max, st.a_lo
 
     def margin(self, s: float, b: float) -> float:
@@ -372,12 +389,23 @@ def _slope_right(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
     return (oracle.mvc(s + h) - oracle.mvc(s)) / h
 
 
-def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_slope_left` at many points, and ``a_lo`` at the top there: ``(slope, a_lo)``."""
+def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, ...]:
+    """:func:`_slope_left` at many points, and the MVC and ``a_lo`` at the top there."""
     sc = np.maximum(s, h)
-    b, a_lo = oracle.tops_many(np.concatenate([s, sc, sc - h]))
     k = s.size
-    return (b[k:2 * k] - b[2 * k:]) / h, a_lo[:k]
+    if np.array_equal(sc, s):  # one query less per point
+        b, a_lo = oracle.tops_many(np.concatenate([s, s - h]))
+        return (b[:k] - b[k:]) / h, b[:k], a_lo[:k]
+    b, a_lo = oracle.tops_many(np.concatenate([s, sc, sc - h]))
+    return (b[k:2 * k] - b[2 * k:]) / h, b[:k], a_lo[:k]
+
+
+def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
+    """Where the MVC cannot be followed leftwards: ``2 a_lo − MVC′ > 0`` or the MVC unbounded."""
+    slope, b, a_lo = _slopes_left(oracle, s)
+    mvc = b if mvc is None else mvc
+    with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
+        return ~np.isfinite(mvc) | (2.0 * a_lo - slope > 0)
 
 
 def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.ndarray) -> float:
@@ -386,35 +414,42 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
     Returns the switching point: the largest s < s_hit where ``2 a_lo − MVC′ > 0``
     (0.0 if the MVC is controllable all the way to the start). The grid is scanned
     leftwards in growing blocks of points evaluated together; the switching point is then
-    bisected between the first grid point where the test holds and its right neighbour.
+    located between the first grid point where the test holds and its right neighbour,
+    to 1e-13, by bisection (certified queries) or by 16-section with batched queries.
     """
-
-    def f(s: float) -> float:
-        return 2.0 * oracle.top(s).a_lo - _slope_left(oracle, s)
-
     ks = np.nonzero(grid < s_hit)[0][::-1]
     block, start = 32, 0
     while start < ks.size:
         kb = ks[start:start + block]
-        slope, a_lo = _slopes_left(oracle, grid[kb])
-        with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
-            hit = ~np.isfinite(mvc_grid[kb]) | (2.0 * a_lo - slope > 0)
+        hit = _uncontrollable(oracle, grid[kb], mvc_grid[kb])
         if hit.any():
             j = start + int(np.argmax(hit))
             lo, hi = float(grid[ks[j]]), (float(grid[ks[j - 1]]) if j > 0 else s_hit)
-            # f(lo) > 0 >= f(hi) (or MVC unbounded at lo)
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                if not np.isfinite(oracle.mvc(mid)) or f(mid) > 0:
-                    lo = mid
-                else:
-                    hi = mid
-                if hi - lo < 1e-13:
-                    break
-            return hi
+            return _last_uncontrollable(oracle, lo, hi)
         start += block
         block *= 2
     return 0.0
+
+
+def _last_uncontrollable(oracle: _Oracle, lo: float, hi: float, tol: float = 1e-13) -> float:
+    """Shrink ``[lo, hi]`` (test true at lo, false at hi) to the largest s where it holds."""
+    if oracle.region.point_certified:  # one query at a time: bisection
+        while hi - lo >= tol:
+            mid = 0.5 * (lo + hi)
+            if _uncontrollable(oracle, np.array([mid]))[0]:
+                lo = mid
+            else:
+                hi = mid
+        return hi
+    while hi - lo >= tol:
+        x = lo + (hi - lo) * np.arange(1, 16) / 16.0
+        hit = np.nonzero(_uncontrollable(oracle, x))[0]
+        if hit.size:
+            j = int(hit[-1])
+            lo, hi = float(x[j]), (float(x[j + 1]) if j + 1 < x.size else hi)
+        else:
+            hi = float(x[0])
+    return hi
 
 
 def _classify(oracle: _Oracle, s: float) -> str:
