@@ -41,10 +41,35 @@ accuracy, and T converges at about first order in h whatever the degree (measure
 **Derivatives.** The only nonlinear part of the constraints is ``s ↦ (u, v₂, v₀, G)``, one
 mapped CasADi Function of the scalar s; the tendon equations are written at the top level
 of the graph (bilinear in G and t), so exact Jacobians and Hessians need one derivative
-direction per point whatever the number of tendons. For a large model (the helix) the
-exact second derivatives dominate the cost and L-BFGS is cheaper (option ``hessian``).
-The objective is scaled by the number of bounds: an interior-point method stops with a
-duality gap of about (bounds × μ), which would otherwise bias T at the 1e-6 level.
+direction per point whatever the number of tendons. The objective is scaled by the number
+of bounds: an interior-point method stops with a duality gap of about (bounds × μ), which
+would otherwise bias T at the 1e-6 level.
+
+**Path model** (option ``path_model``). ``"exact"`` puts the path-dynamics Function itself
+into the NLP graph. For a large model its derivatives dominate the cost (helix-mcmp:
+11 500 nodes, q(s) from a Frenet tube and inverse kinematics; with the exact Function the
+constraint Jacobian took 80 % of a 6 s solve at N = 100 even with an L-BFGS Hessian).
+``"spline"`` replaces ``(u, v₂, v₀, vec G)(s)`` inside the NLP by one vector-valued
+B-spline of degree :data:`SPLINE_DEGREE` (``casadi.interpolant``, ``"bspline"``) that
+interpolates the exact values on a uniform knot grid extended by :data:`SPLINE_MARGIN`
+knot spacings beyond ``[0, 1]`` (Ipopt may step a bound-relaxation of ~1e-8 outside;
+beyond its knots a B-spline is not defined). Its first and second derivatives are exact
+derivatives of the spline, so the Hessian is exact for the interpolated problem and cheap.
+The fit is accepted only if, at the quarter, mid and three-quarter points of every knot
+interval in ``[0, 1]``, each block (u, v₂, v₀, G) is within :data:`SPLINE_RTOL` of the
+exact Function relative to the block's largest magnitude along the path; the knots are
+doubled from :data:`SPLINE_INTERVALS` until it is, else the exact Function is used.
+Everything after the solve is exact: the tendon-equation residual ``decision_residual``,
+the tensions and the limit check of the Solution use the exact path dynamics at the
+solved s. Measured on helix-mcmp (64 intervals, largest block error 3e-12 of its scale):
+T agrees with the exact-Function NLP to 2e-13 at N = 100, and the exact residual of the
+NLP's tensions is the same 2.7e-8 N·m (Ipopt's constraint tolerance). ``"auto"`` takes
+the spline for graphs of more than :data:`LARGE_PATH_NODES` nodes (the small models keep
+the exact Function and their results are unchanged).
+
+**Hessian** (option ``hessian``). ``"auto"`` is exact except for an exact path Function
+of more than :data:`LARGE_PATH_NODES` nodes, where L-BFGS is cheaper than its exact
+second derivatives (measured on helix-mcmp, N = 100: 11 s instead of 30 s).
 
 **Scaling and initial guess.** Time is scaled by the guess duration ``T₀`` (``ṡ = ṡ̂/T₀``,
 ``s̈ = s̈̂/T₀²``, ``T = T₀ T̂``) and tensions by the box (``t = t_c + r ∘ w``). The default
@@ -65,6 +90,7 @@ import casadi as ca
 import numpy as np
 
 from ..dynamics import PathDynamics, PathDynamicsGrid
+from ..gridmap import map_eval
 from ..problem import Problem
 from ..solution import Solution, Status
 from .common import allocate_profile, finish_solution, path_dynamics, violation_tolerance
@@ -79,16 +105,29 @@ from .ocp_common import (
     tension_box,
 )
 
-__all__ = ["CollocationOptions", "solve", "SCHEMES", "WARM_STARTS", "lagrange_coefficients"]
+__all__ = ["CollocationOptions", "solve", "SCHEMES", "WARM_STARTS", "PATH_MODELS", "lagrange_coefficients"]
 
 log = logging.getLogger(__name__)
 
 SCHEMES = ("radau", "legendre")
 WARM_STARTS = ("slow", "phase-plane", "convex")
 HESSIANS = ("auto", "exact", "limited-memory")
+PATH_MODELS = ("auto", "exact", "spline")
 DEFAULT_INTERVALS = 100
-#: Path-dynamics graph size above which ``hessian="auto"`` uses L-BFGS.
-LBFGS_NODES = 5000
+#: Path-dynamics graph size above which ``path_model="auto"`` interpolates the path
+#: dynamics and ``hessian="auto"`` with the exact Function uses L-BFGS.
+LARGE_PATH_NODES = 5000
+LBFGS_NODES = LARGE_PATH_NODES
+#: Degree of the path-dynamics B-spline (``path_model="spline"``).
+SPLINE_DEGREE = 5
+#: Largest accepted spline error, relative to each block's largest magnitude along the path.
+#: With tensions ≤ f_y (50 N on the helix) and |G| ≤ 1 this bounds the tendon-equation error
+#: it adds to ~5e-9 N·m, below Ipopt's constraint tolerance (rows scaled by torque ranges).
+SPLINE_RTOL = 1e-10
+#: Knot intervals on [0, 1] tried in turn (the first accurate fit is used).
+SPLINE_INTERVALS = (64, 128, 256, 512, 1024)
+#: Knot spacings the spline extends beyond each end of [0, 1].
+SPLINE_MARGIN = 3
 
 
 @dataclass(frozen=True)
@@ -110,10 +149,16 @@ class CollocationOptions:
         (their own default grids) interpolated in time.
     hessian : {"auto", "exact", "limited-memory"}
         Ipopt's Hessian of the Lagrangian: exact second derivatives (CasADi AD through the
-        path dynamics) or L-BFGS. ``"auto"`` takes L-BFGS when the path-dynamics graph has
-        more than :data:`LBFGS_NODES` nodes: measured on helix-mcmp (11 500 nodes, N = 100)
-        11 s instead of 30 s for the same T, while on the small models (≤ 300 nodes) the
-        exact Hessian is 1.2–5 times faster.
+        path model) or L-BFGS. ``"auto"`` takes L-BFGS only for an exact path Function of
+        more than :data:`LARGE_PATH_NODES` nodes: measured on helix-mcmp (11 500 nodes,
+        N = 100) 11 s instead of 30 s for the same T, while on the small models (≤ 300
+        nodes) and with the spline path model the exact Hessian is faster.
+    path_model : {"auto", "exact", "spline"}
+        What the NLP evaluates at its s variables (module docstring, "Path model"): the
+        exact path-dynamics Function, or its verified B-spline interpolant. ``"auto"``:
+        the spline for graphs of more than :data:`LARGE_PATH_NODES` nodes. ``"spline"``
+        falls back to the exact Function (with a warning) if no fit meets
+        :data:`SPLINE_RTOL`.
     tol : float
         Ipopt's ``tol`` and ``constr_viol_tol``.
     max_iter : int
@@ -125,6 +170,7 @@ class CollocationOptions:
     scheme: str = "radau"
     warm_start: str = "slow"
     hessian: str = "auto"
+    path_model: str = "auto"
     tol: float = 1e-9
     max_iter: int = 1000
 
@@ -139,6 +185,8 @@ class CollocationOptions:
             raise ValueError(f"warm_start must be one of {WARM_STARTS}, got {self.warm_start!r}")
         if self.hessian not in HESSIANS:
             raise ValueError(f"hessian must be one of {HESSIANS}, got {self.hessian!r}")
+        if self.path_model not in PATH_MODELS:
+            raise ValueError(f"path_model must be one of {PATH_MODELS}, got {self.path_model!r}")
         if not (0.0 < self.tol < 1e-3):
             raise ValueError(f"tol must lie in (0, 1e-3), got {self.tol}")
         if self.max_iter < 1:
@@ -307,6 +355,85 @@ def _path_function(dyn: PathDynamics) -> ca.Function:
     return ca.Function("path_uvG", [s], [ca.vertcat(u, v2, v0, ca.vec(G))], ["s"], ["uvG"])
 
 
+@dataclass(frozen=True)
+class _PathModel:
+    """What the NLP evaluates at its s variables: a Function ``s -> [u; v₂; v₀; vec(G)]``.
+
+    Attributes
+    ----------
+    function : casadi.Function
+    kind : {"exact", "spline"}
+    intervals : int
+        Knot intervals on [0, 1] of the spline (0 for the exact Function).
+    error : float
+        Largest block-relative spline error at the check points (0 for the exact Function).
+    note : str
+        For ``stats["path_model"]``.
+    """
+
+    function: ca.Function
+    kind: str
+    intervals: int = 0
+    error: float = 0.0
+    note: str = "exact"
+
+
+def _block_scales(vals: np.ndarray, n: int) -> np.ndarray:
+    """Per-output scale: the largest magnitude of its block (u, v₂, v₀ or G) over ``vals``.
+
+    ``vals`` is (points, 3n + n m). A block that vanishes along the path gets scale 1, so
+    its spline error is judged in absolute terms.
+    """
+    bounds = [0, n, 2 * n, 3 * n, vals.shape[1]]
+    scales = np.empty(vals.shape[1])
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        big = float(np.max(np.abs(vals[:, a:b]), initial=0.0))
+        scales[a:b] = big if big > 0 else 1.0
+    return scales
+
+
+def _spline_fit(exact: ca.Function, intervals: int, n: int) -> tuple[ca.Function, float] | None:
+    """B-spline of ``exact`` on ``intervals`` uniform knot intervals of [0, 1] and its error.
+
+    The knots extend :data:`SPLINE_MARGIN` spacings beyond each end. The error is the
+    largest block-relative deviation from ``exact`` at the quarter, mid and three-quarter
+    points of every knot interval in [0, 1]. None if the path dynamics are not finite on
+    the extended knots.
+    """
+    h = 1.0 / intervals
+    knots = np.linspace(-SPLINE_MARGIN * h, 1.0 + SPLINE_MARGIN * h, intervals + 2 * SPLINE_MARGIN + 1)
+    vals = map_eval(exact, knots)[0][:, :, 0]  # (knots, 3n + n m)
+    if not np.all(np.isfinite(vals)):
+        return None
+    # values ordered point by point, the output index fastest (casadi.interpolant's layout)
+    spline = ca.interpolant("path_uvG_spline", "bspline", [knots.tolist()], vals.ravel().tolist(),
+                            {"degree": [SPLINE_DEGREE]})
+    probe = ((np.arange(intervals)[:, None] + np.array([0.25, 0.5, 0.75])[None, :]) * h).ravel()
+    ref = map_eval(exact, probe)[0][:, :, 0]
+    approx = np.array(spline.map(probe.size)(probe[None, :])).T
+    scales = _block_scales(vals[SPLINE_MARGIN: SPLINE_MARGIN + intervals + 1], n)
+    return spline, float(np.max(np.abs(approx - ref) / scales[None, :]))
+
+
+def _path_model(dyn: PathDynamics, mode: str) -> _PathModel:
+    """The path model for option ``path_model`` (see the module docstring)."""
+    exact = _path_function(dyn)
+    if mode == "exact" or (mode == "auto" and exact.n_nodes() <= LARGE_PATH_NODES):
+        return _PathModel(exact, "exact")
+    worst = float("nan")
+    for intervals in SPLINE_INTERVALS:
+        fit = _spline_fit(exact, intervals, dyn.model.n)
+        if fit is None:
+            break
+        spline, worst = fit
+        if worst <= SPLINE_RTOL:
+            return _PathModel(spline, "spline", intervals, worst,
+                              f"spline (degree {SPLINE_DEGREE}, {intervals} intervals, rel. error {worst:.1e})")
+    log.warning("collocation: no path-dynamics spline within %.0e (last %.2e); using the exact Function",
+                SPLINE_RTOL, worst)
+    return _PathModel(exact, "exact", note=f"exact (no spline within {SPLINE_RTOL:.0e}: {worst:.2e})")
+
+
 def _constraints(P: ca.MX, sd: ca.MX, sdd: ca.MX, t: ca.MX, lam: ca.MX | None, n: int, m: int,
                  box: TensionBox, torque_scale: np.ndarray, lam_scale: float) -> list[ca.MX]:
     """Scaled tendon constraints at all K collocation points, vectorized over the points.
@@ -345,7 +472,7 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
         the project's allocation along that profile, checked at the collocation points
         (where the NLP imposes the limits; the start node and, for Legendre, the interval
         ends are not collocation points). ``stats``: ``iterations``, ``return_status``,
-        ``ipopt_wall_s``, ``build_s``, ``warm_start``, ``hessian``, and the NLP's own tensions
+        ``ipopt_wall_s``, ``build_s``, ``warm_start``, ``hessian``, ``path_model``, and the NLP's own tensions
         ``decision_tensions`` (K, m) at the rows ``decision_index`` of ``s``, with their
         largest limit violation ``decision_violation`` and tendon-equation residual
         ``decision_residual`` (N). ``mvc`` is not formed (nan). An Ipopt failure is a
@@ -429,8 +556,9 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
         (ca.mtimes(Dv, Sall) - Sn[1:].T).T,  # continuity
         (ca.mtimes(Dv, SDall) - SDn[1:].T).T,
     ]
-    pfun = _path_function(dyn)
-    P = pfun.map(K, "serial")(ca.vec(Sc).T)
+    model = _path_model(dyn, opts.path_model)
+    stats["path_model"] = model.note
+    P = model.function.map(K, "serial")(ca.vec(Sc).T)
     Tn = ca.repmat(ca.DM(box.centre), 1, K) + ca.repmat(ca.DM(box.radius), 1, K) * W
     lam = ca.reshape(X[L["lam"]], n, K) if with_lambda else None
     cons += [ca.vec(c) for c in _constraints(P, ca.vec(SDc).T / T0, ca.vec(Ac).T / T0**2, Tn, lam, n, m, box,
@@ -439,7 +567,8 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     n_bounds = 2 * m * K + 2 * (N + 1 + K) + K
     hessian = opts.hessian
     if hessian == "auto":
-        hessian = "limited-memory" if pfun.n_nodes() > LBFGS_NODES else "exact"
+        big = model.kind == "exact" and model.function.n_nodes() > LBFGS_NODES
+        hessian = "limited-memory" if big else "exact"
     stats["hessian"] = hessian
     # MX graph (not expanded): expanding K copies of the path dynamics costs more to build
     # than it saves in evaluations
