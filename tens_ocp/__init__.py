@@ -2,7 +2,8 @@
 
 The data flow follows the package layout: ``problem`` (TOML files) → ``model``
 (symbolic CasADi bars and tendons) → ``path`` (q(s) and path-following dynamics) →
-``allocation`` (tensions in the null space of G) → min-time solvers → ``Solution``.
+``allocation`` (tensions in the null space of G) → min-time solvers → ``Solution`` →
+``control`` (tracking the min-time trajectory with tendons only; the terminal LMI).
 """
 
 from __future__ import annotations
@@ -20,12 +21,24 @@ from .allocation import (
     AllocationResult,
     AllocationStatus,
     BatchAllocationResult,
+    RealTimeAllocation,
+    RealTimeAllocator,
     allocate,
     allocate_batch,
     percent_saturation,
     saturation_margin,
 )
 from .compare import CompareResult, compare
+from .control import (
+    ComputedTorque,
+    DeltaSweep,
+    Disturbance,
+    RobustLyapunov,
+    TrackingResult,
+    Uncertainty,
+    delta_sweep,
+    track,
+)
 from .dynamics import PathDynamics
 from .mintime import METHODS, solve
 from .model import LinearizedModel, ModelSpec, TendonModel
@@ -58,6 +71,8 @@ __all__ = [
     "AllocationResult",
     "BatchAllocationResult",
     "AllocationStatus",
+    "RealTimeAllocator",
+    "RealTimeAllocation",
     "percent_saturation",
     "saturation_margin",
     "PathDynamics",
@@ -71,4 +86,12 @@ __all__ = [
     "Resimulation",
     "compare",
     "CompareResult",
+    "track",
+    "TrackingResult",
+    "ComputedTorque",
+    "RobustLyapunov",
+    "Uncertainty",
+    "Disturbance",
+    "delta_sweep",
+    "DeltaSweep",
 ]

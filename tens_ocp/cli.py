@@ -253,6 +253,93 @@ def _cmd_figure(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _parse_disturbance(text: str | None):
+    """``FRACTION`` or ``FRACTION@HZ`` (``@0``: a constant bias) → Disturbance or None."""
+    from .control.uncertainty import Disturbance
+
+    if text is None:
+        return None
+    frac, _, freq = text.partition("@")
+    try:
+        return Disturbance(fraction=float(frac), frequency_hz=float(freq) if freq else None)
+    except ValueError as exc:
+        raise ValueError(f"--disturbance {text!r}: expected FRACTION or FRACTION@HZ ({exc})") from None
+
+
+def _track_setup(args: argparse.Namespace):
+    from .control.laws import ComputedTorque, RobustLyapunov
+    from .control.uncertainty import Uncertainty
+    from .problem import load_problem
+
+    prob = load_problem(args.problem)
+    if args.delta is not None:
+        prob = prob.with_limits(delta=args.delta)
+    if args.controller == "robust":
+        law = RobustLyapunov(bandwidth_rad_s=args.bandwidth, robust_input=args.robust_input)
+    else:
+        if args.robust_input != "saturation":
+            raise ValueError("--robust-input applies to --controller robust only")
+        law = ComputedTorque(bandwidth_rad_s=args.bandwidth)
+    sweep = args.delta_sweep is not None
+    mass = args.uncertainty if args.uncertainty is not None else (0.1 if sweep else 0.0)
+    unc = Uncertainty(mass=mass, length=args.length_error, anchor=args.anchor_error)
+    dist = _parse_disturbance(args.disturbance if args.disturbance is not None else ("0.05" if sweep else None))
+    opts = dict(uncertainty=unc, disturbance=dist, allocation=args.allocation, rate_hz=args.rate_hz,
+                initial_error=args.initial_error)
+    return prob, law, opts
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from .control.sweep import DEFAULT_DELTAS, delta_sweep
+    from .control.tracking import track
+    from .plots import plot_delta_sweep, plot_tracking
+
+    prob, law, opts = _track_setup(args)
+    out_dir = Path(args.out) / prob.name
+    if args.delta_sweep is not None:
+        deltas = args.delta_sweep or list(DEFAULT_DELTAS)
+        sweep = delta_sweep(prob, deltas, law, grid=args.grid, progress=not args.json, **opts)
+        files = [plot_delta_sweep(sweep, out_dir)] if args.plot else []
+        if args.json:
+            data = sweep.to_dict()
+            data["files"] = [str(f) for f in files]
+            _print_json(data)
+        else:
+            print(f"{prob.name}: {sweep.controller} tracking vs the tension reserve of the plan; "
+                  f"{sweep.uncertainty}, disturbance {sweep.disturbance:g} of the peak force")
+            print(sweep.table())
+            for f in files:
+                print(f"wrote {f}")
+        return EXIT_OK if any(r.status == "ok" for r in sweep.rows) else EXIT_FAIL
+    res = track(prob, law, grid=args.grid, progress=not args.json, **opts)
+    files = plot_tracking(res, out_dir) if args.plot else []
+    if args.json:
+        data = res.summary()
+        data["files"] = [str(f) for f in files]
+        _print_json(data)
+    else:
+        m = res.metrics
+        print(f"{prob.name}: {res.controller}, {res.mode}, allocation '{res.allocation}', reference "
+              f"planned with delta = {res.delta:g} (T = {res.T_reference_s:.6g} s): {res.status}")
+        print(f"  {res.uncertainty.describe()}; disturbance bound {res.disturbance_bound:.3g}")
+        if m is not None:
+            print(f"  error: max {m.max_error:.3g} ({m.worst_coordinate}), rms {m.rms_error:.3g}, "
+                  f"final {m.final_error:.3g} (rad or m)")
+            print(f"  tensions: [{m.min_tension_n:.4g}, {m.max_tension_n:.4g}] N commanded, saturated "
+                  f"{m.saturated_s:.4g} s ({100 * m.saturated_fraction:.3g} %), effort {m.effort_n2_s:.4g} N^2 s, "
+                  f"chattering {m.chattering_n_per_s:.4g} N/s")
+        if res.gain is not None:
+            g = res.gain
+            print(f"  gain condition (5): |k_d| = {abs(g.k_d):.4g} (designed from {g.design_required:.4g}), "
+                  f"largest requirement on the run {g.run_required_max:.4g}, g_bar <= {g.g_bar_max:.3g}, "
+                  f"holds at {100 * g.holds_fraction:.4g} % of the samples")
+        print(f"  {res.stats['control_steps']} control steps, allocation {res.stats['allocation_wall_s']:.3g} s "
+              f"of {res.stats['wall_s']:.3g} s")
+        for f in files:
+            print(f"  wrote {f}")
+    return EXIT_OK if res.ok else EXIT_FAIL
+
+
 # ---------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``tens-ocp``."""
@@ -304,6 +391,38 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also solve with both allocations and write OUT/mintimes.json (golden min-times)")
     sp.add_argument("--out", default="results", help="output folder (default: results; files go to OUT/NAME/)")
     sp.set_defaults(func=_cmd_compare)
+
+    from .allocation import ALLOCATION_METHODS
+
+    sp = sub.add_parser("track", help="closed-loop tracking of the min-time trajectory (tendons only)")
+    sp.add_argument("problem", metavar="NAME|FILE")
+    sp.add_argument("--controller", choices=["computed-torque", "robust"], default="computed-torque",
+                    help="computed torque with integral action (seed eq. 1) or the robust Lyapunov law (seed 6)")
+    sp.add_argument("--uncertainty", type=float, default=None, metavar="FRACTION",
+                    help="relative mass error of the controller's model (default 0; 0.1 with --delta-sweep)")
+    sp.add_argument("--length-error", type=float, default=0.0, metavar="FRACTION",
+                    help="relative error of bar lengths and pulley radii in the controller's model")
+    sp.add_argument("--anchor-error", type=float, default=0.0, metavar="FRACTION",
+                    help="anchor displacement in the controller's model, as a fraction of the longest bar")
+    sp.add_argument("--disturbance", default=None, metavar="FRACTION[@HZ]",
+                    help="external force: amplitude relative to the peak reference force, sinusoid at HZ "
+                         "(default 4/T; @0 is a constant bias); default none (0.05 with --delta-sweep)")
+    sp.add_argument("--allocation", choices=list(ALLOCATION_METHODS), default=None,
+                    help="real-time allocation (default: the problem's)")
+    sp.add_argument("--delta", type=float, default=None, help="plan the reference with this delta (default: the problem's)")
+    sp.add_argument("--rate-hz", type=float, default=None, help="digital control rate (default: continuous-time feedback)")
+    sp.add_argument("--robust-input", choices=["saturation", "sign"], default="saturation",
+                    help="robust law: boundary layer (default) or sign (needs --rate-hz)")
+    sp.add_argument("--bandwidth", type=float, default=None, metavar="RAD_S",
+                    help="closed-loop bandwidth omega (default 20/T)")
+    sp.add_argument("--initial-error", type=float, default=0.0, help="initial error added to every coordinate (rad or m)")
+    sp.add_argument("--grid", type=int, default=None, help="path grid of the phase-plane reference (default: the problem's)")
+    sp.add_argument("--delta-sweep", type=float, nargs="*", default=None, metavar="D",
+                    help="plan with each delta (default 0.5 ... 1.0) and report min time, tracking error and saturation")
+    sp.add_argument("--json", action="store_true", help="print one JSON object")
+    sp.add_argument("--plot", action="store_true", help="write error and tension plots (or the sweep plot)")
+    sp.add_argument("--out", default="results", help="output folder (default: results; files go to OUT/NAME/)")
+    sp.set_defaults(func=_cmd_track)
 
     sp = sub.add_parser("figure", help="make a figure: " + ", ".join(sorted(FIGURES)))
     sp.add_argument("name", choices=sorted(FIGURES), metavar="NAME",

@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..allocation import allocate
+from ..allocation import RealTimeAllocator
 from ..errors import TensOcpError
 from ..model import TendonModel
 from ..problem import Problem, load_problem
@@ -192,18 +192,19 @@ class TrackingResult:
 # the loop
 # --------------------------------------------------------------------------------------
 class _Allocator:
-    """Real-time allocation with the controller's Ĝ, warm-started along the run."""
+    """Real-time allocation with the controller's Ĝ (state kept along the run), timed."""
 
     def __init__(self, fy: np.ndarray, method: str, min_tension: float | None) -> None:
-        self.fy, self.method, self.min_tension = fy, method, min_tension
-        self.last = None
+        self.method = method
+        self.rt = RealTimeAllocator(fy, method, min_tension)
         self.wall = 0.0
+        self.calls = 0
 
     def __call__(self, G: np.ndarray, tau: np.ndarray):
         c0 = time.perf_counter()
-        res = allocate(G, tau, self.fy, self.method, self.min_tension, warm_start=self.last)
+        res = self.rt.step(G, tau)
         self.wall += time.perf_counter() - c0
-        self.last = res
+        self.calls += 1
         return res
 
 
@@ -327,7 +328,7 @@ def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, 
         if req > worst:
             worst, worst_t = req, tk
     logger.info("gain condition (5): |k_d| >= %.4g (worst at t = %.4g s)", worst, worst_t)
-    loop.alloc.last = None
+    loop.alloc.rt.reset()
     return worst
 
 
@@ -476,11 +477,26 @@ def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rto
         return np.concatenate([v, loop.plant_accel(t, q, v, t_app), z])
 
     times = np.linspace(0.0, t_end, samples)
-    sol = solve_ivp(rhs, (0.0, t_end), x0, method="DOP853", rtol=rtol, atol=atol, t_eval=times)
-    X = sol.y.T
-    ok = sol.success and X.shape[0] == times.size and np.all(np.isfinite(X))
-    message = "reached the end of the run" if ok else f"integration failed: {sol.message}"
-    return _record(loop, sol.t, X), ("ok" if ok else "failed"), message
+    # q̈_d jumps at the switching points and at T: integrate each smooth piece separately so
+    # that no step straddles a jump (an error estimate is not reliable across one)
+    cuts = sorted({0.0, t_end, *(x for x in (*loop.ref.switch_times, loop.ref.T) if 0.0 < x < t_end)})
+    x, ts, xs = x0, [], []
+    status, message = "ok", "reached the end of the run"
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        inside = times[(times >= a) & ((times < b) | (b == t_end))]
+        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+        if not sol.success or not np.all(np.isfinite(sol.y)):
+            status, message = "failed", f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}"
+            inside = inside[inside <= sol.t[-1]]
+        if inside.size:  # DOP853's 7th-order dense output, within the step tolerance
+            ts.append(inside)
+            xs.append(sol.sol(inside).T)
+        if status != "ok":
+            break
+        x = sol.y[:, -1]
+    t_rec = np.concatenate(ts) if ts else np.zeros(0)
+    X = np.concatenate(xs) if xs else np.zeros((0, x0.size))
+    return _record(loop, t_rec, X), status, message
 
 
 def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substeps: int, progress: bool):
