@@ -407,6 +407,24 @@ def _normalize_rows(alpha, beta, gamma, ok, scale) -> tuple[np.ndarray, ...]:
     return al, be, ga, valid, violated
 
 
+def _stack_from_rows(rows: tuple, ok: np.ndarray, scale: np.ndarray, rank_reason: dict[int, str]) -> PolygonStack:
+    """Normalized polygons from unnormalized rows (the rules of :func:`_normalize`, per point)."""
+    N = ok.shape[0]
+    al, be, ga, valid, violated = _normalize_rows(*rows, ok, scale)
+    reasons = [""] * N
+    for k in np.nonzero(violated)[0]:
+        reasons[k] = "a tendon limit is violated whatever the motion (tensions fixed by G here)"
+    for k, why in rank_reason.items():
+        valid[k], violated[k], reasons[k] = False, True, why
+    stack = PolygonStack(al, be, ga, valid, ~violated, reasons)
+    lo0, hi0 = stack.accel_bounds(np.zeros(N))
+    for k in np.nonzero(stack.feasible & (lo0 > hi0))[0]:  # not at rest: at any speed?
+        v = valid[k]
+        if top_of(HalfPlanes(al[k, v], be[k, v], ga[k, v])).b_max < 0:
+            stack.feasible[k], reasons[k] = False, "no admissible tensions at any speed"
+    return stack
+
+
 class AdmissibleRegion:
     """Admissible (s̈, ṡ²) polygons along a path.
 
@@ -516,19 +534,28 @@ class AdmissibleRegion:
         if self.allocation == "inf" and n >= 3:
             return PolygonStack.from_list([self.halfplanes_from(u[k], v2[k], v0[k], G[k]) for k in range(N)])
         rows, ok, scale, rank_reason = self._rows_stack(u, v2, v0, G)
-        al, be, ga, valid, violated = _normalize_rows(*rows, ok, scale)
-        reasons = [""] * N
-        for k in np.nonzero(violated)[0]:
-            reasons[k] = "a tendon limit is violated whatever the motion (tensions fixed by G here)"
-        for k, why in rank_reason.items():
-            valid[k], violated[k], reasons[k] = False, True, why
-        stack = PolygonStack(al, be, ga, valid, ~violated, reasons)
-        lo0, hi0 = stack.accel_bounds(np.zeros(N))
-        for k in np.nonzero(stack.feasible & (lo0 > hi0))[0]:  # not at rest: at any speed?
-            v = valid[k]
-            if top_of(HalfPlanes(al[k, v], be[k, v], ga[k, v])).b_max < 0:
-                stack.feasible[k], reasons[k] = False, "no admissible tensions at any speed"
-        return stack
+        return _stack_from_rows(rows, ok, scale, rank_reason)
+
+    def candidate_halfplanes_many(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray,
+                                  G: np.ndarray) -> list[HalfPlanes | None]:
+        """:meth:`candidate_halfplanes` at N points at once (one batched QR for all the
+        facet normals, one stacked normalization)."""
+        if not self._facets:
+            return [None] * u.shape[0]
+        lo, hi = self.lower, self.upper
+        subs = np.array(list(self._facets))
+        gens = np.swapaxes(G, 1, 2)[:, subs]  # (N, F, n − 1, n): the generators of each facet
+        Q, _ = np.linalg.qr(np.swapaxes(gens, 2, 3), mode="complete")
+        Y = Q[..., -1]  # (N, F, n): facet normals
+        Y = np.concatenate([Y, -Y], axis=1)
+        h = np.einsum("kfn,kn->kf", Y, G @ ((lo + hi) / 2.0)) + np.abs(Y @ G) @ ((hi - lo) / 2.0)
+        rows = (np.einsum("kfn,kn->kf", Y, u), np.einsum("kfn,kn->kf", Y, v2),
+                h - np.einsum("kfn,kn->kf", Y, v0))
+        scale = np.maximum(np.abs(u).max(axis=1, initial=0), np.abs(v2).max(axis=1, initial=0))
+        hps = _stack_from_rows(rows, np.ones(rows[0].shape, bool), scale, {}).halfplanes(with_tops=False)
+        for hp in hps:
+            object.__setattr__(hp, "_subs", subs)
+        return hps
 
     def _rows_stack(self, u, v2, v0, G) -> tuple[tuple, np.ndarray, np.ndarray, dict[int, str]]:
         """Unnormalized rows (N, K), their mask, the scale per point and rank-loss reasons."""
@@ -652,24 +679,31 @@ class AdmissibleRegion:
 
     def certify_many(self, queries: list[tuple[tuple, np.ndarray]]) -> bool:
         """:meth:`certify` for many (path dynamics, points) at once: one batched allocation."""
+        return bool(np.all(self._certify_each(queries)))
+
+    def _certify_each(self, queries: list[tuple[tuple, np.ndarray]]) -> np.ndarray:
+        """Per query of :meth:`certify_many`: are all its points admissible? (One batched
+        allocation; the facets that separate the inadmissible points are learnt.)"""
         from .allocation import allocate_batch
 
-        Gs, taus, owners = [], [], []
-        for (u, v2, v0, G), P in queries:
+        Gs, taus, owner = [], [], []
+        for q, ((u, v2, v0, G), P) in enumerate(queries):
             P = np.atleast_2d(P)
             if P.size == 0:
                 continue
             tau = np.outer(P[:, 0], u) + np.outer(P[:, 1], v2) + v0
             Gs.append(np.broadcast_to(G, (P.shape[0],) + G.shape))
             taus.append(tau - G @ self.lower)
-            owners += [G] * P.shape[0]
+            owner += [q] * P.shape[0]
+        ok = np.ones(len(queries), bool)
         if not taus:
-            return True
-        G_stack, T = np.concatenate(Gs), np.concatenate(taus)
+            return ok
+        G_stack, T, owner = np.concatenate(Gs), np.concatenate(taus), np.array(owner)
         res = allocate_batch(G_stack, T, self.upper - self.lower, method="inf")
-        if np.any(res.range_residual > 1e-9 * (1 + np.abs(T).max())):
-            return False
+        off_range = res.range_residual > 1e-9 * (1 + np.abs(T).max(axis=1))
         bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
+        ok[owner[off_range]] = False
+        ok[owner[bad]] = False
         m = self.m
         for k in bad:
             act = {int(i) % m for i in np.asarray(res.active_set[k]).ravel() if int(i) >= 0}
@@ -677,7 +711,7 @@ class AdmissibleRegion:
             if len(rest) == self.n - 1 and rest not in self._facets:
                 self._facets[rest] = None
                 self.facet_version += 1
-        return bad.size == 0
+        return ok
 
     def _halfplanes_facets(self, u, v2, v0, G, scale) -> HalfPlanes | None:
         """Polygon from known zonotope facets, certified exact (all vertices admissible), or None."""

@@ -150,9 +150,11 @@ class _Oracle:
         ``_NEAR`` of them until the next prefetch. Certified queries (allocation "inf",
         n ≥ 3) are not prefetched.
         """
-        if self.region.point_certified:
-            return
         pts = np.clip(np.asarray(s, float), 0.0, 1.0)
+        if self.region.point_certified:
+            if not approximate:
+                self._prefetch_candidates(pts)
+            return
         self._near = pts if approximate else _NO_POINTS
         new = sorted(set(pts.tolist()) - self._cache.keys())
         if len(new) < 2:
@@ -163,6 +165,19 @@ class _Oracle:
             self._cache.clear()
         self._cache.update(zip(new, hps))
         self.evaluations += len(new)
+
+    def _prefetch_candidates(self, pts: np.ndarray) -> None:
+        """Candidate polygons (remembered facets) at the points, built in one batch."""
+        version = self.region.facet_version
+        new = sorted(x for x in set(pts.tolist()) if self._cand.get(x, (None,))[0] != version)
+        if len(new) < 2 or not self.region._facets:
+            return
+        u, v2, v0, G = self._dynamics_many(np.array(new))
+        hps = self.region.candidate_halfplanes_many(u, v2, v0, G)
+        if len(self._cand) > 4096:
+            self._cand.clear()
+        for k, (x, hp) in enumerate(zip(new, hps)):
+            self._cand[x] = (version, hp, (u[k], v2[k], v0[k], G[k]))
 
     def _candidate(self, s: float) -> tuple[HalfPlanes | None, tuple]:
         s = float(min(max(s, 0.0), 1.0))
