@@ -123,6 +123,8 @@ class TrackingResult:
     tensions_cmd, tensions_applied : ndarray, shape (K, m)
         Commanded allocation and the clipped tensions the plant received, N.
     yield_forces : ndarray, shape (m,)
+    filtered_error : ndarray, shape (K, n)
+        ``r = Λz + ż`` (robust law; empty otherwise).
     lyapunov : ndarray, shape (K,)
         ``V₁ = ½ rᵀ M r`` with the true M (robust law; empty otherwise).
     required_gain : ndarray, shape (K,)
@@ -154,6 +156,7 @@ class TrackingResult:
     tensions_cmd: np.ndarray
     tensions_applied: np.ndarray
     yield_forces: np.ndarray
+    filtered_error: np.ndarray
     lyapunov: np.ndarray
     required_gain: np.ndarray
     metrics: TrackingMetrics | None
@@ -344,7 +347,7 @@ def track(
     settle_s: float | None = None,
     initial_error: float | np.ndarray = 0.0,
     samples: int = 2001,
-    substeps: int = 4,
+    substeps: int = 1,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     grid: int | None = None,
@@ -380,7 +383,10 @@ def track(
     samples : int
         Recorded samples of a continuous run (uniform in time).
     substeps : int
-        Runge–Kutta steps per control period of a digital run.
+        Runge–Kutta steps per control period of a digital run. The held tensions make
+        the plant smooth within a period and it moves on the time scale of the maneuver,
+        so one classical RK4 step of ``h = 1/rate`` has a local error ~ (h/T)⁵ relative
+        (1e-10 at 1 kHz for T = 0.1 s), far below the zero-order-hold effect itself.
     rtol, atol : float
         DOP853 tolerances of a continuous run.
     grid : int, optional
@@ -637,7 +643,7 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
         T_reference_s=loop.ref.T, status=status, message=message, mode=mode,
         t=rec.t, q=rec.q, qd=rec.qd, q_ref=rec.q_ref, error=rec.z,
         tensions_cmd=rec.t_cmd, tensions_applied=rec.t_app, yield_forces=loop.fy.copy(),
-        lyapunov=rec.lyapunov, required_gain=rec.required, metrics=metrics, gain=gain,
+        filtered_error=rec.r, lyapunov=rec.lyapunov, required_gain=rec.required, metrics=metrics, gain=gain,
         uncertainty=unc, disturbance_bound=d_w.bound,
         coordinate_names=loop.true.coordinate_names, tendon_names=loop.true.tendon_names,
     )

@@ -1,0 +1,255 @@
+"""Tracking control of min-time trajectories (issue: computed torque, robust Lyapunov law).
+
+Independent expectations used here:
+- the exact-model computed-torque loop obeys the linear error dynamics
+  z̈ + K_v ż + K_p z + K_i ν = 0 (seed §3), integrated by a matrix exponential;
+- V₁ = ½ rᵀ M r decreases wherever the gain condition (5) holds (seed §6), and can grow
+  where it does not;
+- the total disturbance d_t of seed §6 written term by term (ERRATA: G G̃⊥ η) equals the
+  basis-free form used by the code;
+- the reference re-integrates the phase-plane profile: ṡ² = b(s) along it and its
+  derivatives are consistent (finite differences).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import tens_ocp
+from tens_ocp.control import (
+    ComputedTorque,
+    Disturbance,
+    RobustLyapunov,
+    Uncertainty,
+    gain_requirement,
+    reference_from_solution,
+    track,
+)
+from tens_ocp.errors import TensOcpError
+
+DELTA = 0.8  # plans keep a 20 % tension reserve for the feedback
+
+
+@pytest.fixture(scope="module")
+def plans():
+    """Phase-plane references with δ = 0.8 (1-DOF and 2-DOF, the latter MVC-active)."""
+    out = {}
+    for name, grid in (("tensegrity-link", 400), ("two-link-pulley-arm", 1000)):
+        prob = tens_ocp.load_problem(name).with_limits(delta=DELTA)
+        sol = tens_ocp.solve(prob, method="phase-plane", grid=grid)
+        assert sol.ok, sol.message
+        out[name] = (prob, sol)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# reference
+# --------------------------------------------------------------------------------------
+def test_reference_reintegrates_the_profile(plans):
+    prob, sol = plans["two-link-pulley-arm"]
+    ref = reference_from_solution(sol)
+    # T of the re-integrated profile: the cubic Hermite b(s) is exact at the grid points
+    # and the integration runs at rtol 1e-12; measured |ΔT|/T = 8e-10 at N = 1000
+    assert abs(ref.T_mismatch_s) < 1e-7 * sol.T
+    assert len(ref.switch_times) == len(sol.switching_points)
+    # along the reference, ṡ² = b(s) is the solution's profile; compared with the linear
+    # interpolant of the grid values b_k = ṡ_k², whose own error h² max|b″|/8 is ~1e-6 of
+    # max b here (h = 1e-3)
+    times = np.linspace(0.0, ref.T, 301)
+    st = np.array([ref.path_state(t) for t in times])
+    b_grid = np.interp(st[:, 0], sol.s, sol.sd**2)
+    h = float(np.diff(sol.s).max())
+    smooth = np.all([np.abs(st[:, 0] - p.s) > 2 * h for p in sol.switching_points], axis=0)
+    assert smooth.sum() > 250  # the kinks of b at the switches are left out
+    assert np.abs(st[smooth, 1] ** 2 - b_grid[smooth]).max() < 1e-4 * (sol.sd**2).max()
+    # q̇_d and q̈_d are the time derivatives of q_d (central differences, h = 1e-6 s:
+    # truncation ~h² q⁗ and round-off ~1e-16/h, both below 1e-7 here)
+    h = 1e-6  # s
+    for t in np.linspace(0.05, ref.T - 0.05, 7):
+        if min((abs(t - ts) for ts in ref.switch_times), default=1.0) < 10 * h:
+            continue
+        qm, vm, _ = ref.at(t - h)
+        q0, v0, a0 = ref.at(t)
+        qp, vp, _ = ref.at(t + h)
+        assert np.allclose((qp - qm) / (2 * h), v0, atol=1e-7, rtol=1e-7)
+        assert np.allclose((vp - vm) / (2 * h), a0, atol=1e-5, rtol=1e-6)
+
+
+# --------------------------------------------------------------------------------------
+# exact model: tracking at integrator tolerance, no saturation
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["tensegrity-link", "two-link-pulley-arm"])
+@pytest.mark.parametrize("controller", ["computed-torque", "robust"])
+def test_exact_model_tracks_to_integrator_tolerance(plans, name, controller):
+    prob, sol = plans[name]
+    res = track(prob, controller, reference=sol)
+    assert res.ok, res.message
+    m = res.metrics
+    # DOP853 at rtol 1e-10: measured max |z| 2e-11 (1 DOF) and 1.2e-8 (2 DOF, where the
+    # integrator crosses the kinks of the profile's slope at the grid points)
+    assert m.max_error < 1e-7, m
+    assert m.saturated_s == 0.0
+    # commanded tensions stay in the plan's band (1 ± δ) f_y/2 up to the interpolation of
+    # the profile, which converges with the grid (measured excess 0.06 % of f_y at
+    # N = 300 and 0.015 % at N = 1000 for the 2-DOF arm)
+    fy = prob.model.yield_forces
+    lo, hi = (1 - DELTA) * fy / 2, (1 + DELTA) * fy / 2
+    assert np.all(res.tensions_cmd >= lo - 1e-3 * fy)
+    assert np.all(res.tensions_cmd <= hi + 1e-3 * fy)
+    if controller == "robust":
+        # exact model, no disturbance: (5) asks for k_d = 0 and holds everywhere
+        assert res.gain.k_d == 0.0 and res.gain.holds
+
+
+@pytest.mark.parametrize("name, z0", [("tensegrity-link", 0.01), ("two-link-pulley-arm", 0.004)])
+def test_computed_torque_error_obeys_linear_dynamics(plans, name, z0):
+    prob, sol = plans[name]
+    law = ComputedTorque()
+    res = track(prob, law, reference=sol, initial_error=z0)
+    assert res.ok and res.metrics.saturated_s == 0.0  # the linear law holds only unsaturated
+    kp, kv, ki = law.gains(sol.T)
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-ki, -kp, -kv]])  # x = (ν, z, ż)
+    x0 = np.array([0.0, z0, 0.0])  # q̇(0) = q̇_d(0): ż(0) = 0
+    z_lin = np.array([(expm(A * t) @ x0)[1] for t in res.t])
+    # the loop runs at rtol 1e-10 on states of size ~1: measured deviation 2e-11..1e-8
+    for i in range(prob.model.n):
+        assert np.abs(res.error[:, i] - z_lin).max() < 1e-7 * max(1.0, z0 / 1e-2)
+
+
+# --------------------------------------------------------------------------------------
+# model errors and disturbance: the robust law
+# --------------------------------------------------------------------------------------
+def test_robust_beats_computed_torque_with_mass_error(plans):
+    prob, sol = plans["tensegrity-link"]
+    kw = dict(reference=sol, uncertainty=Uncertainty(mass=0.1), disturbance=Disturbance(0.05))
+    ct = track(prob, "computed-torque", **kw)
+    rb = track(prob, "robust", **kw)
+    assert ct.ok and rb.ok
+    assert ct.metrics.saturated_s == 0.0 and rb.metrics.saturated_s == 0.0
+    # measured: computed torque 2.6e-3 rad, robust 1.1e-3 rad
+    assert rb.metrics.max_error < ct.metrics.max_error, (rb.metrics.max_error, ct.metrics.max_error)
+    g = rb.gain
+    assert g.k_d < 0.0 and g.holds, g
+    assert g.run_required_max <= abs(g.k_d)
+    assert g.g_bar_max < 1e-12  # the mass error leaves G, so G G̃⁺ = 0
+
+
+def _lyapunov_run(prob, sol, gain, disturbance, z0, phi):
+    law = RobustLyapunov(boundary_layer=phi, gain=gain)
+    return track(prob, law, reference=sol, uncertainty=Uncertainty(mass=0.1),
+                 disturbance=Disturbance(disturbance), initial_error=z0, samples=4001)
+
+
+def test_lyapunov_function_decreases_where_gain_condition_holds(plans):
+    prob, sol = plans["tensegrity-link"]
+    phi = 0.02  # rad/s: a layer thin against the initial r = Λ z₀ ≈ 0.16 rad/s
+    res = _lyapunov_run(prob, sol, None, 0.05, 0.01, phi)
+    assert res.ok and res.metrics.saturated_s == 0.0
+    r = res.filtered_error
+    # while every |r_i| > φ the boundary-layer law equals k_d sgn(r); where (5) holds
+    # there V̇₁ ≤ −rᵀ K_r r < 0 (seed §6)
+    outside = np.all(np.abs(r) > phi, axis=1)
+    first_in = int(np.argmin(outside)) if not outside.all() else outside.size
+    assert first_in > 50  # the run starts well outside the layer
+    holds = np.abs(res.gain.k_d) >= res.required_gain
+    V = res.lyapunov
+    seg = slice(0, first_in)
+    assert holds[seg].all()
+    # V₁ is integrated at rtol 1e-10: allow round-off of its size only
+    assert np.all(np.diff(V[seg]) <= 1e-9 * V[0]), np.diff(V[seg]).max()
+    assert V[first_in - 1] < 0.1 * V[0]
+
+
+def test_lyapunov_function_can_grow_without_the_robust_term(plans):
+    """Negative control: k_d = 0 with a disturbance violates (5), and V₁ grows there."""
+    prob, sol = plans["tensegrity-link"]
+    res = _lyapunov_run(prob, sol, 0.0, 0.05, 0.0, 0.02)
+    violated = res.required_gain > 0.0
+    grows = np.diff(res.lyapunov) > 1e-9 * res.lyapunov.max()
+    assert np.any(grows & violated[:-1])
+
+
+# --------------------------------------------------------------------------------------
+# the gain condition (5)
+# --------------------------------------------------------------------------------------
+def test_total_disturbance_matches_the_seed_terms():
+    """d_t = d_w + G G̃⁺τ + G G̃⊥η + G Ĝ⁺τ̃ (ERRATA §6) equals d_w + τ − G(Ĝ⁺τ̂ + Ĝ⊥η)."""
+    rng = np.random.default_rng(3)
+    G = np.array([[0.1, -0.1, 0.05]])  # a pulley pair and a third tendon
+    G_hat = G * 1.1 + np.array([[0.0, 0.01, -0.02]])
+    tau, tau_hat, eta, d_w = np.array([0.4]), np.array([0.35]), rng.standard_normal(2), np.array([0.02])
+
+    def bases(A):
+        U, S, Vt = np.linalg.svd(A)
+        return np.linalg.pinv(A), Vt[A.shape[0]:].T
+
+    Gp, Gn = bases(G)
+    Ghp, Ghn = bases(G_hat)
+    # align the null-space bases (orthogonal Procrustes) so that G̃⊥ = G⊥ − Ĝ⊥ is small
+    U, _, Vt = np.linalg.svd(Gn.T @ Ghn)
+    Gn = Gn @ (U @ Vt)
+    seed = d_w + G @ (Gp - Ghp) @ tau + G @ (Gn - Ghn) @ eta + G @ Ghp @ (tau - tau_hat)
+    t_nom = Ghp @ tau_hat + Ghn @ eta
+    req, g_bar, d_inf = gain_requirement(G, Ghp, tau, t_nom, d_w)
+    assert d_inf == pytest.approx(float(np.abs(seed).max()), rel=1e-12)
+    assert g_bar == pytest.approx(float(abs(1.0 - (G @ Ghp)[0, 0])), rel=1e-12)
+    assert req == pytest.approx(d_inf / (1.0 - g_bar), rel=1e-12)
+
+
+def test_gain_condition_impossible_when_g_bar_reaches_one():
+    G = np.array([[1.0, -1.0]])
+    G_hat_pinv = np.array([[-0.5], [0.5]])  # estimated geometry with the opposite sign
+    req, g_bar, _ = gain_requirement(G, G_hat_pinv, np.zeros(1), np.zeros(2), np.zeros(1))
+    assert g_bar == pytest.approx(2.0) and req == float("inf")
+
+
+# --------------------------------------------------------------------------------------
+# model errors, options and bad input
+# --------------------------------------------------------------------------------------
+def test_uncertainty_changes_the_estimated_model():
+    prob = tens_ocp.load_problem("tensegrity-link")
+    spec = prob.model_spec
+    est = Uncertainty(mass=0.1, length=-0.05, anchor=0.02, seed=4).apply(spec)
+    for b, be in zip(spec.bars, est.bars):
+        assert be.mass_kg == pytest.approx(1.1 * b.mass_kg)
+        assert be.length_m == pytest.approx(0.95 * b.length_m)
+    L = max(b.length_m for b in spec.bars)
+    for a, ae in zip(spec.anchors, est.anchors):
+        assert np.linalg.norm(np.subtract(ae.position_m, a.position_m)) == pytest.approx(0.02 * L)
+    q = prob.path(0.3)
+    G = np.array(prob.model.G(q))
+    G_est = np.array(tens_ocp.TendonModel(est).G(q))
+    assert np.abs(G - G_est).max() > 1e-3 * np.abs(G).max()
+    assert Uncertainty().apply(spec) is spec
+
+
+def test_bad_options_are_reported(plans):
+    prob, sol = plans["tensegrity-link"]
+    with pytest.raises(ValueError, match="sign law"):
+        track(prob, RobustLyapunov(robust_input="sign"), reference=sol)
+    with pytest.raises(ValueError, match="unknown controller"):
+        track(prob, "pid", reference=sol)
+    with pytest.raises(ValueError, match="initial_error"):
+        track(prob, reference=sol, initial_error=np.zeros(3))
+    with pytest.raises(ValueError, match="mass"):
+        Uncertainty(mass=-1.0)
+    with pytest.raises(ValueError, match="gain"):
+        RobustLyapunov(gain=1.0)
+
+
+def test_infeasible_reference_is_an_error():
+    prob = tens_ocp.load_problem("two-link-arm").with_limits(allocation="2")
+    with pytest.raises(TensOcpError, match="no reference to track"):
+        track(prob)
+
+
+def test_sign_law_runs_digitally_and_chatters(plans):
+    prob, sol = plans["tensegrity-link"]
+    kw = dict(reference=sol, uncertainty=0.1, disturbance=0.05, rate_hz=1000.0, settle_s=0.0)
+    sign = track(prob, RobustLyapunov(robust_input="sign"), **kw)
+    smooth = track(prob, RobustLyapunov(), **kw)
+    assert sign.ok and smooth.ok and sign.mode == "digital 1000 Hz"
+    assert sign.metrics.sign_switches_per_s > 10 * max(smooth.metrics.sign_switches_per_s, 1.0)
+    assert sign.metrics.chattering_n_per_s > 10 * smooth.metrics.chattering_n_per_s
