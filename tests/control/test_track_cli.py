@@ -1,0 +1,54 @@
+"""``tens-ocp track``, in-process: JSON fields, plots, the δ sweep and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tens_ocp.cli import main
+
+
+def test_track_json_and_plots(capsys, tmp_path):
+    code = main(["track", "tensegrity-link", "--delta", "0.8", "--grid", "300", "--controller", "robust",
+                 "--uncertainty", "0.1", "--disturbance", "0.05", "--json", "--plot", "--out", str(tmp_path)])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["status"] == "ok"
+    assert data["controller"] == "robust" and data["delta"] == 0.8
+    for key in ("rms_error", "max_error", "final_error", "saturated_s", "max_tension_n", "min_tension_n",
+                "effort_n2_s", "chattering_n_per_s"):
+        assert key in data["metrics"]
+    assert data["gain_condition"]["holds"] is True
+    assert sorted(p.rsplit("/", 1)[-1] for p in data["files"]) == [
+        "track-robust-error.png", "track-robust-tensions.png"]
+    assert all((tmp_path / "tensegrity-link" / f).stat().st_size > 0
+               for f in ("track-robust-error.png", "track-robust-tensions.png"))
+
+
+def test_track_delta_sweep_reports_time_and_saturation(capsys, tmp_path):
+    code = main(["track", "tensegrity-link", "--grid", "300", "--delta-sweep", "0.7", "1.0", "--json",
+                 "--plot", "--out", str(tmp_path)])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0
+    rows = {r["delta"]: r for r in data["rows"]}
+    # the full-range plan is faster, and leaves no reserve: the perturbed loop saturates
+    assert rows[1.0]["T_s"] < rows[0.7]["T_s"]
+    assert rows[0.7]["saturated_s"] == 0.0 and rows[1.0]["saturated_s"] > 0.0
+    assert data["uncertainty"].startswith("estimated model: mass +0.1")
+    assert (tmp_path / "tensegrity-link" / "track-delta-sweep.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--controller", "robust", "--robust-input", "sign"], "sign law"),
+    (["--disturbance", "abc"], "--disturbance"),
+    (["--delta", "1.5"], "delta"),
+])
+def test_track_bad_input_exits_nonzero(capsys, argv, message):
+    code = main(["track", "tensegrity-link", "--grid", "100", *argv])
+    assert code != 0
+    assert message in capsys.readouterr().err
+
+
+def test_track_infeasible_reference_exits_nonzero(capsys):
+    assert main(["track", "two-link-arm", "--delta", "0.5"]) == 1
+    assert "no reference to track" in capsys.readouterr().err
