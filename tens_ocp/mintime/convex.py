@@ -45,6 +45,14 @@ bounds that biased T by ~1e-5 at N = 1000, so the objective is scaled by
 of the tol-1e-12 optimum for a few more iterations. Iterates stay strictly inside the
 bounds (``bound_relax_factor = 0``) because the objective contains ``√b``.
 
+**Iterations.** Ipopt starts from a strictly feasible point where one is cheap to build
+(a slow profile ``b = β₀ + B·4s(1 − s)`` with minimum-norm tensions halfway between rest
+and the limits, :func:`_feasible_start`) and uses the adaptive barrier update with an
+affine-scaling (Mehrotra-type) corrector step. The cost of an iteration is one sparse
+factorization of the KKT matrix (MUMPS), linear in N; on helix-mcmp (12 coordinates,
+21 tendons: 36 000 KKT rows at N = 1000) it is most of the run time, so the run time is
+the iteration count: measured 20 instead of 25 iterations at N = 1000.
+
 **SOCP cross-check** (``solver="clarabel"``). With auxiliary variables
 ``c_k ≤ √b_k`` and ``d_k ≥ 1/(c_k + c_{k+1})`` (epigraph form) the problem is the
 second-order cone program
@@ -162,6 +170,9 @@ class ConvexData:
     rhs : ndarray, shape (rows,)
     m : int
     box : TensionBox
+    start : ndarray, shape (nx,) or None
+        A point that satisfies every constraint with the tensions strictly inside the box
+        (:func:`_feasible_start`), or None if the construction found none.
     """
 
     grid: np.ndarray
@@ -172,6 +183,7 @@ class ConvexData:
     rhs: np.ndarray
     m: int
     box: TensionBox
+    start: np.ndarray | None = None
 
     @property
     def N(self) -> int:
@@ -251,6 +263,7 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
     rows.append(row0[free].ravel()); cols.append(np.repeat(ib[free], p)); vals.append(-Fv[free].ravel())
     rhs_dyn = rhs_dyn + Fv * bfix[:, None] * (~free)[:, None]
 
+    start = _feasible_start(s, b_ends, E, Fu, Fv, rhs_dyn)
     nrows = (N - 1) + N * p
     A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(nrows, (N - 2) + N + N * m)).tocsr()
@@ -259,7 +272,80 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
     rmax = np.asarray(abs(A).max(axis=1).todense()).ravel()
     rmax[rmax == 0] = 1.0
     D = sp.diags(1.0 / rmax)
-    return ConvexData(s, ds, a_ref, b_ends, (D @ A).tocsc(), rhs / rmax, m, box)
+    return ConvexData(s, ds, a_ref, b_ends, (D @ A).tocsc(), rhs / rmax, m, box, start)
+
+
+#: Rest states whose tensions are closer than this to a limit (in |w|, the offset from the
+#: box centre over the half-range) get no feasible start: the barrier would start pinned.
+START_MAX_REST = 0.99
+
+
+def _min_norm(E: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``E_kᵀ (E_k E_kᵀ)⁻¹ r_k`` for every k: (N, p, m), (N, p) -> (N, m)."""
+    y = np.linalg.solve(np.einsum("kpm,kqm->kpq", E, E), r[:, :, None])[:, :, 0]
+    return np.einsum("kpm,kp->km", E, y)
+
+
+def _profile_shape(s: np.ndarray, b_ends: tuple[float, float]) -> tuple[np.ndarray, ...]:
+    """``b̂ = β₀ + B β₁`` with ``β₀ = b̂_0 (1 − s) + b̂_{N−1} s``, ``β₁ = 4 s (1 − s)``, and the
+    interval accelerations ``â_k = (b̂_{k+1} − b̂_k)/(2Δs_k)`` (``â_{N−1} = â_{N−2}``) likewise
+    split, ``â = α₀ + B α₁``: returns ``β₀, β₁, α₀, α₁``."""
+    beta0 = b_ends[0] * (1 - s) + b_ends[1] * s
+    beta1 = 4.0 * s * (1 - s)
+    ds = np.diff(s)
+
+    def acc(beta: np.ndarray) -> np.ndarray:
+        a = np.diff(beta) / (2.0 * ds)
+        return np.concatenate([a, a[-1:]])
+
+    return beta0, beta1, acc(beta0), acc(beta1)
+
+
+def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, Fu: np.ndarray,
+                   Fv: np.ndarray, rhs_dyn: np.ndarray) -> np.ndarray | None:
+    """A strictly feasible starting point of the transcription, or None.
+
+    The profile ``b̂ = β₀ + B β₁`` (:func:`_profile_shape`) meets the interval relations
+    and the boundary speeds for every B; the tendon rows ``E_k w_k = r_k(B)`` (before row
+    scaling) are affine in B, ``r_k = rhs_k + Fu_k â_k + Fv_k b̂_k = r⁰_k + B r¹_k``. The
+    start is the minimum-norm solution ``w_k = E_kᵀ(E_k E_kᵀ)⁻¹ r_k = w⁰_k + B w¹_k``
+    (E_k has full row rank, checked by :func:`.ocp_common.rank_loss`; for allocation "2"
+    it is the only solution), and B the largest value that keeps every ``|w|`` below
+    ``θ = (1 + ‖w⁰‖∞)/2``, halfway between the rest tensions and the limits. None if
+    ``‖w⁰‖∞ ≥`` :data:`START_MAX_REST` or no B > 0 exists; then :func:`_initial_guess`
+    is used. Starting feasible skips the iterations Ipopt otherwise spends reaching the
+    constraint set: measured at N = 1000 (with the affine corrector) helix-mcmp "2" in 13
+    instead of 16 iterations, pulley-link 10 instead of 13; no problem needed more than
+    one more iteration, and T moved by at most 2e-11 (solver tolerance).
+
+    Parameters
+    ----------
+    s : ndarray, shape (N,)
+    b_ends : tuple of float
+        Scaled boundary values ``b̂_0``, ``b̂_{N−1}``.
+    E : ndarray, shape (N, p, m)
+        Tension block of the tendon rows.
+    Fu, Fv, rhs_dyn : ndarray, shape (N, p)
+        Coefficients of â and b̂ and the right-hand side (see :func:`build_data`).
+    """
+    beta0, beta1, alpha0, alpha1 = _profile_shape(s, b_ends)
+    E = np.asarray(E)
+    r0 = rhs_dyn + Fu * alpha0[:, None] + Fv * beta0[:, None]
+    r1 = Fu * alpha1[:, None] + Fv * beta1[:, None]
+    w0 = _min_norm(E, r0)
+    rest = float(np.max(np.abs(w0), initial=0.0))
+    if not rest < START_MAX_REST:
+        return None
+    w1 = _min_norm(E, r1)
+    theta = 0.5 * (1.0 + rest)
+    # |w0 + B w1| <= θ for B >= 0: B <= (θ - sign(w1) w0)/|w1|
+    moving = np.abs(w1) > 0
+    limits = (theta - np.sign(w1[moving]) * w0[moving]) / np.abs(w1[moving])
+    B = float(np.min(limits, initial=np.inf))
+    if not (np.isfinite(B) and B > 0):
+        return None
+    bh, ah = beta0 + B * beta1, alpha0 + B * alpha1
+    return np.concatenate([bh[1:-1], ah, (w0 + B * w1).ravel()])
 
 
 def _initial_guess(data: ConvexData) -> np.ndarray:
@@ -285,12 +371,13 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
     sq = ca.vertcat(np.sqrt(data.b_ends[0]), ca.sqrt(bh), np.sqrt(data.b_ends[1]))
     T = ca.sum1(2.0 * data.ds / (sq[:-1] + sq[1:])) / np.sqrt(data.a_ref)
     g = ca.mtimes(sparse_dm(data.A), x)
-    x0 = _initial_guess(data)
+    x0 = data.start if data.start is not None else _initial_guess(data)
     n_bounds = (N - 2) + 2 * N * data.m
     ipopt = ipopt_options(opts.tol, opts.max_iter, linear=True, exact_bounds=True, expand=False)
     ipopt["ipopt"].update(
         obj_scaling_factor=n_bounds / _time(data, x0),  # against the barrier's duality gap
         mu_strategy="adaptive",  # convex: measured 25-30 % fewer iterations than "monotone"
+        corrector_type="affine",  # Mehrotra-type corrector: helix-mcmp N = 1000 in 20 iterations, not 25
         mumps_pivot_order=6,  # QAMD ordering: measured 1.3x faster factorizations on the helix
     )
     solver = ca.nlpsol("convex_mintime", "ipopt", {"x": x, "f": T, "g": g}, ipopt)
