@@ -96,3 +96,31 @@ def test_zero_inertia_row_bounds_speed_not_acceleration():
     assert lo > hi  # above the velocity limit nothing is admissible
     top = top_of(hp)
     assert top.b_max == pytest.approx(4.0) and (top.a_lo, top.a_hi) == (-3.0, 2.0)  # a singular top edge
+
+
+@pytest.mark.parametrize("name,allocation", [("two-link-pulley-arm", "inf"), ("two-link-pulley-arm", "2"),
+                                             ("tensegrity-link", "inf"), ("tensegrity-link-vertical", "2"),
+                                             ("helix-mcmp", "2")])
+def test_stacked_polygons_equal_point_by_point_polygons(name, allocation):
+    """polygons_from (numpy over the grid) against halfplanes_from (one point at a time)."""
+    from tens_ocp.mintime.common import path_dynamics
+    from tens_ocp.region import AdmissibleRegion
+
+    prob = load_problem(name).with_limits(allocation=allocation)
+    dyn = path_dynamics(prob)
+    lo, hi = prob.tension_bounds()
+    region = AdmissibleRegion(dyn, lo, hi, allocation, center=(lo + hi) / 2.0)
+    g = dyn.evaluate(np.linspace(0, 1, 41))
+    stacked = region.polygons_from(g.u, g.v2, g.v0, g.G).halfplanes()
+    for k, hp in enumerate(stacked):
+        ref = region.halfplanes_from(g.u[k], g.v2[k], g.v0[k], g.G[k])
+        assert hp.feasible == ref.feasible and hp.reason == ref.reason
+        # the same rows up to the summation order of the matrix products
+        np.testing.assert_allclose(np.column_stack([hp.alpha, hp.beta, hp.gamma]),
+                                   np.column_stack([ref.alpha, ref.beta, ref.gamma]), rtol=1e-12, atol=1e-12)
+        t, t_ref = hp.top, top_of(ref)
+        assert t.b_max == pytest.approx(t_ref.b_max, rel=1e-12)
+        # a at the top vertex: the intersection of two rows, ~1e-11 relative sensitivity
+        assert (t.a_lo, t.a_hi) == pytest.approx((t_ref.a_lo, t_ref.a_hi), rel=1e-9, abs=1e-9, nan_ok=True)
+        for b in (0.0, 0.5 * t_ref.b_max if np.isfinite(t_ref.b_max) else 1.0):
+            assert hp.accel_bounds(b) == pytest.approx(ref.accel_bounds(b), rel=1e-12, abs=1e-12)

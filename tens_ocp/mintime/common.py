@@ -9,7 +9,7 @@ from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, PolygonStack
 from ..solution import Solution, Status, SwitchingPoint
 
-__all__ = ["path_dynamics", "make_region", "make_region_stack", "allocate_profile", "finish_solution", "violation_tolerance"]
+__all__ = ["path_dynamics", "make_region", "make_region_stack", "region_on_grid", "allocate_profile", "finish_solution", "violation_tolerance"]
 
 
 def path_dynamics(problem: Problem) -> PathDynamics:
@@ -31,21 +31,31 @@ def make_region_stack(problem: Problem, grid: np.ndarray) -> tuple[
     """:func:`make_region` and the polygons also as one :class:`PolygonStack` (built first,
     over the whole grid at once; the stack does not carry the rank-loss verdicts below,
     which only a feasible-everywhere caller can ignore)."""
+    region, g, lost = region_on_grid(problem, grid)
+    stack = region.polygons_from(g.u, g.v2, g.v0, g.G)
+    polys = stack.halfplanes()
+    for k, hp in lost.items():
+        polys[k] = hp
+    return region, g, polys, stack
+
+
+def region_on_grid(problem: Problem, grid: np.ndarray) -> tuple[
+        AdmissibleRegion, PathDynamicsGrid, dict[int, HalfPlanes]]:
+    """The region of ``problem`` (no polygon built yet), its path dynamics on ``grid`` and
+    the grid points where G loses rank (empty infeasible polygons with the reason)."""
     dyn = path_dynamics(problem)
     lo, hi = problem.tension_bounds()
     region = AdmissibleRegion(dyn, lo, hi, problem.limits.allocation, center=(lo + hi) / 2.0)
     g = dyn.evaluate(grid)
-    stack = region.polygons_from(g.u, g.v2, g.v0, g.G)
-    polys = stack.halfplanes()
     # Rank loss is judged against the scale of G along the whole path: a G that vanishes
     # uniformly (tendons aligned with the bars) has full rank relative to itself.
     sv = np.linalg.svd(g.G, compute_uv=False)  # (N, n), descending
     scale = float(sv[:, 0].max())
-    for k in np.nonzero(sv[:, -1] <= 1e-9 * scale)[0]:
-        polys[k] = HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
-                              f"G loses rank (smallest singular value {sv[k, -1]:.3g} vs "
-                              f"{scale:.3g} along the path)")
-    return region, g, polys, stack
+    lost = {int(k): HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
+                               f"G loses rank (smallest singular value {sv[k, -1]:.3g} vs "
+                               f"{scale:.3g} along the path)")
+            for k in np.nonzero(sv[:, -1] <= 1e-9 * scale)[0]}
+    return region, g, lost
 
 
 def violation_tolerance(upper: np.ndarray) -> float:

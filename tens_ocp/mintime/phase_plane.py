@@ -35,7 +35,7 @@ from ..dynamics import PathDynamics
 from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, PolygonStack, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
-from .common import finish_solution, make_region_stack
+from .common import finish_solution, make_region_stack, region_on_grid
 
 __all__ = ["PhasePlaneOptions", "solve"]
 
@@ -218,14 +218,7 @@ class _Oracle:
         return ok
 
     def bounds(self, s: float, b: float) -> tuple[float, float]:
-        def q(hp):
-            lo, hi = hp.accel_bounds(b)
-            if lo > hi:  # outside the outer polygon: outside the admissible one too
-                return (lo, hi), None
-            if not (np.isfinite(lo) and np.isfinite(hi)):
-                return (lo, hi), np.zeros((0, 2))  # unbounded: let the exact polygon decide
-            return (lo, hi), np.array([[lo, b], [hi, b]])
-
+        q = _bounds_query(b)
         return self._certified(s, q) if self.region.point_certified else self.hp(s).accel_bounds(b)
 
     def _velocity_slack(self, hp: HalfPlanes, b: float) -> float:
@@ -237,13 +230,55 @@ class _Oracle:
         return float(np.min(gz - bz * b)) if bz.size else np.inf
 
     def top(self, s: float) -> Top:
-        def q(hp):
-            t = top_of(hp)
-            if not np.isfinite(t.b_max):
-                return t, np.zeros((0, 2)) if t.b_max == np.inf else None
-            return t, np.array([[t.a_lo, t.b_max], [t.a_hi, t.b_max]])
+        return self._certified(s, _top_query) if self.region.point_certified else top_of(self.hp(s))
 
-        return self._certified(s, q) if self.region.point_certified else top_of(self.hp(s))
+    def certified_on_grid(self, g, queries: list[Callable], exact: dict[int, HalfPlanes]) -> list:
+        """Answer ``queries[k]`` at every grid point k of ``g`` with certified candidates.
+
+        The candidate polygons of all the points come from batched QRs and the answers of
+        all of them are certified by one batched allocation per round; the points that fail
+        teach their separating facets and are tried again. Points left over (and those in
+        ``exact``) are answered on the exact polygon, which is then kept in ``exact``.
+        """
+        N = len(queries)
+        data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(N)]
+        answers: list = [None] * N
+        todo = [k for k in range(N) if k not in exact]
+        if todo and not self.region._facets:
+            # learn the first facets from exact polygons: the first by LPs, the second from
+            # the facets these taught, keeping those tight at its vertices
+            for k in todo[:2]:
+                exact[k] = self.region.halfplanes_from(*data[k])
+            todo = todo[2:]
+        for _round in range(6):
+            version = self.region.facet_version
+            tentative: dict[int, tuple] = {}
+            for i in range(0, len(todo), 256):
+                ks = np.array(todo[i:i + 256])
+                for k, hp in zip(ks, self.region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks])):
+                    if hp is None or not hp.feasible:
+                        continue
+                    ans, pts = queries[k](hp)
+                    if pts is None:
+                        answers[k] = ans
+                    elif pts.size:
+                        tentative[int(k)] = (ans, pts)
+            ks = list(tentative)
+            ok = self.region._certify_each([(data[k], tentative[k][1]) for k in ks])
+            for k, good in zip(ks, ok):
+                if good:
+                    answers[k] = tentative[k][0]
+                    self.certified_queries += 1
+            todo = [k for k, good in zip(ks, ok) if not good]
+            if not todo or self.region.facet_version == version:
+                break
+        for k in range(N):
+            if answers[k] is None:
+                hp = exact.get(k)
+                if hp is None:
+                    hp = exact[k] = self.region.halfplanes_from(*data[k])
+                answers[k] = queries[k](hp)[0]
+        return answers
 
     def mvc(self, s: float) -> float:
         return self.top(s).b_max
@@ -287,6 +322,28 @@ class _Oracle:
         if not np.isfinite(a):
             raise _Unbounded(s)
         return a
+
+
+def _top_query(hp: HalfPlanes):
+    """Top of a candidate polygon and the points that certify it (None: nothing to certify,
+    an empty array: unbounded, for the exact polygon to decide)."""
+    t = top_of(hp)
+    if not np.isfinite(t.b_max):
+        return t, np.zeros((0, 2)) if t.b_max == np.inf else None
+    return t, np.array([[t.a_lo, t.b_max], [t.a_hi, t.b_max]])
+
+
+def _bounds_query(b: float):
+    """Query of the acceleration bounds at speed² ``b`` (see :func:`_top_query`)."""
+    def q(hp: HalfPlanes):
+        lo, hi = hp.accel_bounds(b)
+        if lo > hi:  # outside the outer polygon: outside the admissible one too
+            return (lo, hi), None
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            return (lo, hi), np.zeros((0, 2))  # unbounded: let the exact polygon decide
+        return (lo, hi), np.array([[lo, b], [hi, b]])
+
+    return q
 
 
 class _Unbounded(Exception):
@@ -628,11 +685,11 @@ def _piece_times(p: _Piece, nodes: np.ndarray) -> np.ndarray:
     return np.interp(nodes, pts, cum)
 
 
-def _profile_accel(oracle: _Oracle, stack: PolygonStack, grid: np.ndarray, b_grid: np.ndarray,
+def _profile_accel(oracle: _Oracle, grid_bounds: Callable, grid: np.ndarray, b_grid: np.ndarray,
                    kind: np.ndarray, h: float = 1e-7) -> np.ndarray:
     """s̈ on the grid: the bound of the polygon at each point on the switching curves and
     half the MVC slope (one-sided, :func:`_slope_right`, left at s = 1) on MVC arcs."""
-    lo, hi = stack.accel_bounds(b_grid)
+    lo, hi = grid_bounds(b_grid)
     swap = lo > hi  # on the MVC up to round-off
     mid = 0.5 * (lo + hi)
     lo, hi = np.where(swap, mid, lo), np.where(swap, mid, hi)
@@ -648,6 +705,36 @@ def _profile_accel(oracle: _Oracle, stack: PolygonStack, grid: np.ndarray, b_gri
         k = on_mvc.size
         a[on_mvc] = 0.5 * (b[k:] - b[:k]) / h
     return a
+
+
+def _grid_region(problem: Problem, grid: np.ndarray):
+    """The oracle, the path dynamics on the grid, the MVC there, the reasons of the grid
+    points without admissible tensions and the acceleration bounds on the grid (a function
+    of the speeds² there).
+
+    Only what the solver needs is built: for certified queries (allocation "inf", n ≥ 3)
+    not the whole polygons, but their tops and the bounds at the profile, certified in
+    batches (:meth:`_Oracle.certified_on_grid`); otherwise the polygons in one stack.
+    """
+    if problem.limits.allocation == "inf" and problem.model.n >= 3:
+        region, g, exact = region_on_grid(problem, grid)
+        oracle = _Oracle(region)
+        mvc = np.array([t.b_max for t in oracle.certified_on_grid(g, [_top_query] * grid.size, exact)])
+        for k in np.nonzero(~(mvc >= 0))[0]:  # no admissible speed: the exact polygon decides
+            hp = exact.get(int(k)) or region.halfplanes_from(g.u[k], g.v2[k], g.v0[k], g.G[k])
+            exact[int(k)] = hp
+            mvc[k] = top_of(hp).b_max
+        reasons = {k: hp.reason for k, hp in exact.items() if not hp.feasible}
+
+        def grid_bounds(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            res = oracle.certified_on_grid(g, [_bounds_query(float(x)) for x in b], exact)
+            return np.array([r[0] for r in res]), np.array([r[1] for r in res])
+
+        return oracle, g, mvc, reasons, grid_bounds
+    region, g, polys, stack = make_region_stack(problem, grid)
+    mvc = np.array([top_of(hp).b_max for hp in polys])
+    reasons = {k: hp.reason for k, hp in enumerate(polys) if not hp.feasible}
+    return _Oracle(region), g, mvc, reasons, stack.accel_bounds
 
 
 def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solution:
@@ -668,18 +755,16 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     t0 = time.perf_counter()
     N = opts.grid or problem.solver.grid
     grid = np.linspace(0.0, 1.0, N)
-    region, dyn_grid, polys, stack = make_region_stack(problem, grid)
+    oracle, dyn_grid, mvc_grid, reasons, grid_bounds = _grid_region(problem, grid)
+    region = oracle.region
     base = dict(problem=problem.name, method="phase-plane", allocation=problem.limits.allocation)
     lo_t, hi_t = region.lower, region.upper
-    bad = [k for k, hp in enumerate(polys) if not hp.feasible]
-    mvc_grid = np.array([top_of(hp).b_max for hp in polys])
-    if bad:
-        k = bad[0]
+    if reasons:
+        k = min(reasons)
         return Solution(status=Status.INFEASIBLE, s=grid, mvc=mvc_grid,
-                        message=f"no admissible tensions at s = {grid[k]:.6g}: {polys[k].reason}",
+                        message=f"no admissible tensions at s = {grid[k]:.6g}: {reasons[k]}",
                         infeasible_at=float(grid[k]), tension_lower=lo_t, tension_upper=hi_t,
                         stats={"wall_s": time.perf_counter() - t0}, **base)
-    oracle = _Oracle(region)
     b0 = problem.boundary.start_speed_per_s ** 2
     b1 = problem.boundary.end_speed_per_s ** 2
     try:
@@ -729,7 +814,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         kind[inside] = p.kind
         T += float(times[-1])
     t_grid[-1] = T
-    a_grid = _profile_accel(oracle, stack, grid, b_grid, kind)
+    a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
     stats = {
         "wall_s": time.perf_counter() - t0,
         "region_evaluations": oracle.evaluations,

@@ -161,3 +161,18 @@ def test_cli_solve_json(capsys):
     for key in ("problem", "method", "status", "T", "grid", "wall_s", "max_violation", "message"):
         assert key in data
     assert data["status"] == "ok" and data["grid"] == 50 and data["max_violation"] <= 1e-6
+
+
+def test_certified_grid_mvc_equals_exact_polygon_tops():
+    """n ≥ 3, allocation "inf": the solver certifies only the polygon tops on its grid (no
+    whole polygons); they must equal the tops of the exact polygons of make_region."""
+    from tens_ocp.mintime.common import make_region
+    from tens_ocp.region import top_of
+
+    prob = load_problem("helix-mcmp")
+    grid = np.linspace(0, 1, 25)
+    sol = solve(prob, grid=25)
+    assert sol.ok, sol.message
+    _, _, polys = make_region(prob, grid)
+    # both certified by the min-max allocation to S ≤ 1 + 1e-9 (and LPs to HiGHS' 1e-9)
+    np.testing.assert_allclose(sol.mvc, [top_of(hp).b_max for hp in polys], rtol=1e-7)
