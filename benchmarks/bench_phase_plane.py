@@ -5,8 +5,11 @@ scratch. Accuracy is measured against the phase-plane solution at tight toleranc
 (rtol 1e-12), which the pulley link's closed form confirms to 1e-15.
 
 Run:  python benchmarks/bench_phase_plane.py [--quick] [--problems NAME ...] [--cells 3 4 5]
-Prints one table per sweep; ratios > 1 mean the phase-plane solver is slower. ``--cells``
-adds a sweep over the number of cells of the helix-mcmp structure (2 stages) at N = 200.
+                                             [--repeat 3]
+Prints one table per sweep; ratios > 1 mean the phase-plane solver is slower. Each solve
+is timed ``--repeat`` times (fresh problem each time) and the best wall and CPU times are
+kept, which filters out the load of a shared machine. ``--cells`` adds a sweep over the
+number of cells of the helix-mcmp structure (2 stages) at N = 200 (timed once).
 """
 
 from __future__ import annotations
@@ -23,11 +26,17 @@ from tens_ocp.problem import load_problem, problem_from_dict
 HELIX = Path(__file__).resolve().parents[1] / "problems" / "helix-mcmp.toml"
 
 
-def timed(problem_name: str, method: str, **opts):
-    prob = load_problem(problem_name)  # fresh: nothing cached between methods
-    t0 = time.perf_counter()
-    sol = solve(prob, method=method, **opts)
-    return sol, time.perf_counter() - t0
+def timed(make_problem, method: str, repeat: int, **opts):
+    """Best wall and CPU times of ``repeat`` solves, each on a fresh problem (nothing
+    cached between solves or methods: the region is built from scratch every time)."""
+    walls, cpus = [], []
+    for _ in range(repeat):
+        prob = make_problem()
+        t0, c0 = time.perf_counter(), time.process_time()
+        sol = solve(prob, method=method, **opts)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return sol, min(walls), min(cpus)
 
 
 def main() -> None:
@@ -35,35 +44,40 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="N = 100, 1000 only")
     ap.add_argument("--problems", nargs="*", default=["tensegrity-link", "two-link-arm", "two-link-pulley-arm"])
     ap.add_argument("--cells", nargs="*", type=int, default=[], help="helix-mcmp cell counts to sweep")
+    ap.add_argument("--repeat", type=int, default=3, help="timings per solve (best kept)")
     args = ap.parse_args()
     grids = [100, 1000] if args.quick else [100, 1000, 10000]
-    print(f"{'problem':<22}{'N':>7}{'pp wall s':>11}{'toppra s':>10}{'ratio':>8}"
+    import toppra  # noqa: F401  (its import is not part of any solve)
+
+    print(f"{'problem':<22}{'N':>7}{'pp wall s':>11}{'toppra s':>10}{'ratio':>8}{'cpu ratio':>11}"
           f"{'pp rel err':>12}{'toppra rel err':>16}")
     for name in args.problems:
         ref = solve(load_problem(name), grid=200, rtol=1e-12, atol=1e-14).T
         for N in grids:
-            pp, t_pp = timed(name, "phase-plane", grid=N)
-            tp, t_tp = timed(name, "toppra", grid=N, discretization="interpolation")
-            print(f"{name:<22}{N:>7}{t_pp:>11.3f}{t_tp:>10.3f}{t_pp / t_tp:>8.2f}"
-                  f"{abs(pp.T - ref) / ref:>12.1e}{abs(tp.T - ref) / ref:>16.1e}")
-
+            pp, t_pp, c_pp = timed(lambda: load_problem(name), "phase-plane", args.repeat, grid=N)
+            tp, t_tp, c_tp = timed(lambda: load_problem(name), "toppra", args.repeat, grid=N,
+                                   discretization="interpolation")
+            print(f"{name:<22}{N:>7}{t_pp:>11.3f}{t_tp:>10.3f}{t_pp / t_tp:>8.2f}{c_pp / c_tp:>11.2f}"
+                  f"{abs(pp.T - ref) / ref:>12.1e}{abs(tp.T - ref) / ref:>16.1e}", flush=True)
 
     if args.cells:
-        print(f"\n{'cells':>5}{'n':>5}{'m':>5}{'pp wall s':>11}{'toppra s':>10}{'ratio':>8}{'T pp (s)':>12}{'T toppra (s)':>14}")
+        print(f"\n{'cells':>5}{'n':>5}{'m':>5}{'pp wall s':>11}{'toppra s':>10}{'ratio':>8}{'cpu ratio':>11}"
+              f"{'T pp (s)':>12}{'T toppra (s)':>14}")
         base = tomllib.loads(HELIX.read_text())
         for cells in args.cells:
             d = copy.deepcopy(base)
             d["model"]["parameters"]["cells"] = cells
             d["path"]["cells"] = cells
-            res = []
-            for method in ("phase-plane", "toppra"):
-                prob = problem_from_dict(d, name=f"helix-{cells}-cells")
-                t0 = time.perf_counter()
-                sol = solve(prob, method=method, grid=200)
-                res.append((sol, time.perf_counter() - t0))
-            (pp, t_pp), (tp, t_tp) = res
-            print(f"{cells:>5}{prob.model.n:>5}{prob.model.m:>5}{t_pp:>11.2f}{t_tp:>10.2f}{t_pp / t_tp:>8.2f}"
-                  f"{pp.T:>12.6g}{tp.T:>14.6g}")
+
+            def make(d=d, cells=cells):
+                return problem_from_dict(d, name=f"helix-{cells}-cells")
+
+            pp, t_pp, c_pp = timed(make, "phase-plane", 1, grid=200)
+            tp, t_tp, c_tp = timed(make, "toppra", 1, grid=200)
+            probe = make()
+            n, m = probe.model.n, probe.model.m
+            print(f"{cells:>5}{n:>5}{m:>5}{t_pp:>11.2f}{t_tp:>10.2f}{t_pp / t_tp:>8.2f}{c_pp / c_tp:>11.2f}"
+                  f"{pp.T:>12.6g}{tp.T:>14.6g}", flush=True)
 
 
 if __name__ == "__main__":
