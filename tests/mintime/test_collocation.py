@@ -32,36 +32,23 @@ from __future__ import annotations
 
 import json
 import math
-from functools import lru_cache
 
 import numpy as np
 import pytest
 
 from tens_ocp.cli import main
-from tens_ocp.linalg import range_and_null_space
 from tens_ocp.mintime import METHODS, solve
 from tens_ocp.mintime.collocation import CollocationOptions, lagrange_coefficients
-from tens_ocp.mintime.common import path_dynamics
 from tens_ocp.problem import list_problems, load_problem
 from tens_ocp.solution import Status
 
 PROBLEMS = ["pulley-link", "pulley-link-vertical", "tensegrity-link", "tensegrity-link-vertical",
             "two-link-arm", "two-link-pulley-arm"]
 HELIX = "helix-mcmp"
-# ~11 s (phase-plane reference ~5 s, collocation N = 100 ~7 s with L-BFGS): run by default
+# a few seconds (phase-plane reference, collocation N = 100 ~1 s with the spline path model)
 helix_case = pytest.param(HELIX, marks=[
     pytest.mark.skipif(HELIX not in list_problems(), reason="helix-mcmp problem not available"),
 ])
-
-
-@lru_cache(maxsize=None)
-def reference_T(name: str, allocation: str | None = None) -> float:
-    prob = load_problem(name)
-    if allocation is not None:
-        prob = prob.with_limits(allocation=allocation)
-    sol = solve(prob, method="phase-plane")
-    assert sol.ok, sol.message
-    return sol.T
 
 
 def pulley_time(prob) -> float:
@@ -72,28 +59,10 @@ def pulley_time(prob) -> float:
     return 2.0 * math.sqrt(float(prob.path(1.0)[0] - prob.path(0.0)[0]) * I / (r * fy))
 
 
-def check_decision_tensions(prob, sol, atol_n: float = 1e-6) -> None:
-    """The NLP's tensions at the collocation points: in the box and ``G t = τ`` to 1e-6 N.
-
-    The box is imposed as variable bounds (returned exactly, honor_original_bounds); the
-    tendon equations are met to Ipopt's constr_viol_tol 1e-9 on rows divided by each
-    coordinate's torque range (≤ 100 N·m here), i.e. to ~1e-7 N·m (measured ≤ 8.4e-8).
-    """
-    idx = sol.stats["decision_index"]
-    t = sol.stats["decision_tensions"]
-    d = sol.stats["degree"]
-    N = sol.stats["intervals"]
-    assert idx.size == N * d and t.shape == (N * d, prob.model.m)
-    lo, hi = prob.tension_bounds()
-    assert np.all(t >= lo - atol_n) and np.all(t <= hi + atol_n)
-    g = path_dynamics(prob).evaluate(sol.s[idx])
-    tau = g.tau(sol.sdd[idx], sol.sd[idx])
-    np.testing.assert_allclose(np.einsum("knm,km->kn", g.G, t), tau, rtol=0, atol=atol_n)
-    if prob.limits.allocation == "2":  # η = η₂*: t = G⁺τ + (I − G⁺G) t_c (Corollary 2)
-        tc = 0.5 * (lo + hi)
-        for k in range(0, idx.size, max(1, idx.size // 50)):
-            _, Gp, _ = range_and_null_space(g.G[k])
-            np.testing.assert_allclose(t[k], Gp @ tau[k] + tc - Gp @ (g.G[k] @ tc), rtol=0, atol=atol_n)
+def check_collocation_tensions(check_decision_tensions, prob, sol) -> None:
+    """The shared check (conftest) at exactly the N d collocation points."""
+    assert sol.stats["decision_index"].size == sol.stats["intervals"] * sol.stats["degree"]
+    check_decision_tensions(prob, sol)
 
 
 # ---------------------------------------------------------------------------------------
@@ -102,7 +71,7 @@ def test_registered_method():
 
 
 @pytest.mark.parametrize("name", PROBLEMS + [helix_case])
-def test_time_matches_phase_plane_at_N_100(name):
+def test_time_matches_phase_plane_at_N_100(name, reference_T, check_decision_tensions):
     """Acceptance asks for 0.5 % at N = 100. The measured errors (module table) are at most
     5.1e-5, consistent with the 0.52/N² switch error; 5e-4 is ten times the worst."""
     prob = load_problem(name)
@@ -110,8 +79,10 @@ def test_time_matches_phase_plane_at_N_100(name):
     assert sol.status is Status.OK, sol.message
     assert abs(sol.T - reference_T(name)) / reference_T(name) < 5e-4
     assert sol.stats["return_status"] == "Solve_Succeeded" and sol.stats["iterations"] > 0
-    check_decision_tensions(prob, sol)
+    check_collocation_tensions(check_decision_tensions, prob, sol)
     assert sol.max_violation <= 1e-6  # the project's allocation along the profile agrees
+    # path_model="auto": only the helix's path dynamics (11 500 nodes) are interpolated
+    assert sol.stats["path_model"].startswith("spline" if name == HELIX else "exact")
 
 
 def test_switch_on_an_interval_boundary_gives_the_exact_time():
@@ -138,7 +109,7 @@ def test_observed_order_with_a_switch_inside_an_interval(record_property):
     assert abs(order - 2.0) < 0.1
 
 
-def test_observed_order_on_a_two_link_arm(record_property):
+def test_observed_order_on_a_two_link_arm(record_property, reference_T):
     """two-link-pulley-arm at N = 100, 200, 400: the switches move relative to the time grid,
     so the errors are not monotone (5.1e-5, 3.3e-6, 3.7e-6), but the fitted order is about 2
     (measured 1.9). Asserted: at least first order, and a smaller error at N = 400 than at
@@ -155,7 +126,7 @@ def test_observed_order_on_a_two_link_arm(record_property):
 
 
 @pytest.mark.parametrize("kwargs", [{"scheme": "legendre"}, {"degree": 2}, {"degree": 5, "grid": 40}])
-def test_other_schemes_and_degrees(kwargs):
+def test_other_schemes_and_degrees(kwargs, reference_T, check_decision_tensions):
     """Legendre–Gauss points and other degrees converge to the same time (measured ≤ 1.3e-4
     at N = 100 for degree 2, ≤ 6e-5 for degree 5 at N = 40: within 5e-4 as above)."""
     opts = {"grid": 100, **kwargs}
@@ -163,7 +134,7 @@ def test_other_schemes_and_degrees(kwargs):
     sol = solve(prob, method="collocation", **opts)
     assert sol.ok, sol.message
     assert abs(sol.T - reference_T("two-link-arm")) / reference_T("two-link-arm") < 5e-4
-    check_decision_tensions(prob, sol)
+    check_collocation_tensions(check_decision_tensions, prob, sol)
     d = sol.stats["degree"]
     per = d + 1 if kwargs.get("scheme") == "legendre" else d
     assert sol.grid == 1 + opts["grid"] * per
@@ -181,13 +152,13 @@ def test_warm_starts_reach_the_same_optimum(warm_start):
     assert warm.T == pytest.approx(slow.T, rel=1e-8)
 
 
-def test_allocation_two_tensions_are_eta_two_star():
+def test_allocation_two_tensions_are_eta_two_star(reference_T, check_decision_tensions):
     prob = load_problem("tensegrity-link-vertical").with_limits(allocation="2")
     sol = solve(prob, method="collocation", grid=100)
     assert sol.ok
     # measured 1.3e-9 against the phase-plane time with η₂* (exact switch at T/2, N even)
     assert sol.T == pytest.approx(reference_T("tensegrity-link-vertical", "2"), rel=1e-8)
-    check_decision_tensions(prob, sol)
+    check_collocation_tensions(check_decision_tensions, prob, sol)
 
 
 def test_profile_is_consistent():
@@ -208,6 +179,59 @@ def test_profile_is_consistent():
     # C x = h ṡ at the collocation points, to the constraint tolerance (scaled rows: 1e-9)
     np.testing.assert_allclose(S @ co.C.T, h * SD, rtol=0, atol=1e-8)
     assert np.all(np.isnan(sol.mvc))
+
+
+def test_spline_path_model_gives_the_exact_functions_time(check_decision_tensions):
+    """The spline path model on a small model (forced; "auto" keeps it exact): same T as
+    the exact Function. The spline's block error is ≤ SPLINE_RTOL = 1e-10 and T depends
+    on the coefficients to first order, so the two optima differ by ≲ 1e-10 relative
+    (measured 4e-16 at N = 100); asserted 1e-8, the solver tolerance used elsewhere. The
+    NLP's tensions are checked with the exact path dynamics."""
+    prob = load_problem("two-link-arm")
+    exact = solve(prob, method="collocation", grid=60)
+    spline = solve(prob, method="collocation", grid=60, path_model="spline")
+    assert exact.stats["path_model"] == "exact"
+    assert spline.stats["path_model"].startswith("spline (degree 5")
+    assert spline.ok and spline.T == pytest.approx(exact.T, rel=1e-8)
+    check_collocation_tensions(check_decision_tensions, prob, spline)
+
+
+@pytest.mark.skipif(HELIX not in list_problems(), reason="helix-mcmp problem not available")
+def test_helix_spline_is_accurate_between_knots_and_at_the_relaxed_bounds():
+    """Independent of the fit's own probe points: at 400 random s in [0, 1] and at
+    s = −1e-8, 1 + 1e-8 (Ipopt relaxes bounds by ~1e-8; a B-spline is undefined beyond its
+    knots, hence the knot margin) every block agrees with the exact Function to
+    SPLINE_RTOL of its scale (measured 3.3e-13 at the probe points)."""
+    from tens_ocp.gridmap import map_eval
+    from tens_ocp.mintime import collocation as col
+    from tens_ocp.mintime.common import path_dynamics
+
+    prob = load_problem(HELIX)
+    dyn = path_dynamics(prob)
+    model = col._path_model(dyn, "auto")
+    assert model.kind == "spline" and model.error <= col.SPLINE_RTOL
+    s = np.concatenate([np.random.default_rng(5).uniform(0.0, 1.0, 400), [-1e-8, 0.0, 1.0, 1.0 + 1e-8]])
+    exact = map_eval(col._path_function(dyn), s)[0][:, :, 0]
+    approx = np.array(model.function.map(s.size)(s[None, :])).T
+    scales = col._block_scales(map_eval(col._path_function(dyn), np.linspace(0, 1, 101))[0][:, :, 0], prob.model.n)
+    assert np.max(np.abs(approx - exact) / scales) <= col.SPLINE_RTOL
+
+
+def test_spline_path_model_falls_back_on_a_kinked_path(tmp_path, caplog):
+    """A joint spline through three waypoints has a jump in q‴ at its middle knot, so v₂ has
+    a kink that no smooth spline fits to 1e-10 (measured 1.7e-4 with 1024 intervals): the
+    solve uses the exact Function, says so in the stats and logs a warning."""
+    src = open(load_problem("two-link-arm").source).read()
+    line = 'kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0, 120.0]'
+    assert line in src
+    f = tmp_path / "kinked.toml"
+    f.write_text(src.replace(line, 'kind = "joint-spline"\nwaypoints_deg = [[20.0, 40.0], [45.0, 90.0], [70.0, 120.0]]'))
+    prob = load_problem(str(f))
+    with caplog.at_level("WARNING", logger="tens_ocp.mintime.collocation"):
+        sol = solve(prob, method="collocation", grid=30, path_model="spline")
+    assert sol.ok, sol.message
+    assert sol.stats["path_model"].startswith("exact (no spline within 1e-10")
+    assert "no path-dynamics spline" in caplog.text
 
 
 def test_lagrange_coefficients_differentiate_polynomials_exactly():
@@ -246,6 +270,7 @@ def test_ipopt_failure_is_a_failed_solution():
     ({"degree": 2.5}, ValueError, "degree must be an integer"),
     ({"scheme": "chebyshev"}, ValueError, r"scheme must be one of \('radau', 'legendre'\)"),
     ({"warm_start": "toppra"}, ValueError, "warm_start must be one of"),
+    ({"path_model": "linear"}, ValueError, r"path_model must be one of \('auto', 'exact', 'spline'\)"),
     ({"tol": 1.0}, ValueError, "tol must lie in"),
     ({"max_iter": 0}, ValueError, "max_iter must be >= 1"),
     ({"intervals": 10}, TypeError, "intervals"),

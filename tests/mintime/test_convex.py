@@ -28,15 +28,12 @@ from __future__ import annotations
 
 import json
 import math
-from functools import lru_cache
 
 import numpy as np
 import pytest
 
 from tens_ocp.cli import main
-from tens_ocp.linalg import range_and_null_space
 from tens_ocp.mintime import METHODS, solve
-from tens_ocp.mintime.common import path_dynamics
 from tens_ocp.mintime.convex import ConvexOptions
 from tens_ocp.problem import list_problems, load_problem
 from tens_ocp.solution import Status
@@ -44,47 +41,14 @@ from tens_ocp.solution import Status
 PROBLEMS = ["pulley-link", "pulley-link-vertical", "tensegrity-link", "tensegrity-link-vertical",
             "two-link-arm", "two-link-pulley-arm"]
 HELIX = "helix-mcmp"
-# ~8 s (phase-plane reference ~5 s, convex N = 1000 ~1.5 s): fast enough to run by default
+# a few seconds (phase-plane reference, convex N = 1000 ~1 s): fast enough to run by default
 helix_case = pytest.param(HELIX, marks=[
     pytest.mark.skipif(HELIX not in list_problems(), reason="helix-mcmp problem not available"),
 ])
 
 
-@lru_cache(maxsize=None)
-def reference_T(name: str, allocation: str | None = None) -> float:
-    prob = load_problem(name)
-    if allocation is not None:
-        prob = prob.with_limits(allocation=allocation)
-    sol = solve(prob, method="phase-plane")
-    assert sol.ok, sol.message
-    return sol.T
-
-
 def rel_err(T: float, ref: float) -> float:
     return (T - ref) / ref
-
-
-def check_decision_tensions(prob, sol, atol_n: float = 1e-6) -> None:
-    """The NLP's own tensions: inside the box and ``G t = τ`` at every point they live on.
-
-    ``atol_n`` = 1e-6 N (the acceptance criterion): the box is imposed as variable bounds
-    (Ipopt returns them exactly, honor_original_bounds; Clarabel to 1e-8 of the half-range),
-    and the equations are linear in the variables, met to ~1e-13 N·m.
-    """
-    idx = sol.stats["decision_index"]
-    t = sol.stats["decision_tensions"]
-    lo, hi = prob.tension_bounds()
-    assert t.shape == (idx.size, prob.model.m)
-    assert np.all(t >= lo - atol_n) and np.all(t <= hi + atol_n)
-    g = path_dynamics(prob).evaluate(sol.s[idx])
-    # the NLP's own accelerations (the profile reports the left limit at the last point)
-    tau = g.tau(sol.stats.get("decision_sdd", sol.sdd)[idx], sol.sd[idx])
-    np.testing.assert_allclose(np.einsum("knm,km->kn", g.G, t), tau, rtol=0, atol=atol_n)
-    if prob.limits.allocation == "2":  # η = η₂*: t = G⁺τ + (I − G⁺G) t_c (Corollary 2)
-        tc = 0.5 * (lo + hi)
-        for k in range(0, idx.size, max(1, idx.size // 50)):
-            _, Gp, _ = range_and_null_space(g.G[k])
-            np.testing.assert_allclose(t[k], Gp @ tau[k] + tc - Gp @ (g.G[k] @ tc), rtol=0, atol=atol_n)
 
 
 # ---------------------------------------------------------------------------------------
@@ -93,7 +57,7 @@ def test_registered_method():
 
 
 @pytest.mark.parametrize("name", PROBLEMS + [helix_case])
-def test_time_matches_phase_plane_at_N_1000(name):
+def test_time_matches_phase_plane_at_N_1000(name, reference_T, check_decision_tensions):
     """Acceptance: within 0.1 % at N = 1000. The measured errors (module table) follow
     C N^-p with p ≥ 0.88 and are at most 5.7e-4 (two-link-arm, first order), so 1e-3 holds
     with margin 1.75 on the worst problem and far more on the others."""
@@ -108,7 +72,7 @@ def test_time_matches_phase_plane_at_N_1000(name):
 
 
 @pytest.mark.parametrize("name", ["tensegrity-link", "two-link-arm", "two-link-pulley-arm", "pulley-link-vertical"])
-def test_observed_order_of_grid_convergence(name, record_property):
+def test_observed_order_of_grid_convergence(name, record_property, reference_T):
     """Fit log|T_N − T_pp| against log N over N = 100, 200, 400 (see the module table).
 
     The scheme is first order in general (explicit-Euler-like use of a_k over an interval),
@@ -148,7 +112,7 @@ def test_moving_start_matches_closed_form(tmp_path):
 @pytest.mark.parametrize("name,allocation", [("tensegrity-link", "inf"), ("tensegrity-link", "2"),
                                              ("two-link-arm", "inf"), ("two-link-pulley-arm", "2"),
                                              ("tensegrity-link-vertical", "inf")])
-def test_clarabel_socp_agrees_with_ipopt(name, allocation):
+def test_clarabel_socp_agrees_with_ipopt(name, allocation, check_decision_tensions):
     """Same grid, same linear constraints: the SOCP's optimum is the NLP's (module docstring).
 
     Ipopt is run at tol 1e-9 with the objective scaled against the barrier's duality gap
@@ -189,6 +153,38 @@ def test_profile_is_the_transcription():
     assert sol.t[-1] == sol.T and sol.sd[0] == 0.0 and sol.sd[-1] == 0.0
     assert np.all(np.diff(sol.t) > 0)
     assert np.all(np.isnan(sol.mvc)) and sol.mvc.shape == sol.s.shape
+
+
+@pytest.mark.parametrize("name,allocation", [("pulley-link", "inf"), ("tensegrity-link-vertical", "2"),
+                                             pytest.param(HELIX, "2", marks=helix_case.marks)])
+def test_feasible_start_is_strictly_feasible(name, allocation):
+    """The start Ipopt gets: every equality row met (to round-off of the scaled rows),
+    tensions strictly inside the box (|w| ≤ θ < 1), b > 0 inside the path."""
+    from tens_ocp.mintime.convex import build_data
+    from tens_ocp.mintime.common import path_dynamics
+    from tens_ocp.mintime.ocp_common import tension_box
+
+    prob = load_problem(name).with_limits(allocation=allocation)
+    N = 300
+    data = build_data(prob, path_dynamics(prob).evaluate(np.linspace(0.0, 1.0, N)), tension_box(prob))
+    x = data.start
+    assert x is not None and x.shape == (data.nx,)
+    np.testing.assert_allclose(data.A @ x, data.rhs, rtol=0, atol=1e-10)
+    w = x[2 * N - 2:]
+    assert np.max(np.abs(w)) < 1.0 - 1e-3
+    assert np.all(x[: N - 2] > 0)
+
+
+def test_no_feasible_start_when_rest_is_near_a_limit():
+    """two-link-arm at rest: the minimum-norm tensions leave the box (max |w| = 1.31 > 0.99): no start
+    is built and Ipopt begins from the generic guess (the solve is checked elsewhere)."""
+    from tens_ocp.mintime.convex import build_data
+    from tens_ocp.mintime.common import path_dynamics
+    from tens_ocp.mintime.ocp_common import tension_box
+
+    prob = load_problem("two-link-arm")
+    data = build_data(prob, path_dynamics(prob).evaluate(np.linspace(0.0, 1.0, 100)), tension_box(prob))
+    assert data.start is None
 
 
 def test_deterministic():
