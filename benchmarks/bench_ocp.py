@@ -10,8 +10,15 @@ per problem before timing (every method shares them). ``cpu s`` is this process'
 time (the machine may be shared); ``µs/pt`` is the convex CPU time per grid point,
 constant when the cost grows linearly in N.
 
+Collocation uses the default path model (``path_model="auto"``: a verified B-spline of the
+path dynamics for the 12-coordinate helix, the exact Function for the small models); the
+``colloc/exact`` rows solve the same N with the exact path-dynamics Function (and, for the
+helix, L-BFGS), the previous default, as the baseline of the same run.
+
 Goals (issue 5): convex at N = 1000 under 1 s, growing no faster than linearly in N;
-collocation at N = 100 under 2 s. No assertion: the numbers are printed.
+collocation at N = 100 under 2 s. No assertion: the numbers are printed, with a summary per
+problem (the goal rows, the ratio to the exact-path baseline, and the log-log slope of the
+convex CPU time against N for N ≥ 500, 1 for linear growth).
 
 Run:  python benchmarks/bench_ocp.py [--quick] [--problems NAME ...]
 """
@@ -20,6 +27,8 @@ from __future__ import annotations
 
 import argparse
 import time
+
+import numpy as np
 
 from tens_ocp.mintime import solve
 from tens_ocp.mintime.common import path_dynamics
@@ -45,6 +54,26 @@ def row(name: str, method: str, N: int, run, ref: float, toppra_run) -> str:
             f"{t_tp:>10.3f}{tp_err:>11}")
 
 
+def summary(name: str, convex_runs: dict[int, tuple], colloc: tuple | None, exact: tuple | None) -> str:
+    """Goal rows, baseline ratio and growth slope of one problem."""
+    lines = [f"{name}:"]
+    if 1000 in convex_runs:
+        _, wall, cpu = convex_runs[1000]
+        lines.append(f"  convex N = 1000: wall {wall:.3f} s, cpu {cpu:.3f} s (goal < 1 s)")
+    big = sorted(N for N in convex_runs if N >= 500)
+    if len(big) >= 2:
+        slope = np.polyfit(np.log(big), np.log([convex_runs[N][2] for N in big]), 1)[0]
+        lines.append(f"  convex cpu ~ N^{slope:.2f} over N = {big[0]}..{big[-1]} (goal <= 1)")
+    if colloc is not None:
+        _, wall, cpu = colloc
+        lines.append(f"  collocation N = 100: wall {wall:.3f} s, cpu {cpu:.3f} s (goal < 2 s)"
+                     f" [{colloc[0].stats.get('path_model', '?')}]")
+        if exact is not None:
+            lines.append(f"  exact-path baseline: cpu {exact[2]:.3f} s, ratio {exact[2] / cpu:.1f}x; "
+                         f"T(default)/T(exact) - 1 = {colloc[0].T / exact[0].T - 1:+.1e}")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer sizes (convex 100, 1000; collocation 50, 100)")
@@ -55,6 +84,7 @@ def main() -> None:
     available = list_problems()
     print(f"{'problem':<17}{'method':<13}{'N':>6}{'wall s':>9}{'cpu s':>8}{'solver s':>9}{'iter':>6}{'rel err':>11}"
           f"{'µs/pt':>8}{'toppra s':>10}{'toppra err':>11}")
+    summaries = []
     for name in args.problems:
         if name not in available:
             print(f"{name:<17}(skipped: no problem named {name!r} yet)")
@@ -62,18 +92,28 @@ def main() -> None:
         prob = load_problem(name)
         path_dynamics(prob)  # build the model's Functions once, outside the timings
         for method, opts in (("convex", {"grid": 20}), ("convex", {"grid": 20, "solver": "clarabel"}),
-                             ("toppra", {"grid": 20}), ("collocation", {"grid": 4})):
+                             ("toppra", {"grid": 20}), ("collocation", {"grid": 4}),
+                             ("collocation", {"grid": 4, "path_model": "exact"})):
             solve(prob, method=method, **opts)  # warm-up: imports and first-call costs
         ref = solve(prob, method="phase-plane").T
+        convex_runs: dict[int, tuple] = {}
         for N in convex_N:
-            print(row(name, "convex", N, timed(prob, "convex", grid=N), ref, timed(prob, "toppra", grid=N)),
-                  flush=True)
+            convex_runs[N] = timed(prob, "convex", grid=N)
+            print(row(name, "convex", N, convex_runs[N], ref, timed(prob, "toppra", grid=N)), flush=True)
         for N in (100, 1000):
             print(row(name, "convex/clar.", N, timed(prob, "convex", grid=N, solver="clarabel"), ref,
                       timed(prob, "toppra", grid=N)), flush=True)
+        colloc = exact = None
         for N in colloc_N:
-            print(row(name, "collocation", N, timed(prob, "collocation", grid=N), ref,
-                      timed(prob, "toppra", grid=N)), flush=True)
+            run = timed(prob, "collocation", grid=N)
+            colloc = run if N == 100 else colloc
+            print(row(name, "collocation", N, run, ref, timed(prob, "toppra", grid=N)), flush=True)
+        if 100 in colloc_N:
+            exact = timed(prob, "collocation", grid=100, path_model="exact")
+            print(row(name, "colloc/exact", 100, exact, ref, timed(prob, "toppra", grid=100)), flush=True)
+        summaries.append(summary(name, convex_runs, colloc, exact))
+    print()
+    print("\n".join(summaries))
 
 
 if __name__ == "__main__":

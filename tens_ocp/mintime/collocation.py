@@ -61,9 +61,11 @@ exact Function relative to the block's largest magnitude along the path; the kno
 doubled from :data:`SPLINE_INTERVALS` until it is, else the exact Function is used.
 Everything after the solve is exact: the tendon-equation residual ``decision_residual``,
 the tensions and the limit check of the Solution use the exact path dynamics at the
-solved s. Measured on helix-mcmp (64 intervals, largest block error 3e-12 of its scale):
-T agrees with the exact-Function NLP to 2e-13 at N = 100, and the exact residual of the
-NLP's tensions is the same 2.7e-8 N·m (Ipopt's constraint tolerance). ``"auto"`` takes
+solved s. Measured on helix-mcmp at N = 100 (64 intervals, largest block error 3.3e-13
+of its scale): T = 0.0951185268250 s, the same to 1e-15 as the exact-Function NLP with the
+exact Hessian and within 2.3e-11 (solver tolerance) of the exact Function with L-BFGS;
+the exact residual of the NLP's tensions is 2.7e-8 N·m either way (Ipopt's constraint
+tolerance on scaled rows), and the solve takes ~1 s instead of ~6 s. ``"auto"`` takes
 the spline for graphs of more than :data:`LARGE_PATH_NODES` nodes (the small models keep
 the exact Function and their results are unchanged).
 
