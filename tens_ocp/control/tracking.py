@@ -136,7 +136,10 @@ class TrackingResult:
     disturbance_bound : float
         ``max ‖d_w‖∞`` (generalized-force units).
     stats : dict
-        ``wall_s``, ``control_steps`` (law evaluations), ``allocation_wall_s``.
+        ``wall_s``; ``control_steps`` (law evaluations, including the re-evaluation at the
+        recorded samples); ``control_wall_s`` (time in the law: reference, model,
+        allocation) and ``allocation_wall_s`` (time in the real-time allocator);
+        ``allocation_routes`` (how the allocator solved its steps).
     coordinate_names, tendon_names : tuple of str
     """
 
@@ -268,6 +271,7 @@ class _Loop:
     d_w: DisturbanceSignal
     fy: np.ndarray
     steps: int = 0
+    wall: float = 0.0
 
     def __post_init__(self) -> None:
         self.fused = _Fused(self.est, self.ref.path)
@@ -275,6 +279,7 @@ class _Loop:
 
     def control(self, t: float, q: np.ndarray, v: np.ndarray, nu: np.ndarray):
         """Commanded and applied tensions at one state, and the pieces for diagnostics."""
+        c0 = time.perf_counter()
         s, sd, sdd = self.ref.path_state(t)
         M, V, g, G, q_ref, dq, ddq = self.fused(q, v, s)
         v_ref, a_ref = dq * sd, dq * sdd + ddq * (sd * sd)
@@ -284,6 +289,7 @@ class _Loop:
         self.steps += 1
         t_cmd = res.tensions
         t_app = np.clip(t_cmd, 0.0, self.fy)
+        self.wall += time.perf_counter() - c0
         return t_cmd, t_app, z, zd, (q_ref, v_ref, a_ref), out, G
 
 
@@ -470,7 +476,8 @@ def track(
     result = _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, d_w,
                        design, k_d, float(np.abs(tau_s).max()))
     result.stats.update(wall_s=time.perf_counter() - wall0, control_steps=loop.steps,
-                        allocation_wall_s=alloc.wall)
+                        control_wall_s=loop.wall, allocation_wall_s=alloc.wall,
+                        allocation_routes=str(alloc.rt.route_counts))
     return result
 
 
