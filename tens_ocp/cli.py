@@ -308,6 +308,9 @@ def _cmd_track(args: argparse.Namespace) -> int:
             print(f"{prob.name}: {sweep.controller} tracking vs the tension reserve of the plan; "
                   f"{sweep.uncertainty}, disturbance {sweep.disturbance:g} of the peak force")
             print(sweep.table())
+            best = sweep.best_delta()
+            print("fastest plan tracked without saturation: "
+                  + (f"delta = {best:g}" if best is not None else "none of these"))
             for f in files:
                 print(f"wrote {f}")
         return EXIT_OK if any(r.status == "ok" for r in sweep.rows) else EXIT_FAIL

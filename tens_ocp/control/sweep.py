@@ -81,9 +81,15 @@ class DeltaSweep:
     rows: list[DeltaSweepRow] = field(default_factory=list)
     runs: list[TrackingResult | None] = field(default_factory=list, repr=False)
 
+    def best_delta(self) -> float | None:
+        """The δ of the fastest plan whose closed loop never saturated (``None`` if none)."""
+        ok = [r for r in self.rows if r.status == "ok" and r.saturated_s == 0.0 and np.isfinite(r.T_s)]
+        return min(ok, key=lambda r: r.T_s).delta if ok else None
+
     def to_dict(self) -> dict[str, Any]:
         return {"problem": self.problem, "controller": self.controller,
                 "uncertainty": self.uncertainty, "disturbance": self.disturbance,
+                "best_delta": self.best_delta(),
                 "rows": [dict(r.__dict__) for r in self.rows]}
 
     def table(self) -> str:
@@ -187,9 +193,3 @@ def _fraction(dist: Any) -> float:
     if isinstance(dist, Disturbance):
         return float(dist.fraction)
     return float(dist or 0.0)
-
-
-def best_reserve(sweep: DeltaSweep) -> float | None:
-    """The fastest δ whose run never saturated (``None`` if every run saturated)."""
-    ok = [r for r in sweep.rows if r.status == "ok" and r.saturated_s == 0.0 and np.isfinite(r.T_s)]
-    return min(ok, key=lambda r: r.T_s).delta if ok else None
