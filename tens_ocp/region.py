@@ -620,6 +620,11 @@ class AdmissibleRegion:
             self._facets.pop(next(iter(self._facets)))
 
     @property
+    def knows_facets(self) -> bool:
+        """True once zonotope facets have been learnt (allocation "inf", n ≥ 3)."""
+        return bool(self._facets)
+
+    @property
     def point_certified(self) -> bool:
         """True when single queries use certified candidate facets (allocation "inf", n ≥ 3)."""
         return self.allocation == "inf" and self.n >= 3
@@ -679,9 +684,9 @@ class AdmissibleRegion:
 
     def certify_many(self, queries: list[tuple[tuple, np.ndarray]]) -> bool:
         """:meth:`certify` for many (path dynamics, points) at once: one batched allocation."""
-        return bool(np.all(self._certify_each(queries)))
+        return bool(np.all(self.certify_each(queries)))
 
-    def _certify_each(self, queries: list[tuple[tuple, np.ndarray]]) -> np.ndarray:
+    def certify_each(self, queries: list[tuple[tuple, np.ndarray]]) -> np.ndarray:
         """Per query of :meth:`certify_many`: are all its points admissible? (One batched
         allocation; the facets that separate the inadmissible points are learnt.)"""
         from .allocation import allocate_batch

@@ -33,7 +33,7 @@ from scipy.integrate import DOP853, solve_ivp
 
 from ..dynamics import PathDynamics
 from ..problem import Problem
-from ..region import AdmissibleRegion, HalfPlanes, PolygonStack, Top, top_of
+from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
 from .common import finish_solution, make_region_stack, region_on_grid
 
@@ -170,7 +170,7 @@ class _Oracle:
         """Candidate polygons (remembered facets) at the points, built in one batch."""
         version = self.region.facet_version
         new = sorted(x for x in set(pts.tolist()) if self._cand.get(x, (None,))[0] != version)
-        if len(new) < 2 or not self.region._facets:
+        if len(new) < 2 or not self.region.knows_facets:
             return
         u, v2, v0, G = self._dynamics_many(np.array(new))
         hps = self.region.candidate_halfplanes_many(u, v2, v0, G)
@@ -244,7 +244,7 @@ class _Oracle:
         data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(N)]
         answers: list = [None] * N
         todo = [k for k in range(N) if k not in exact]
-        if todo and not self.region._facets:
+        if todo and not self.region.knows_facets:
             # learn the first facets from exact polygons: the first by LPs, the second from
             # the facets these taught, keeping those tight at its vertices
             for k in todo[:2]:
@@ -264,7 +264,7 @@ class _Oracle:
                     elif pts.size:
                         tentative[int(k)] = (ans, pts)
             ks = list(tentative)
-            ok = self.region._certify_each([(data[k], tentative[k][1]) for k in ks])
+            ok = self.region.certify_each([(data[k], tentative[k][1]) for k in ks])
             for k, good in zip(ks, ok):
                 if good:
                     answers[k] = tentative[k][0]
@@ -725,6 +725,9 @@ def _grid_region(problem: Problem, grid: np.ndarray):
             exact[int(k)] = hp
             mvc[k] = top_of(hp).b_max
         reasons = {k: hp.reason for k, hp in exact.items() if not hp.feasible}
+        if not reasons:  # keep the facets of the end polygon only (the backward pass starts there)
+            k = grid.size - 1
+            exact.setdefault(k, region.halfplanes_from(g.u[k], g.v2[k], g.v0[k], g.G[k]))
 
         def grid_bounds(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             res = oracle.certified_on_grid(g, [_bounds_query(float(x)) for x in b], exact)
