@@ -74,7 +74,7 @@ from scipy.linalg import lapack
 
 from .core import RANGE_RTOL, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
 from .least_squares import KKT_RTOL
-from .minmax import CERT_RTOL
+from .minmax import CERT_RTOL, PIV_RTOL
 from .nullspace import clean_null_space
 from .result import AllocationResult, AllocationStatus
 
@@ -93,6 +93,11 @@ _MAX_SIN2 = 0.5
 # the certificate could not be relied on to see. Bases the exact solver returns for
 # cond(G) ≤ 1e3 are far better conditioned; a rejected basis only costs a re-solve.
 _M_RCOND_MIN = 1e-10
+
+# Dual simplex pivots tried from a warm basis before the exact solver takes the step. Along a
+# trajectory the optimal basis changes by one or two lines at a time; each pivot (a fresh
+# n × n LU) costs a few tens of µs against ~1 ms for the exact solver on the null space.
+_MAX_PIVOTS = 8
 
 _OK = AllocationStatus.OK
 _SATURATED = AllocationStatus.SATURATED
@@ -145,17 +150,28 @@ class RealTimeAllocation:
 
 
 class _Basis:
-    """Cached data of an LP basis in the tension space (see the module docstring)."""
+    """An LP basis in the tension space, as the matrices one step needs (module docstring, 3).
 
-    __slots__ = ("lines", "perm", "wa", "ca", "inv_a", "cB")
+    With ``T`` (m × n) the map ``x = (t_J, θ) ↦ t``, ``t = T x − c̄`` (``T`` holds unit
+    columns for the free tendons ``J`` and ``w/a`` on the active tendons ``I`` in its last
+    column; ``c̄`` is ``c/a`` on ``I``, zero on ``J``), the basis matrix is ``M = G T`` and
+    the right-hand side ``τ + G c̄``: both come from one product ``P Gᵀ`` with
+    ``P = [Tᵀ; c̄ᵀ]``. ``Q = [T; D T]`` gives ``t`` and ``D t − 1`` in one product.
+    Per-tendon vectors (``inv_a``, ``wa``, ``a``) are zero on ``J``.
+    """
 
-    def __init__(self, lines: tuple[int, ...], perm: np.ndarray, wa, ca, inv_a, cB) -> None:
-        self.lines = lines
-        self.perm = perm  # tendon order [J, I]: n − 1 free tendons, then the ρ + 1 active ones
-        self.wa = wa  # w_j / a_j on the active lines
-        self.ca = ca  # c_j / a_j
-        self.inv_a = inv_a  # 1 / a_j
-        self.cB = cB  # c_j
+    __slots__ = ("lines", "tendons", "P", "Q", "off", "cbar", "inv_a", "wa", "pos")
+
+    def __init__(self, lines, tendons, P, Q, off, cbar, inv_a, wa, pos) -> None:
+        self.lines = lines  # tuple of the ρ + 1 line indices (allocate's numbering)
+        self.tendons = tendons  # I, the tendon of each line, (ρ + 1,)
+        self.P = P  # (n + 1, m): [Tᵀ; c̄ᵀ]
+        self.Q = Q  # (2m, n): [T; D T] ("inf-min-force": T only, (m, n))
+        self.off = off  # (2m,): [c̄; D c̄ + 1] (or c̄)
+        self.cbar = cbar  # (m,): c/a on I
+        self.inv_a = inv_a  # (m,): 1/a on I
+        self.wa = wa  # (m,): w/a on I
+        self.pos = pos  # (m,): column of each free tendon in M, −1 on I
 
 
 class RealTimeAllocator:
@@ -225,7 +241,7 @@ class RealTimeAllocator:
             self._configure(sizes.pop())
         else:  # scalars: check them now, expand them at the first step
             _check_forces(yield_force, min_tension, 1)
-        self._counts = {"fast": 0, "solve": 0, "exact": 0}
+        self._counts = {"fast": 0, "pivot": 0, "solve": 0, "exact": 0}
         self.reset()
 
     # ----------------------------------------------------------------------------------
@@ -357,7 +373,7 @@ class RealTimeAllocator:
         self._N = N
         return N
 
-    def _finish(self, G, tau, t, N, S, gap) -> RealTimeAllocation:
+    def _finish(self, G, tau, t, N, S, gap, route: str = "fast") -> RealTimeAllocation:
         """Range test and status (as :func:`allocate`) and the result object of a fast step."""
         if not S < math.inf:  # NaN or inf from non-finite input: allocate raises
             return self._exact(G, tau)
@@ -372,7 +388,7 @@ class RealTimeAllocator:
         else:
             status = _OK
         margin = float(np.minimum(t, self.yield_force - t).min())
-        return RealTimeAllocation(t, N.T @ t, S, margin, status, residual, gap, "fast", N)
+        return RealTimeAllocation(t, N.T @ t, S, margin, status, residual, gap, route, N)
 
     def _fast_square(self, G, tau, R, N) -> RealTimeAllocation:
         """ρ = 0: ``t = G⁻¹ τ`` is the only allocation."""
@@ -390,44 +406,142 @@ class RealTimeAllocator:
         return self._finish(G, tau, t, N, S, 0.0)
 
     def _fast_lp(self, G, tau, N) -> RealTimeAllocation | None:
-        """Warm LP basis evaluated and certified in the tension space (module docstring, 3)."""
+        """Warm LP basis evaluated and certified in the tension space (module docstring, 3).
+
+        A basis that fails the certificate but stays dual feasible (``λ ≥ 0``) is handed to
+        :meth:`_pivot`; None sends the step to :meth:`_solve`.
+        """
         B = self._basis
-        n, m = self._shape
-        GP = G.take(B.perm, axis=1)  # [G_J | G_I]
-        GI = GP[:, n - 1:]
-        M = np.empty((n, n), order="F")
-        M[:, : n - 1] = GP[:, : n - 1]
-        M[:, n - 1] = GI @ B.wa
-        anorm = np.abs(M).sum(axis=0).max()
-        lu, piv, info = lapack.dgetrf(M, overwrite_a=1)
+        vertex = self._vertex(G, tau, B)
+        if vertex is None:
+            return None
+        ok, t, S, gap, lam = self._certify(G, tau, B, vertex)
+        if ok:
+            return self._finish(G, tau, t, N, S, max(gap, 0.0), "fast")
+        if lam.min() >= -CERT_RTOL:
+            return self._pivot(G, tau, N, B, vertex, lam)
+        return None
+
+    def _vertex(self, G, tau, B: _Basis):
+        """Basic solution of ``B``: ``M x = τ + G c̄``, ``Mᵀ ν = e_n``, ``y = Q x − off``.
+
+        Returns ``(x, ν, y, lu, piv)``, or None when ``M`` is singular or its reciprocal
+        condition estimate is below ``_M_RCOND_MIN``.
+        """
+        n = self._n
+        X = B.P @ G.T  # (n + 1, n): the columns of M, then G c̄
+        MT = X[:n]
+        anorm = np.abs(MT).sum(axis=1).max()  # ‖M‖₁
+        lu, piv, info = lapack.dgetrf(MT.T)
         if info != 0:
             return None
         rc, info = lapack.dgecon(lu, anorm)
         if not rc >= _M_RCOND_MIN:
             return None
-        x, _ = lapack.dgetrs(lu, piv, tau + GI @ B.ca)
+        x, _ = lapack.dgetrs(lu, piv, tau + X[n])
         nu, _ = lapack.dgetrs(lu, piv, self._e_n, trans=1)
-        theta = x[n - 1]
-        xp = np.empty(m)
-        xp[: n - 1] = x[: n - 1]
-        xp[n - 1:] = theta * B.wa - B.ca
-        t = np.empty(m)
-        t[B.perm] = xp
-        lam = (GI.T @ nu) * B.inv_a
-        bound = float(lam @ B.cB + nu @ tau)
+        return x, nu, B.Q @ x - B.off, lu, piv
+
+    def _certify(self, G, tau, B: _Basis, vertex):
+        """The optimality certificate of the exact solver (:data:`CERT_RTOL`) for a vertex.
+
+        ``λ_j = g_{i_j}ᵀ ν / a_j`` (zero on the free tendons), the bound
+        ``λᵀc_B + νᵀτ = (Gᵀν)ᵀ c̄ + νᵀτ``, the value ``θ(t)`` of the tensions. Returns
+        ``(certified, t, S, gap, λ)``.
+        """
+        x, nu, y, _, _ = vertex
+        m = self._m
+        t = y[:m]
+        u = G.T @ nu
+        lam = u * B.inv_a
+        bound = float(u @ B.cbar + nu @ tau)
+        v = y[m:]  # D t − 1
+        S = float(max(v.max(), -v.min()))
         if self.method == "inf":
-            S = float(np.abs(self._D * t - 1.0).max())
             value, violation, scale = S, 0.0, 1.0 + S
         else:
             value = float(t.max())
-            violation = max(float((self.min_tension - t).max()), 0.0)
-            scale = 1.0 + max(abs(value), float(np.abs(self.min_tension - t).max()))
-            S = float(np.abs(self._D * t - 1.0).max())
+            r = self.min_tension - t
+            violation = max(float(r.max()), 0.0)
+            scale = 1.0 + max(abs(value), float(np.abs(r).max()))
         gap = value - bound
         tol = CERT_RTOL * scale
-        if not (gap <= tol and violation <= tol and lam.min() >= -CERT_RTOL):
-            return None
-        return self._finish(G, tau, t, N, S, max(gap, 0.0))
+        ok = gap <= tol and violation <= tol and lam.min() >= -CERT_RTOL
+        return ok, t, S, gap, lam
+
+    def _pivot(self, G, tau, N, B: _Basis, vertex, lam) -> RealTimeAllocation | None:
+        """Dual simplex pivots from a dual-feasible basis that lost primal feasibility.
+
+        The exchange step of :func:`~tens_ocp.allocation.minmax.epigraph_simplex` in the
+        tension space: the most violated line ``j`` (tendon ``i``, ``a_j t_i + c_j ≤ w_j θ``)
+        enters; its linear part is ``Σ_l d_l (a_l e_{i_l}, −w_l)`` plus a combination
+        ``Gᵀμ`` of the rows of ``G``, which gives ``Mᵀ μ = r`` (``r`` is ``a_j`` at the
+        column of ``i`` when ``i ∈ J``, and ``a_j (w/a)_i − w_j`` last) and
+        ``d_l = (a_j [i_l = i] − g_{i_l}ᵀ μ) / a_l``; the ratio test
+        ``min_{d_l > 0} λ_l / d_l`` picks the leaving line, and λ stays ≥ 0. Every new
+        basis is factored afresh and certified as on the ``"fast"`` route. None (the exact
+        solver then runs) after ``_MAX_PIVOTS`` pivots, for a basis with two lines on one
+        tendon, an ill-conditioned ``M``, a lost dual feasibility or no positive pivot
+        (``"inf-min-force"``: possibly infeasible, which the exact solver decides).
+        """
+        n, m = self._shape
+        for _ in range(_MAX_PIVOTS):
+            x, nu, y, lu, piv = vertex
+            j = self._entering(y, x[n - 1])
+            if j < 0:
+                return None
+            i = j % m
+            a_j, w_j = self._line_coefficients(j)
+            r = np.zeros(n)
+            if B.pos[i] >= 0:
+                r[B.pos[i]] = a_j
+            r[n - 1] = a_j * B.wa[i] - w_j
+            mu, _ = lapack.dgetrs(lu, piv, r, trans=1)
+            d_full = (G.T @ mu) * B.inv_a
+            d = a_j * B.inv_a[i] * (B.tendons == i) - d_full[B.tendons]
+            pos = d > PIV_RTOL * float(np.abs(d).max())
+            if not pos.any():
+                return None
+            ratio = np.divide(np.maximum(lam[B.tendons], 0.0), d, out=np.full(d.size, np.inf), where=pos)
+            leave = int(ratio.argmin())
+            lines = list(B.lines)
+            lines[leave] = j
+            B = self._make_basis(tuple(lines))
+            if B is None:
+                return None
+            vertex = self._vertex(G, tau, B)
+            if vertex is None:
+                return None
+            ok, t, S, gap, lam = self._certify(G, tau, B, vertex)
+            if ok:
+                self._basis = B
+                self._warm_lines = np.array(B.lines, dtype=np.intp)[None, :]
+                return self._finish(G, tau, t, N, S, max(gap, 0.0), "pivot")
+            if not lam.min() >= -CERT_RTOL:
+                return None
+        return None
+
+    def _entering(self, y, theta: float) -> int:
+        """The most violated line at a vertex (allocate's line numbering), −1 if none."""
+        m = self._m
+        if self.method == "inf":
+            v = y[m:]  # lines D_i t_i − 1 ≤ θ (i) and 1 − D_i t_i ≤ θ (m + i)
+            hi, lo = int(v.argmax()), int(v.argmin())
+            j, excess = (hi, v[hi] - theta) if v[hi] >= -v[lo] else (m + lo, -v[lo] - theta)
+        else:
+            t = y[:m]  # lines t_i ≤ θ (i) and t_min,i − t_i ≤ 0 (m + i)
+            r = self.min_tension - t
+            hi, lo = int(t.argmax()), int(r.argmax())
+            j, excess = (hi, t[hi] - theta) if t[hi] - theta >= r[lo] else (m + lo, r[lo])
+        return j if excess > 0.0 else -1
+
+    def _line_coefficients(self, j: int) -> tuple[float, float]:
+        """``(a_j, w_j)`` of line ``j``: ``a_j t_i + c_j ≤ w_j θ`` (see :meth:`_make_basis`)."""
+        m = self._m
+        i = j % m
+        if self.method == "inf":
+            return (self._D[i], 1.0) if j < m else (-self._D[i], 1.0)
+        return (1.0, 1.0) if j < m else (-1.0, 0.0)
 
     def _fast_2_min_force(self, G, tau, R, N) -> RealTimeAllocation | None:
         """η₂† from the previous active set, accepted when its KKT conditions hold."""
@@ -509,7 +623,9 @@ class RealTimeAllocator:
         n, m = self._shape
         ln = np.array(lines, dtype=np.intp)
         tendons = ln % m
-        if np.unique(tendons).size != tendons.size:
+        active = np.zeros(m, dtype=bool)
+        active[tendons] = True
+        if np.count_nonzero(active) != tendons.size:
             return None
         upper = ln < m
         if self.method == "inf":
@@ -525,6 +641,17 @@ class RealTimeAllocator:
             w = np.where(upper, 1.0, 0.0)
             if not upper.any():
                 return None
-        free = np.setdiff1d(np.arange(m), tendons)
-        perm = np.concatenate([free, tendons])
-        return _Basis(lines, perm, w / a, c / a, 1.0 / a, c)
+        free = np.flatnonzero(~active)
+        P = np.zeros((n + 1, m))
+        P[np.arange(n - 1), free] = 1.0
+        P[n - 1, tendons] = w / a
+        P[n, tendons] = c / a
+        T = P[:n].T
+        cbar = P[n].copy()
+        Q = np.concatenate([T, self._D[:, None] * T])
+        off = np.concatenate([cbar, self._D * cbar + 1.0])
+        inv_a = np.zeros(m)
+        inv_a[tendons] = 1.0 / a
+        pos = np.full(m, -1, dtype=np.intp)
+        pos[free] = np.arange(n - 1)
+        return _Basis(tuple(int(j) for j in ln), tendons, P, Q, off, cbar, inv_a, P[n - 1].copy(), pos)
