@@ -99,6 +99,9 @@ _M_RCOND_MIN = 1e-10
 # n × n LU) costs a few tens of µs against ~1 ms for the exact solver on the null space.
 _MAX_PIVOTS = 8
 
+# ‖·‖₁ of a small matrix: one LAPACK call (numpy's abs/sum(axis)/max costs several µs)
+_dlange = lapack.get_lapack_funcs("lange", (np.zeros((1, 1)),))
+
 _OK = AllocationStatus.OK
 _SATURATED = AllocationStatus.SATURATED
 _OUT_OF_RANGE = AllocationStatus.OUT_OF_RANGE
@@ -156,7 +159,9 @@ class _Basis:
     columns for the free tendons ``J`` and ``w/a`` on the active tendons ``I`` in its last
     column; ``c̄`` is ``c/a`` on ``I``, zero on ``J``), the basis matrix is ``M = G T`` and
     the right-hand side ``τ + G c̄``: both come from one product ``P Gᵀ`` with
-    ``P = [Tᵀ; c̄ᵀ]``. ``Q = [T; D T]`` gives ``t`` and ``D t − 1`` in one product.
+    ``P = [Tᵀ; c̄ᵀ]``. ``Q = [D T; −D T; T; −T]`` gives ``y = Q x − off =
+    [D t − 1; 1 − D t; t; f_y − t]`` in one product: ``S = max y[:2m]`` (the lines of
+    η∞*), the margin ``γ = min y[2m:]``.
     Per-tendon vectors (``inv_a``, ``wa``, ``a``) are zero on ``J``.
     """
 
@@ -166,8 +171,8 @@ class _Basis:
         self.lines = lines  # tuple of the ρ + 1 line indices (allocate's numbering)
         self.tendons = tendons  # I, the tendon of each line, (ρ + 1,)
         self.P = P  # (n + 1, m): [Tᵀ; c̄ᵀ]
-        self.Q = Q  # (2m, n): [T; D T] ("inf-min-force": T only, (m, n))
-        self.off = off  # (2m,): [c̄; D c̄ + 1] (or c̄)
+        self.Q = Q  # (4m, n): [D T; −D T; T; −T]
+        self.off = off  # (4m,): [D c̄ + 1; −D c̄ − 1; c̄; −c̄ − f_y]
         self.cbar = cbar  # (m,): c/a on I
         self.inv_a = inv_a  # (m,): 1/a on I
         self.wa = wa  # (m,): w/a on I
@@ -325,7 +330,7 @@ class RealTimeAllocator:
         R, info = lapack.dpotrf(C)
         if info != 0:
             return self._exact(G, tau)
-        rcond, info = lapack.dpocon(R, np.abs(C).sum(axis=0).max())
+        rcond, info = lapack.dpocon(R, _dlange("1", C))
         if not rcond >= self._rcond_min:  # also catches NaN
             return self._exact(G, tau)
         self._C = C  # ‖G‖_F² = tr C, for the range test
@@ -373,7 +378,7 @@ class RealTimeAllocator:
         self._N = N
         return N
 
-    def _finish(self, G, tau, t, N, S, gap, route: str = "fast") -> RealTimeAllocation:
+    def _finish(self, G, tau, t, N, S, gap, route: str = "fast", margin: float | None = None) -> RealTimeAllocation:
         """Range test and status (as :func:`allocate`) and the result object of a fast step."""
         if not S < math.inf:  # NaN or inf from non-finite input: allocate raises
             return self._exact(G, tau)
@@ -387,7 +392,8 @@ class RealTimeAllocator:
             status = _SATURATED
         else:
             status = _OK
-        margin = float(np.minimum(t, self.yield_force - t).min())
+        if margin is None:
+            margin = float(np.minimum(t, self.yield_force - t).min())
         return RealTimeAllocation(t, N.T @ t, S, margin, status, residual, gap, route, N)
 
     def _fast_square(self, G, tau, R, N) -> RealTimeAllocation:
@@ -417,22 +423,23 @@ class RealTimeAllocator:
             return None
         ok, t, S, gap, lam = self._certify(G, tau, B, vertex)
         if ok:
-            return self._finish(G, tau, t, N, S, max(gap, 0.0), "fast")
+            return self._finish(G, tau, t, N, S, max(gap, 0.0), "fast", float(vertex[2][2 * self._m:].min()))
         if lam.min() >= -CERT_RTOL:
             return self._pivot(G, tau, N, B, vertex, lam)
         return None
 
     def _vertex(self, G, tau, B: _Basis):
-        """Basic solution of ``B``: ``M x = τ + G c̄``, ``Mᵀ ν = e_n``, ``y = Q x − off``.
+        """Basic solution of ``B``: ``M x = τ + G c̄``, ``Mᵀ ν = e_n``, ``y = Q x − off``
+        (``y = [D t − 1; 1 − D t; t; f_y − t]``).
 
         Returns ``(x, ν, y, lu, piv)``, or None when ``M`` is singular or its reciprocal
         condition estimate is below ``_M_RCOND_MIN``.
         """
         n = self._n
         X = B.P @ G.T  # (n + 1, n): the columns of M, then G c̄
-        MT = X[:n]
-        anorm = np.abs(MT).sum(axis=1).max()  # ‖M‖₁
-        lu, piv, info = lapack.dgetrf(MT.T)
+        M = X[:n].T  # Fortran order
+        anorm = _dlange("1", M)
+        lu, piv, info = lapack.dgetrf(M)
         if info != 0:
             return None
         rc, info = lapack.dgecon(lu, anorm)
@@ -451,12 +458,11 @@ class RealTimeAllocator:
         """
         x, nu, y, _, _ = vertex
         m = self._m
-        t = y[:m]
+        t = y[2 * m: 3 * m]
         u = G.T @ nu
         lam = u * B.inv_a
         bound = float(u @ B.cbar + nu @ tau)
-        v = y[m:]  # D t − 1
-        S = float(max(v.max(), -v.min()))
+        S = float(y[: 2 * m].max())  # ‖D t − 1‖∞
         if self.method == "inf":
             value, violation, scale = S, 0.0, 1.0 + S
         else:
@@ -516,7 +522,7 @@ class RealTimeAllocator:
             if ok:
                 self._basis = B
                 self._warm_lines = np.array(B.lines, dtype=np.intp)[None, :]
-                return self._finish(G, tau, t, N, S, max(gap, 0.0), "pivot")
+                return self._finish(G, tau, t, N, S, max(gap, 0.0), "pivot", float(vertex[2][2 * m:].min()))
             if not lam.min() >= -CERT_RTOL:
                 return None
         return None
@@ -525,11 +531,11 @@ class RealTimeAllocator:
         """The most violated line at a vertex (allocate's line numbering), −1 if none."""
         m = self._m
         if self.method == "inf":
-            v = y[m:]  # lines D_i t_i − 1 ≤ θ (i) and 1 − D_i t_i ≤ θ (m + i)
-            hi, lo = int(v.argmax()), int(v.argmin())
-            j, excess = (hi, v[hi] - theta) if v[hi] >= -v[lo] else (m + lo, -v[lo] - theta)
+            # y[:2m] holds the lines D_i t_i − 1 ≤ θ (i) and 1 − D_i t_i ≤ θ (m + i)
+            j = int(y[: 2 * m].argmax())
+            excess = y[j] - theta
         else:
-            t = y[:m]  # lines t_i ≤ θ (i) and t_min,i − t_i ≤ 0 (m + i)
+            t = y[2 * m: 3 * m]  # lines t_i ≤ θ (i) and t_min,i − t_i ≤ 0 (m + i)
             r = self.min_tension - t
             hi, lo = int(t.argmax()), int(r.argmax())
             j, excess = (hi, t[hi] - theta) if t[hi] - theta >= r[lo] else (m + lo, r[lo])
@@ -648,8 +654,10 @@ class RealTimeAllocator:
         P[n, tendons] = c / a
         T = P[:n].T
         cbar = P[n].copy()
-        Q = np.concatenate([T, self._D[:, None] * T])
-        off = np.concatenate([cbar, self._D * cbar + 1.0])
+        DT = self._D[:, None] * T
+        Q = np.concatenate([DT, -DT, T, -T])
+        dc = self._D * cbar + 1.0
+        off = np.concatenate([dc, -dc, cbar, -cbar - self.yield_force])
         inv_a = np.zeros(m)
         inv_a[tendons] = 1.0 / a
         pos = np.full(m, -1, dtype=np.intp)
