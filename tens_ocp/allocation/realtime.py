@@ -45,12 +45,18 @@ One step with a full-row-rank, well-conditioned ``G`` (n × m, ``ρ = m − n``)
        convex QP, so the solution is its unique minimizer; tolerance
        :data:`~tens_ocp.allocation.least_squares.KKT_RTOL`).
 
-   When the certificate fails (the active set changed) the exact solver of
-   :func:`allocate` runs on the updated null space (warm-started from the previous basis);
-   it is the same solver, only ``G⁺``, ``G⊥`` come from step 2 instead of an SVD.
+   When the certificate of an LP basis fails but its multipliers stay ``λ ≥ 0`` (the
+   active set changed by a line or two), dual simplex pivots in the same tension-space
+   form follow (the exchange step of the exact solver: the most violated line enters, the
+   ratio test ``min λ_l / d_l`` picks the one that leaves), each new basis factored
+   afresh and certified with the same test, at most ``_MAX_PIVOTS`` of them. Otherwise,
+   or when the pivots do not certify, the exact solver of :func:`allocate` runs on the
+   updated null space (warm-started from the previous basis); it is the same solver, only
+   ``G⁺``, ``G⊥`` come from step 2 instead of an SVD.
 
 Routes of a step (``RealTimeAllocation.route``): ``"fast"`` (closed form or certified
-warm basis/active set), ``"solve"`` (exact LP/QP solver on the updated null space) and
+warm basis/active set), ``"pivot"`` (certified basis a few dual simplex pivots away from
+the warm one), ``"solve"`` (exact LP/QP solver on the updated null space) and
 ``"exact"`` (:func:`allocate` itself, for a rank-deficient ``G`` or ``cond₁(GGᵀ) >
 cond_max``; the next well-conditioned step starts a fresh null-space basis).
 
@@ -131,7 +137,8 @@ class RealTimeAllocation:
         N), the QP's complementarity for ``"2-min-force"`` (N², zero by construction on the
         ``"fast"`` route), 0 for ``"2"``.
     route : str
-        ``"fast"``, ``"solve"`` or ``"exact"`` (see :mod:`tens_ocp.allocation.realtime`).
+        ``"fast"``, ``"pivot"``, ``"solve"`` or ``"exact"`` (see
+        :mod:`tens_ocp.allocation.realtime`).
     G_perp : ndarray, shape (m, ρ)
         Orthonormal basis of null(G) in which ``eta`` is expressed (read-only).
     """

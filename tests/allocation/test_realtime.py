@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import tens_ocp
-from tens_ocp.allocation import AllocationStatus, RealTimeAllocation, RealTimeAllocator, allocate
+from tens_ocp.allocation import AllocationStatus, RealTimeAllocation, RealTimeAllocator, allocate, realtime
 from tens_ocp.allocation.minmax import CERT_RTOL
 
 METHODS = [("inf", None), ("2", None), ("inf-min-force", 2.0), ("2-min-force", 2.0)]
@@ -110,6 +110,90 @@ def test_helix_null_space_basis_is_continuous(helix):
             assert np.abs(N - prev).max() < 0.05
         prev = N
     assert not N.flags.writeable
+
+
+# --------------------------------------------------------------------------------------
+# the "pivot" route: dual simplex pivots from the previous optimal basis
+# --------------------------------------------------------------------------------------
+def _highs_value(method, t_min, fy, G, tau) -> float:
+    """Optimal value of the LP by HiGHS in the tension space, independent of both solvers.
+
+    ``"inf"``: ``min θ`` s.t. ``±(D t − 1) ≤ θ``, ``G t = τ``; ``"inf-min-force"``:
+    ``min θ`` s.t. ``t ≤ θ``, ``t ≥ t_min``, ``G t = τ``.
+    """
+    from scipy.optimize import linprog
+
+    n, m = G.shape
+    c = np.zeros(m + 1)
+    c[m] = 1.0
+    one = np.ones((m, 1))
+    if method == "inf":
+        D = np.diag(2.0 / np.broadcast_to(fy, (m,)))
+        A_ub = np.block([[D, -one], [-D, -one]])
+        b_ub = np.concatenate([np.ones(m), -np.ones(m)])
+        bounds = [(None, None)] * (m + 1)
+    else:
+        A_ub = np.block([[np.eye(m), -one]])
+        b_ub = np.zeros(m)
+        bounds = [(t_min, None)] * m + [(None, None)]
+    res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=np.hstack([G, np.zeros((n, 1))]), b_eq=tau,
+                  bounds=bounds, method="highs")
+    assert res.status == 0, res.message
+    return float(res.fun)
+
+
+@pytest.mark.parametrize("method,t_min", [("inf", None), ("inf-min-force", 2.0)], ids=["inf", "inf-min-force"])
+def test_helix_active_set_changes_take_the_pivot_route(helix, method, t_min):
+    """Along the trajectory the optimal basis changes; the pivots find the new one.
+
+    The steps whose warm basis fails its certificate are re-solved by a few dual simplex
+    pivots (not by the exact solver), each certified, with allocate's optimal value and,
+    independently, HiGHS's.
+    """
+    fy, Gs, taus = helix
+    alloc = RealTimeAllocator(fy, method, t_min)
+    out = _run(alloc, method, t_min, fy, Gs, taus)
+    counts = alloc.route_counts
+    assert counts["pivot"] >= 10, counts  # the basis changes ~20 times along this path
+    assert counts["solve"] <= 2, counts  # the first step (no basis yet), not the changes
+    pivoted = [k for k, o in enumerate(out) if o.route == "pivot"]
+    for k in pivoted:
+        o = out[k]
+        value = o.saturation if method == "inf" else o.tensions.max()
+        # the certificate of the exact solver: gap ≤ CERT_RTOL (1 + |value|)
+        assert 0.0 <= o.optimality_gap <= CERT_RTOL * (1.0 + abs(value))
+        # HiGHS's own optimality tolerances (~1e-7 primal/dual feasibility by default)
+        assert value == pytest.approx(_highs_value(method, t_min, fy, Gs[k], taus[k]), rel=1e-6, abs=1e-6)
+    # the basis found by the pivots is kept as the warm basis of the next step
+    assert all(out[k + 1].route in ("fast", "pivot") for k in pivoted if k + 1 < len(out))
+
+
+@pytest.mark.parametrize("method,t_min", [("inf", None), ("inf-min-force", 2.0)], ids=["inf", "inf-min-force"])
+@pytest.mark.parametrize("n,m", [(3, 7), (6, 9)])
+def test_random_active_set_changes_pivot(method, t_min, n, m):
+    """A drifting G with a new random τ at every step: the basis changes at almost every
+    step, and most steps are solved by pivots, with allocate's results (compared in _run)."""
+    rng = np.random.default_rng(100 * n + m)
+    Gs, taus = _random_sequence(rng, 60, n, m, 0.002)
+    alloc = RealTimeAllocator(10.0, method, t_min)
+    _run(alloc, method, t_min, 10.0, Gs, taus)
+    counts = alloc.route_counts
+    assert counts["pivot"] >= counts["solve"], counts
+
+
+@pytest.mark.parametrize("method,t_min", [("inf", None), ("inf-min-force", 2.0)], ids=["inf", "inf-min-force"])
+def test_pivot_limit_falls_back_to_the_exact_solver(helix, method, t_min, monkeypatch):
+    """With one pivot allowed, basis changes that need more take the exact solver; every
+    step still matches allocate."""
+    monkeypatch.setattr(realtime, "_MAX_PIVOTS", 1)
+    fy, Gs, taus = helix
+    rng = np.random.default_rng(8)
+    # every 10th step a random τ in the range of G: the basis moves by several lines
+    taus = [G @ rng.uniform(5.0, 45.0, 21) if k % 10 == 5 else tau for k, (G, tau) in enumerate(zip(Gs, taus))]
+    alloc = RealTimeAllocator(fy, method, t_min)
+    _run(alloc, method, t_min, fy, Gs[:200], taus[:200])
+    counts = alloc.route_counts
+    assert counts["pivot"] >= 1 and counts["solve"] >= 5, counts
 
 
 # --------------------------------------------------------------------------------------
