@@ -238,7 +238,8 @@ class _Fused:
         c, n, m = self.cuts, self.n, self.m
         M = out[c[0]:c[1]].reshape(n, n, order="F")
         V = out[c[1]:c[2]].reshape(n, n, order="F")
-        G = out[c[3]:c[4]].reshape(n, m, order="F")
+        # C-ordered copy: the allocator's LAPACK calls would otherwise copy it at every use
+        G = np.ascontiguousarray(out[c[3]:c[4]].reshape(n, m, order="F"))
         return M, V, out[c[2]:c[3]], G, out[c[4]:c[5]], out[c[5]:c[6]], out[c[6]:c[7]]
 
 
