@@ -339,6 +339,7 @@ def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, 
             worst, worst_t = req, tk
     logger.info("gain condition (5): |k_d| >= %.4g (worst at t = %.4g s)", worst, worst_t)
     loop.alloc.rt.reset()
+    loop.alloc.wall, loop.alloc.calls = 0.0, 0  # the loop's statistics start after the design
     return worst
 
 
