@@ -246,12 +246,12 @@ def print_realtime(rows: list[dict], steps: int, T: float) -> None:
           f"min-time maneuver T = {T:.4f} s ({steps / T / 1e3:.0f} kHz loop)")
     print("steps/s, best run, wall clock (process CPU time in parentheses); ratios of the wall-clock rates")
     print(f"{'method':>14} | {'allocate cold':>17} {'allocate warm':>17} {'RealTimeAllocator':>19} | "
-          f"{'vs cold':>7} {'vs warm':>7} | {'fast/solve/exact':>16} {'max dev':>8} {'not ok':>6}")
+          f"{'vs cold':>7} {'vs warm':>7} | {'fast/pivot/solve/exact':>22} {'max dev':>8} {'not ok':>6}")
     for r in rows:
         c, w, t = r["cold"], r["warm"], r["rt"]
-        routes = "/".join(str(r["routes"][k]) for k in ("fast", "solve", "exact"))
+        routes = "/".join(str(r["routes"][k]) for k in ("fast", "pivot", "solve", "exact"))
         print(f"{r['method']:>14} | {c[0]:7.0f} ({c[1]:7.0f}) {w[0]:7.0f} ({w[1]:7.0f}) {t[0]:8.0f} ({t[1]:8.0f}) | "
-              f"{t[0] / c[0]:6.1f}x {t[0] / w[0]:6.1f}x | {routes:>16} {r['dev']:8.1e} {r['not_ok']:>6}")
+              f"{t[0] / c[0]:6.1f}x {t[0] / w[0]:6.1f}x | {routes:>22} {r['dev']:8.1e} {r['not_ok']:>6}")
     print("RealTimeAllocator.step latency, µs (median / 99th percentile / worst):")
     for r in rows:
         print(f"{r['method']:>14} : {r['p50'] * 1e6:6.0f} / {r['p99'] * 1e6:6.0f} / {r['worst'] * 1e6:6.0f}")

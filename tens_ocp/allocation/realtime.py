@@ -20,6 +20,21 @@ One step with a full-row-rank, well-conditioned ``G`` (n × m, ``ρ = m − n``)
    Otherwise (a jump in G) the basis is recomputed from a QR decomposition of ``Gᵀ``.
    The basis then varies continuously along the trajectory, and so does
    ``η = G⊥ᵀ t`` (seed eq. 2 with ``G⊥ᵀ G⁺ = 0``).
+
+   The basis is computed only when it is needed: the ``"fast"`` and ``"pivot"`` routes of
+   step 3 work in the tension space. The allocator keeps an *anchor* basis (of the last
+   step that computed one); a step whose route needs a basis (``"solve"``), and a result
+   whose ``eta`` or ``G_perp`` is read (first access, then cached; the result keeps a copy
+   of its ``G`` and the Cholesky factor of ``G Gᵀ``), projects the anchor of that step as
+   above, and the new basis becomes the anchor if it belongs to a newer step. When no
+   basis was computed for ``basis_refresh`` steps (default :data:`BASIS_REFRESH` = 50) the
+   step computes one anyway, so that the anchor stays close and the guard rarely fails:
+   along the helix-mcmp tracking loop at 10 kHz, ``Σ sin² φ_k`` between the anchor and the
+   current null space stayed below 0.012 with 50 steps (0.12 with 200; it exceeded 1/2
+   without refresh). A result's basis depends only on the anchor at its step, not on when
+   it is read; the ``"solve"`` route runs the exact solver in the coordinates of its
+   basis, so where the LP minimizer is not unique its tensions may depend on the anchor
+   (the optimal value does not).
 3. The minimizer of seed §4:
 
    ``"2"``
@@ -73,7 +88,6 @@ tensions were measured up to ~1e-9 relative away from the exact minimizer.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack
@@ -84,7 +98,7 @@ from .minmax import CERT_RTOL, PIV_RTOL
 from .nullspace import clean_null_space
 from .result import AllocationResult, AllocationStatus
 
-__all__ = ["RealTimeAllocator", "RealTimeAllocation", "COND_MAX"]
+__all__ = ["RealTimeAllocator", "RealTimeAllocation", "COND_MAX", "BASIS_REFRESH"]
 
 #: Largest accepted 1-norm condition estimate of ``C = G Gᵀ`` (``cond(G)`` up to ~1e3).
 #: ``G⁺τ = Gᵀ C⁻¹ τ`` through the normal equations has a relative error of about
@@ -94,6 +108,11 @@ COND_MAX = 1e6
 # The basis update is used while Σ sin² φ_k ≤ 1/2 (principal angles between consecutive
 # null spaces): σ_min(N₁)² ≥ 1/2, so the Cholesky QR is accurate to a few ulp.
 _MAX_SIN2 = 0.5
+
+#: Steps after which the anchor null-space basis is recomputed even when no route needs it
+#: (module docstring, 2), so that a lazy basis is projected from a nearby null space and the
+#: guard ``Σ sin² φ_k ≤ 1/2`` rarely fails.
+BASIS_REFRESH = 50
 # A warm LP basis whose n × n matrix M has a reciprocal condition estimate (LAPACK gecon)
 # below this is not trusted: x and ν would carry ~eps / rcond ≈ 1e-6 relative error, which
 # the certificate could not be relied on to see. Bases the exact solver returns for
@@ -114,9 +133,80 @@ _OUT_OF_RANGE = AllocationStatus.OUT_OF_RANGE
 _INFEASIBLE = AllocationStatus.INFEASIBLE
 
 
-@dataclass(frozen=True, slots=True)
+def _null_space(G: np.ndarray, R: np.ndarray, N0: np.ndarray | None) -> np.ndarray:
+    """Orthonormal basis of null(G) close to ``N0`` (module docstring, 2), read-only.
+
+    ``R`` is the Cholesky factor of ``G Gᵀ``. ``N0`` (an orthonormal basis of a nearby
+    null space, or None) is projected and re-orthonormalised by a Cholesky QR while the
+    guard ``Σ sin² φ_k ≤ 1/2`` holds; otherwise the basis comes from a fresh QR of ``Gᵀ``.
+    """
+    if N0 is not None:
+        Y, _ = lapack.dpotrs(R, G @ N0)
+        N1 = N0 - G.T @ Y
+        K = N1.T @ N1
+        if K.trace() >= N0.shape[1] - _MAX_SIN2:
+            R1, info = lapack.dpotrf(K)
+            if info == 0:
+                # N = N₁ R₁⁻¹ through the explicit inverse of the small triangle: a
+                # triangular solve with m right-hand sides (trtrs) would be handed to
+                # BLAS threads, whose wake-up costs far more than the solve
+                R1inv, info = lapack.dtrtri(R1)
+                if info == 0:
+                    N = N1 @ R1inv
+                    N.flags.writeable = False
+                    return N
+    # first step, or a jump: a fresh basis from the complete QR of Gᵀ
+    Q = np.linalg.qr(G.T, mode="complete")[0]
+    N = np.ascontiguousarray(Q[:, G.shape[0]:])
+    N.flags.writeable = False
+    return N
+
+
+class _Anchor:
+    """The allocator's current null-space basis ``N`` and the step it belongs to.
+
+    Shared with the lazy results of later steps: the first read of a result's ``G_perp``
+    makes that basis the anchor when it belongs to a newer step (module docstring, 2).
+    ``N`` is None before the first basis and after an ``"exact"`` step.
+    """
+
+    __slots__ = ("N", "step")
+
+    def __init__(self, N: np.ndarray | None, step: int) -> None:
+        self.N = N
+        self.step = step
+
+
+class _LazyNullSpace:
+    """What a result needs to compute its ``G_perp`` later: a private copy of ``G``, the
+    Cholesky factor ``R`` of ``G Gᵀ``, the anchor basis of its step and the shared anchor."""
+
+    __slots__ = ("G", "R", "N0", "step", "anchor")
+
+    def __init__(self, G: np.ndarray, R: np.ndarray, anchor: _Anchor, step: int) -> None:
+        self.G = G
+        self.R = R
+        self.N0 = anchor.N
+        self.step = step
+        self.anchor = anchor
+
+    def basis(self) -> np.ndarray:
+        """``_null_space`` from the anchor of the step; it becomes the anchor if newer."""
+        N = _null_space(self.G, self.R, self.N0)
+        anchor = self.anchor
+        if anchor.step < self.step:
+            anchor.N, anchor.step = N, self.step
+        return N
+
+
 class RealTimeAllocation:
     """Tendon tensions of one control step, ``t = G⁺τ + G⊥η`` (seed eq. 2).
+
+    Read-only: every attribute is a property without a setter and the class has no
+    ``__dict__``. ``eta`` and ``G_perp`` are computed on first access (the ``"fast"`` and
+    ``"pivot"`` routes never need a null-space basis; see
+    :mod:`tens_ocp.allocation.realtime`, "The null-space basis") and then cached, so
+    repeated reads return the same arrays; the result holds a private copy of ``G`` for it.
 
     Attributes
     ----------
@@ -140,23 +230,94 @@ class RealTimeAllocation:
         ``"fast"``, ``"pivot"``, ``"solve"`` or ``"exact"`` (see
         :mod:`tens_ocp.allocation.realtime`).
     G_perp : ndarray, shape (m, ρ)
-        Orthonormal basis of null(G) in which ``eta`` is expressed (read-only).
+        Orthonormal basis of null(G) in which ``eta`` is expressed (read-only array).
+
+    Parameters
+    ----------
+    tensions, eta, saturation, margin, status, range_residual, optimality_gap, route, G_perp
+        The attributes above. ``eta`` and ``G_perp`` may be None when ``null_space`` is
+        given.
+    null_space : _LazyNullSpace, optional
+        Computes ``G_perp`` on first access (internal to the allocator).
     """
 
-    tensions: np.ndarray
-    eta: np.ndarray
-    saturation: float
-    margin: float
-    status: AllocationStatus
-    range_residual: float
-    optimality_gap: float
-    route: str
-    G_perp: np.ndarray
+    __slots__ = ("_t", "_eta", "_S", "_margin", "_status", "_residual", "_gap", "_route", "_N", "_lazy")
+
+    def __init__(self, tensions: np.ndarray, eta: np.ndarray | None, saturation: float, margin: float,
+                 status: AllocationStatus, range_residual: float, optimality_gap: float, route: str,
+                 G_perp: np.ndarray | None, null_space: _LazyNullSpace | None = None) -> None:
+        if G_perp is None and null_space is None:
+            raise ValueError("RealTimeAllocation needs G_perp or a null_space to compute it from")
+        self._t = tensions
+        self._eta = eta
+        self._S = saturation
+        self._margin = margin
+        self._status = status
+        self._residual = range_residual
+        self._gap = optimality_gap
+        self._route = route
+        self._N = G_perp
+        self._lazy = null_space
+
+    @property
+    def tensions(self) -> np.ndarray:
+        """Tendon tensions ``t``, N, shape (m,)."""
+        return self._t
+
+    @property
+    def saturation(self) -> float:
+        """Percent saturation ``S = ‖D t − e‖∞`` (seed eq. 3)."""
+        return self._S
+
+    @property
+    def margin(self) -> float:
+        """Saturation margin ``γ``, N (Corollary 1)."""
+        return self._margin
+
+    @property
+    def status(self) -> AllocationStatus:
+        """Status of the step, as for :func:`allocate`."""
+        return self._status
+
+    @property
+    def range_residual(self) -> float:
+        """``‖τ − G G⁺ τ‖₂``."""
+        return self._residual
+
+    @property
+    def optimality_gap(self) -> float:
+        """Certified duality gap of the LP, complementarity of the QP, 0 for ``"2"``."""
+        return self._gap
+
+    @property
+    def route(self) -> str:
+        """``"fast"``, ``"pivot"``, ``"solve"`` or ``"exact"``."""
+        return self._route
+
+    @property
+    def G_perp(self) -> np.ndarray:
+        """Orthonormal basis of null(G), shape (m, ρ), computed on first access."""
+        if self._N is None:
+            self._N = self._lazy.basis()
+            self._lazy = None
+        return self._N
+
+    @property
+    def eta(self) -> np.ndarray:
+        """``η = G⊥ᵀ t`` in the basis :attr:`G_perp`, shape (ρ,), computed on first access."""
+        if self._eta is None:
+            self._eta = self.G_perp.T @ self._t
+        return self._eta
 
     @property
     def feasible(self) -> bool:
         """``status is AllocationStatus.OK``."""
-        return self.status is _OK
+        return self._status is _OK
+
+    def __repr__(self) -> str:
+        return (f"RealTimeAllocation(tensions={self._t!r}, saturation={self._S!r}, margin={self._margin!r}, "
+                f"status={self._status!r}, range_residual={self._residual!r}, "
+                f"optimality_gap={self._gap!r}, route={self._route!r})")
 
 
 class _Basis:
@@ -202,6 +363,9 @@ class RealTimeAllocator:
     cond_max : float
         Largest condition estimate of ``G Gᵀ`` handled by the fast path (default
         :data:`COND_MAX`); beyond it a step uses :func:`allocate`'s SVD path.
+    basis_refresh : int
+        Steps after which the anchor null-space basis is recomputed although no route
+        needed it (default :data:`BASIS_REFRESH`; 1 computes the basis at every step).
 
     Raises
     ------
@@ -234,6 +398,7 @@ class RealTimeAllocator:
         *,
         range_rtol: float = RANGE_RTOL,
         cond_max: float = COND_MAX,
+        basis_refresh: int = BASIS_REFRESH,
     ) -> None:
         _check_method(method, min_tension)
         self.method = method
@@ -253,7 +418,12 @@ class RealTimeAllocator:
             self._configure(sizes.pop())
         else:  # scalars: check them now, expand them at the first step
             _check_forces(yield_force, min_tension, 1)
+        refresh = int(basis_refresh)
+        if refresh != basis_refresh or refresh < 1:
+            raise ValueError(f"basis_refresh must be an integer ≥ 1 (steps), got {basis_refresh!r}")
+        self._refresh = refresh
         self._counts = {"fast": 0, "pivot": 0, "solve": 0, "exact": 0}
+        self._k = 0  # steps taken
         self.reset()
 
     # ----------------------------------------------------------------------------------
@@ -280,13 +450,17 @@ class RealTimeAllocator:
         self._tau_shape = (n,)
         self._e_n = np.zeros(n)
         self._e_n[-1] = 1.0
+        self._N_empty = np.zeros((m, 0))  # ρ = 0: null(G) = {0}
+        self._N_empty.flags.writeable = False
 
     def reset(self) -> None:
         """Forget the trajectory state (null-space basis, LP basis, active set).
 
         The dimensions fixed by the first step stay.
         """
-        self._N: np.ndarray | None = None  # orthonormal basis of null(G) of the last step
+        # orthonormal basis of null(G) of a recent step; a new cell, so that results of
+        # earlier steps read later cannot install their basis
+        self._anchor = _Anchor(None, self._k)
         self._basis: _Basis | None = None  # LP basis ("inf", "inf-min-force")
         self._active: np.ndarray | None = None  # tendons at t_min ("2-min-force"), bool (m,)
         self._warm_lines: np.ndarray | None = None  # last basis as (1, ρ+1) for the solver
@@ -333,6 +507,7 @@ class RealTimeAllocator:
         return out
 
     def _step(self, G: np.ndarray, tau: np.ndarray) -> RealTimeAllocation:
+        self._k += 1
         C = G @ G.T
         R, info = lapack.dpotrf(C)
         if info != 0:
@@ -341,9 +516,17 @@ class RealTimeAllocator:
         if not rcond >= self._rcond_min:  # also catches NaN
             return self._exact(G, tau)
         self._C = C  # ‖G‖_F² = tr C, for the range test
-        N = self._update_null_space(G, R)
+        self._R = R
+        anchor = self._anchor
+        n, m = self._shape
+        if n == m:
+            N = self._N_empty
+        elif anchor.N is None or self._k - anchor.step >= self._refresh:
+            N = self._new_anchor(G, R)  # refresh: the lazy bases stay close to the anchor
+        else:
+            N = None  # computed only if the route or the user needs it
         method = self.method
-        if N.shape[1] == 0:
+        if n == m:
             out = self._fast_square(G, tau, R, N)
         elif method == "2":
             out = self._fast_2(G, tau, R, N)
@@ -358,31 +541,11 @@ class RealTimeAllocator:
     # ----------------------------------------------------------------------------------
     # the pieces
     # ----------------------------------------------------------------------------------
-    def _update_null_space(self, G: np.ndarray, R: np.ndarray) -> np.ndarray:
-        """Orthonormal basis of null(G) close to the previous one (module docstring, 2)."""
-        N0 = self._N
-        n, m = self._shape
-        if N0 is not None and N0.shape[1] > 0:
-            Y, _ = lapack.dpotrs(R, G @ N0)
-            N1 = N0 - G.T @ Y
-            K = N1.T @ N1
-            if K.trace() >= N0.shape[1] - _MAX_SIN2:
-                R1, info = lapack.dpotrf(K)
-                if info == 0:
-                    # N = N₁ R₁⁻¹ through the explicit inverse of the small triangle: a
-                    # triangular solve with m right-hand sides (trtrs) would be handed to
-                    # BLAS threads, whose wake-up costs far more than the solve
-                    R1inv, info = lapack.dtrtri(R1)
-                    if info == 0:
-                        N = N1 @ R1inv
-                        N.flags.writeable = False
-                        self._N = N
-                        return N
-        # first step, or a jump: a fresh basis from the complete QR of Gᵀ
-        Q = np.linalg.qr(G.T, mode="complete")[0]
-        N = np.ascontiguousarray(Q[:, n:])
-        N.flags.writeable = False
-        self._N = N
+    def _new_anchor(self, G: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """The null-space basis of this step from the anchor's; it becomes the anchor."""
+        anchor = self._anchor
+        N = _null_space(G, R, anchor.N)
+        anchor.N, anchor.step = N, self._k
         return N
 
     def _finish(self, G, tau, t, N, S, gap, route: str = "fast", margin: float | None = None) -> RealTimeAllocation:
@@ -401,6 +564,9 @@ class RealTimeAllocator:
             status = _OK
         if margin is None:
             margin = float(np.minimum(t, self.yield_force - t).min())
+        if N is None:
+            lazy = _LazyNullSpace(G.copy(), self._R, self._anchor, self._k)
+            return RealTimeAllocation(t, None, S, margin, status, residual, gap, route, None, lazy)
         return RealTimeAllocation(t, N.T @ t, S, margin, status, residual, gap, route, N)
 
     def _fast_square(self, G, tau, R, N) -> RealTimeAllocation:
@@ -592,6 +758,8 @@ class RealTimeAllocator:
     def _solve(self, G, tau, R, N) -> RealTimeAllocation:
         """The exact solver of :func:`allocate` on the updated null space, warm-started."""
         n, m = self._shape
+        if N is None:
+            N = self._new_anchor(G, R)
         Y, _ = lapack.dpotrs(R, G)  # C⁻¹ G = (G⁺)ᵀ
         G_pinv = np.ascontiguousarray(Y.T)
         G_perp = clean_null_space(G, G_pinv, N)
@@ -607,7 +775,8 @@ class RealTimeAllocator:
     def _exact(self, G, tau) -> RealTimeAllocation:
         """:func:`allocate` itself (validates the input: raises for non-finite entries)."""
         res = allocate(G, tau, self.yield_force, self.method, self.min_tension, range_rtol=self._rr)
-        self._N = None  # the next well-conditioned step starts a fresh basis
+        self._anchor.N = None  # the next well-conditioned step starts a fresh basis
+        self._anchor.step = self._k
         self._remember(res, self._shape[1] - self._shape[0] if res.rank == self._shape[0] else -1)
         return RealTimeAllocation(res.tensions, res.eta, res.saturation, res.margin, res.status,
                                   res.range_residual, res.optimality_gap, "exact", res.G_perp)

@@ -113,6 +113,112 @@ def test_helix_null_space_basis_is_continuous(helix):
 
 
 # --------------------------------------------------------------------------------------
+# the lazy null-space basis: eta and G_perp computed on first access
+# --------------------------------------------------------------------------------------
+# Cholesky QR of N₁ with σ_min(N₁)² ≥ 1/2 (the guard) or a Householder QR: orthonormal to
+# a few ulp times √ρ; 1e-13 leaves a factor ~100.
+ORTHO_ATOL = 1e-13
+
+
+def _check_basis(G, tau, r: RealTimeAllocation) -> None:
+    """G⊥ orthonormal, spanning null(G) (ρ = m − n columns, G G⊥ = 0), t = G⁺τ + G⊥η."""
+    n, m = G.shape
+    N = r.G_perp
+    assert N.shape == (m, m - n) and not N.flags.writeable
+    np.testing.assert_allclose(N.T @ N, np.eye(m - n), atol=ORTHO_ATOL)
+    # G G⊥ = 0 to round-off of the projection, relative to ‖G‖ (cond(G) ≲ 1e2 here)
+    np.testing.assert_allclose(G @ N, 0.0, atol=1e-12 * np.abs(G).max())
+    # t = G⁺τ + G⊥η with G⁺ from numpy's SVD (independent of the allocator)
+    t = np.linalg.pinv(G) @ tau + N @ r.eta
+    np.testing.assert_allclose(t, r.tensions, atol=1e-11 * (1.0 + np.abs(r.tensions).max()))
+    assert r.eta is r.eta and r.G_perp is N  # cached: the same arrays on every read
+
+
+@pytest.mark.parametrize("method,t_min", METHODS, ids=METHOD_IDS)
+@pytest.mark.parametrize("refresh", [1, 7, realtime.BASIS_REFRESH, 10**9])
+def test_lazy_basis_read_late(helix, method, t_min, refresh):
+    """Results kept and read only after the whole trajectory (newest first, then oldest),
+    for anchors refreshed every step, every few steps, by default and never."""
+    fy, Gs, taus = helix
+    alloc = RealTimeAllocator(fy, method, t_min, basis_refresh=refresh)
+    out = [alloc.step(G, tau) for G, tau in zip(Gs, taus)]
+    order = list(range(len(out) - 1, len(out) // 2, -1)) + list(range(len(out) // 2 + 1))
+    for k in order:
+        _check_basis(Gs[k], taus[k], out[k])
+
+
+@pytest.mark.parametrize("method,t_min", METHODS, ids=METHOD_IDS)
+def test_reading_the_basis_does_not_change_the_allocation(helix, method, t_min):
+    """Routes and optimal values do not depend on whether (or when) G_perp is read.
+
+    The ``"solve"`` steps run the exact solver in the coordinates of the basis, which differs
+    with the anchor it was projected from, so the minimizer of a non-unique LP may differ;
+    the compared values are those of ``_compare``.
+    """
+    fy, Gs, taus = helix
+    reader = RealTimeAllocator(fy, method, t_min)
+    lazy = RealTimeAllocator(fy, method, t_min)
+    for G, tau in zip(Gs, taus):
+        r = reader.step(G, tau)
+        _check_basis(G, tau, r)
+        got = lazy.step(G, tau)
+        assert got.route == r.route and got.status == r.status
+        _compare(method, t_min, fy, G, tau, got, allocate(G, tau, fy, method, t_min))
+
+
+def test_lazy_basis_across_jumps_rank_loss_and_reset(helix):
+    """Guard failures (jumps in G), "exact" steps (rank loss) and reset, read afterwards."""
+    fy, Gs, taus = helix
+    rng = np.random.default_rng(21)
+    alloc = RealTimeAllocator(fy, "inf")
+    seq, out = [], []
+    for k in range(0, 120, 3):
+        G, tau = Gs[(k * 37) % len(Gs)], taus[(k * 37) % len(Gs)]  # far-apart points: jumps
+        if k % 30 == 0:
+            G = rng.standard_normal((12, 21))
+            tau = G @ rng.uniform(5.0, 45.0, 21)
+        if k == 60:
+            Gr = G.copy()
+            Gr[3] = Gr[5]  # rank loss: an "exact" step
+            seq.append((Gr, Gr @ np.full(21, 20.0)))
+            out.append(alloc.step(*seq[-1]))
+            assert out[-1].route == "exact"
+        if k == 90:
+            alloc.reset()
+        seq.append((G, tau))
+        out.append(alloc.step(G, tau))
+    for (G, tau), r in zip(seq, out):
+        if r.route != "exact":
+            _check_basis(G, tau, r)
+
+
+def test_lazy_basis_uses_the_G_of_its_step(helix):
+    """The result keeps its own copy of G: changing the caller's array afterwards does not
+    change the basis read later."""
+    fy, Gs, taus = helix
+    alloc = RealTimeAllocator(fy, "inf")
+    for G, tau in zip(Gs[:10], taus[:10]):
+        alloc.step(G, tau)
+    G = Gs[10].copy()
+    r = alloc.step(G, taus[10])
+    assert r.route == "fast"
+    G[:] = Gs[200]
+    _check_basis(Gs[10], taus[10], r)
+
+
+def test_result_is_read_only():
+    alloc = RealTimeAllocator(10.0, "inf")
+    G = np.array([[0.1, -0.1, 0.2]])
+    alloc.step(G, np.array([0.5]))
+    r = alloc.step(G, np.array([0.6]))
+    for name in ("tensions", "eta", "G_perp", "saturation", "status", "route"):
+        with pytest.raises(AttributeError):
+            setattr(r, name, None)
+    assert not hasattr(r, "__dict__") and not r.G_perp.flags.writeable
+    assert "route='fast'" in repr(r)
+
+
+# --------------------------------------------------------------------------------------
 # the "pivot" route: dual simplex pivots from the previous optimal basis
 # --------------------------------------------------------------------------------------
 def _highs_value(method, t_min, fy, G, tau) -> float:
@@ -326,6 +432,8 @@ def test_result_is_frozen():
         (([10.0, 10.0], "2-min-force", [1.0, 11.0]), {}, "below yield_force"),
         ((10.0,), {"range_rtol": 0.0}, "range_rtol"),
         ((10.0,), {"cond_max": float("nan")}, "cond_max"),
+        ((10.0,), {"basis_refresh": 0}, "basis_refresh"),
+        ((10.0,), {"basis_refresh": 2.5}, "basis_refresh"),
     ],
 )
 def test_bad_arguments(args, kwargs, match):
