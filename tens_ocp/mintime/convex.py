@@ -50,8 +50,10 @@ bounds (``bound_relax_factor = 0``) because the objective contains ``√b``.
 and the limits, :func:`_feasible_start`) and uses the adaptive barrier update with an
 affine-scaling (Mehrotra-type) corrector step. The cost of an iteration is one sparse
 factorization of the KKT matrix (MUMPS), linear in N; on helix-mcmp (12 coordinates,
-21 tendons: 36 000 KKT rows at N = 1000) it is most of the run time, so the run time is
-the iteration count: measured 20 instead of 25 iterations at N = 1000.
+21 tendons: 36 000 KKT rows at N = 1000) it is most of the run time. Measured there at
+N = 1000: 20 instead of 25 iterations; the corrector costs one more back-solve per
+iteration, so the instructions executed inside Ipopt fell by 10 % (6.7e9 to 6.0e9,
+counted under valgrind), and the MUMPS pivot order made no difference to that count.
 
 **SOCP cross-check** (``solver="clarabel"``). With auxiliary variables
 ``c_k ≤ √b_k`` and ``d_k ≥ 1/(c_k + c_{k+1})`` (epigraph form) the problem is the
@@ -379,7 +381,9 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
         obj_scaling_factor=n_bounds / _time(data, x0),  # against the barrier's duality gap
         mu_strategy="adaptive",  # convex: measured 25-30 % fewer iterations than "monotone"
         corrector_type="affine",  # Mehrotra-type corrector: helix-mcmp N = 1000 in 20 iterations, not 25
-        mumps_pivot_order=6,  # QAMD ordering: measured 1.3x faster factorizations on the helix
+        # QAMD ordering (an earlier wall-time measurement favoured it; under valgrind the
+        # orders 2, 4, 5 and 6 execute the same instruction count on helix-mcmp)
+        mumps_pivot_order=6,
     )
     # the constraint Jacobian is the constant A: handing it over saves CasADi deriving its
     # sparsity through the product (measured 0.07 -> 0.03 s of solver construction on
