@@ -50,8 +50,6 @@ def test_golden_file_covers_every_named_problem_method_and_allocation():
 
 @pytest.mark.parametrize("entry", [e for e in ENTRIES if e["method"] in REPRODUCE], ids=_id)
 def test_minimum_time_reproduces_golden(entry):
-    if "helix" in entry["problem"] and entry["method"] == "collocation":
-        pytest.skip("collocation on the 12-coordinate helix is covered by its own slow test")
     prob = load_problem(entry["problem"]).with_limits(allocation=entry["allocation"])
     opts = {} if entry.get("grid_option") is None else {"grid": entry["grid_option"]}
     sol = solve(prob, method=entry["method"], **opts)
