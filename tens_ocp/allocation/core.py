@@ -52,6 +52,11 @@ ALLOCATION_METHODS: dict[str, str] = {
 }
 _MIN_FORCE = ("inf-min-force", "2-min-force")
 
+#: A tension ``t_i < t_min,i − TAUT_RTOL · max f_y`` violates the tautness bound when ρ = 0
+#: (``t = G⁻¹τ`` is then the only allocation): the solve is exact to round-off,
+#: ~1e-15 · cond(G) of the forces, so 1e-9 separates that from a real violation.
+TAUT_RTOL = 1e-9
+
 #: Default relative tolerance of the range test ``‖(I − GG⁺)τ‖₂ ≤ rtol (‖τ‖₂ + ‖G‖_F max f_y)``.
 #: For τ in the range the residual is round-off, ~eps · cond(G) · ‖τ‖ (≲ 1e-12 for
 #: cond(G) ≤ 1e4); 1e-9 separates that from a real left-null-space component.
@@ -188,6 +193,8 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
         rho = m - int(r)
         idx = np.flatnonzero(rank_b == r) if not shared else np.arange(N)
         if rho == 0:
+            if method in _MIN_FORCE:  # the unique allocation must itself be taut
+                infeasible[idx] = np.any(t_part[idx] < t_min - TAUT_RTOL * fy.max(), axis=1)
             continue
         Gq = G_perp_b[idx, :, :rho]
         if r == 0:
@@ -253,6 +260,8 @@ def _core_single(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rt
     infeasible = False
     if rho == 0:
         eta = np.zeros(0)
+        # the unique allocation t = G⁻¹τ must itself be taut for the min-force methods
+        infeasible = method in _MIN_FORCE and bool(np.any(t_part < t_min - TAUT_RTOL * fy.max()))
     elif rank == 0:
         eta = G_perp.T @ (0.5 * fy if method in ("inf", "2") else t_min)
     else:

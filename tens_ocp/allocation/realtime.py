@@ -92,7 +92,7 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 
-from .core import RANGE_RTOL, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
+from .core import RANGE_RTOL, TAUT_RTOL, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
 from .least_squares import KKT_RTOL
 from .minmax import CERT_RTOL, PIV_RTOL
 from .nullspace import clean_null_space
@@ -548,7 +548,8 @@ class RealTimeAllocator:
         anchor.N, anchor.step = N, self._k
         return N
 
-    def _finish(self, G, tau, t, N, S, gap, route: str = "fast", margin: float | None = None) -> RealTimeAllocation:
+    def _finish(self, G, tau, t, N, S, gap, route: str = "fast", margin: float | None = None,
+                infeasible: bool = False) -> RealTimeAllocation:
         """Range test and status (as :func:`allocate`) and the result object of a fast step."""
         if not S < math.inf:  # NaN or inf from non-finite input: allocate raises
             return self._exact(G, tau)
@@ -558,6 +559,8 @@ class RealTimeAllocator:
         # the range test of allocate; ‖G‖_F is only needed when the residual is not tiny
         if residual > bound and residual > bound + self._rr * math.sqrt(self._C.trace()) * self._fy_max:
             status = _OUT_OF_RANGE
+        elif infeasible:
+            status = _INFEASIBLE
         elif S > 1.0:
             status = _SATURATED
         else:
@@ -574,7 +577,8 @@ class RealTimeAllocator:
         y, _ = lapack.dpotrs(R, tau)
         t = G.T @ y
         S = float(np.abs(self._D * t - 1.0).max())
-        return self._finish(G, tau, t, N, S, 0.0)
+        slack = self.min_tension is not None and bool(np.any(t < self.min_tension - TAUT_RTOL * self._fy_max))
+        return self._finish(G, tau, t, N, S, 0.0, infeasible=slack)
 
     def _fast_2(self, G, tau, R, N) -> RealTimeAllocation:
         """η₂*: ``t = t_d + Gᵀ C⁻¹ (τ − G t_d)`` (Corollary 2)."""

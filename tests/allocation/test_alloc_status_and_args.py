@@ -12,6 +12,7 @@ from tens_ocp.allocation import (
     ALLOCATION_METHODS,
     AllocationResult,
     AllocationStatus,
+    RealTimeAllocator,
     allocate,
     allocate_batch,
 )
@@ -77,6 +78,22 @@ def test_min_force_status(method):
     sat = allocate(G1, [1.5], FY, method, min_tension=1.0)  # t₁ = 16 N > f_y
     assert sat.status is AllocationStatus.SATURATED
     np.testing.assert_allclose(sat.tensions, [16.0, 1.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["inf-min-force", "2-min-force"])
+def test_square_G_min_force_checks_tautness(method):
+    """ρ = 0: t = G⁻¹τ is the only allocation; below t_min it is infeasible, not "ok"."""
+    G = np.array([[1.0, 0.0], [0.0, 2.0]])
+    slack = allocate(G, [0.2, 4.0], FY, method, min_tension=0.5)  # t = (0.2, 2.0) N
+    taut = allocate(G, [0.6, 4.0], FY, method, min_tension=0.5)  # t = (0.6, 2.0) N
+    assert slack.status is AllocationStatus.INFEASIBLE and not slack.feasible
+    np.testing.assert_allclose(slack.tensions, [0.2, 2.0], atol=1e-14)  # still the unique t
+    assert taut.status is AllocationStatus.OK
+    batch = allocate_batch(np.stack([G, G]), np.array([[0.2, 4.0], [0.6, 4.0]]), FY, method, min_tension=0.5)
+    assert list(batch.status) == ["infeasible", "ok"]
+    rt = RealTimeAllocator(FY, method, min_tension=0.5)
+    assert [rt.step(G, np.array(tau)).status for tau in ([0.6, 4.0], [0.2, 4.0])] == [
+        AllocationStatus.OK, AllocationStatus.INFEASIBLE]
 
 
 def test_status_enum_is_str_valued():
