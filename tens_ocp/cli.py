@@ -275,11 +275,13 @@ def _track_setup(args: argparse.Namespace):
     if args.delta is not None:
         prob = prob.with_limits(delta=args.delta)
     if args.controller == "robust":
+        if args.anti_windup:
+            raise ValueError("--anti-windup applies to --controller computed-torque only (the robust law has no integral)")
         law = RobustLyapunov(bandwidth_rad_s=args.bandwidth, robust_input=args.robust_input)
     else:
         if args.robust_input != "saturation":
             raise ValueError("--robust-input applies to --controller robust only")
-        law = ComputedTorque(bandwidth_rad_s=args.bandwidth)
+        law = ComputedTorque(bandwidth_rad_s=args.bandwidth, anti_windup=args.anti_windup)
     sweep = args.delta_sweep is not None
     mass = args.uncertainty if args.uncertainty is not None else (0.1 if sweep else 0.0)
     unc = Uncertainty(mass=mass, length=args.length_error, anchor=args.anchor_error)
@@ -416,6 +418,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--rate-hz", type=float, default=None, help="digital control rate (default: continuous-time feedback)")
     sp.add_argument("--robust-input", choices=["saturation", "sign"], default="saturation",
                     help="robust law: boundary layer (default) or sign (needs --rate-hz)")
+    sp.add_argument("--anti-windup", action="store_true",
+                    help="computed torque: freeze the error integral while a tension is clipped")
     sp.add_argument("--bandwidth", type=float, default=None, metavar="RAD_S",
                     help="closed-loop bandwidth omega (default 20/T)")
     sp.add_argument("--initial-error", type=float, default=0.0, help="initial error added to every coordinate (rad or m)")

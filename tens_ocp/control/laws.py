@@ -70,12 +70,17 @@ class ComputedTorque:
         about a quarter of the maneuver).
     kp, kv, ki : float or None
         Explicit scalar gains (``K = k I``; 1/s², 1/s, 1/s³), overriding the pole placement.
+    anti_windup : bool
+        Freeze the error integral ν while a commanded tension is clipped (conditional
+        integration). Off by default: the seed's law integrates always, and a saturated
+        loop then winds up.
     """
 
     bandwidth_rad_s: float | None = None
     kp: float | None = None
     kv: float | None = None
     ki: float | None = None
+    anti_windup: bool = False
     name: str = "computed-torque"
 
     def __post_init__(self) -> None:
@@ -94,7 +99,7 @@ class ComputedTorque:
         return kp, kv, ki
 
     def bind(self, T: float) -> "_BoundComputedTorque":
-        return _BoundComputedTorque(*self.gains(T))
+        return _BoundComputedTorque(*self.gains(T), anti_windup=self.anti_windup)
 
 
 @dataclass(frozen=True)
@@ -102,6 +107,7 @@ class _BoundComputedTorque:
     kp: float
     kv: float
     ki: float
+    anti_windup: bool = False
     uses_integral: bool = True
 
     def __call__(self, z, zd, nu, q_ref, v_ref, a_ref, v, M, V, g) -> LawOutput:

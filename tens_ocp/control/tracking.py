@@ -278,6 +278,12 @@ class _Loop:
         self.fused = _Fused(self.est, self.ref.path)
         self.plant_accel = _Plant(self.true, self.d_w)
 
+    def nu_rate(self, z: np.ndarray, t_cmd: np.ndarray, t_app: np.ndarray) -> np.ndarray:
+        """ν̇ = z, frozen while a tension is clipped when the law asks for anti-windup."""
+        if getattr(self.law, "anti_windup", False) and np.any(t_cmd != t_app):
+            return np.zeros_like(z)
+        return z
+
     def control(self, t: float, q: np.ndarray, v: np.ndarray, nu: np.ndarray):
         """Commanded and applied tensions at one state, and the pieces for diagnostics."""
         c0 = time.perf_counter()
@@ -488,8 +494,8 @@ def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rto
 
     def rhs(t, x):
         q, v, nu = x[:n], x[n:2 * n], x[2 * n:]
-        _, t_app, z, *_ = loop.control(t, q, v, nu)
-        return np.concatenate([v, loop.plant_accel(t, q, v, t_app), z])
+        t_cmd, t_app, z, *_ = loop.control(t, q, v, nu)
+        return np.concatenate([v, loop.plant_accel(t, q, v, t_app), loop.nu_rate(z, t_cmd, t_app)])
 
     times = np.linspace(0.0, t_end, samples)
     # q̈_d jumps at the switching points and at T: integrate each smooth piece separately so
@@ -536,7 +542,8 @@ def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substep
         states.append(np.concatenate([q, v, nu]))
         if k == K:
             break
-        _, t_app, z, *_ = loop.control(tk, q, v, nu)
+        t_cmd, t_app, z, *_ = loop.control(tk, q, v, nu)
+        nu_rate = loop.nu_rate(z, t_cmd, t_app)
         ts = tk
         for _ in range(substeps):  # classical RK4 with the held tensions
             a1 = loop.plant_accel(ts, q, v, t_app)
@@ -549,7 +556,7 @@ def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substep
             q = q + hs / 6.0 * (v + 2 * v2 + 2 * v3 + v4)
             v = v + hs / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
             ts += hs
-        nu = nu + h * z
+        nu = nu + h * nu_rate
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
             status, message = "failed", f"the state became non-finite at t = {tk:.6g} s"
             break

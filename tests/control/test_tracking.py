@@ -253,3 +253,17 @@ def test_sign_law_runs_digitally_and_chatters(plans):
     assert sign.ok and smooth.ok and sign.mode == "digital 1000 Hz"
     assert sign.metrics.sign_switches_per_s > 10 * max(smooth.metrics.sign_switches_per_s, 1.0)
     assert sign.metrics.chattering_n_per_s > 10 * smooth.metrics.chattering_n_per_s
+
+
+def test_anti_windup_limits_the_damage_of_a_plan_without_reserve():
+    """δ = 1 leaves no tension for feedback: the loop saturates; conditional integration
+    keeps the integral from winding up (commanded tensions and errors much smaller)."""
+    prob = tens_ocp.load_problem("tensegrity-link")
+    sol = tens_ocp.solve(prob, method="phase-plane", grid=300)
+    kw = dict(reference=sol, uncertainty=0.1, disturbance=0.05)
+    plain = track(prob, ComputedTorque(), **kw)
+    aw = track(prob, ComputedTorque(anti_windup=True), **kw)
+    assert plain.metrics.saturated_fraction > 0.5 and aw.metrics.saturated_fraction > 0.5
+    # measured: max error 0.86 rad vs 0.34 rad, |t| up to 7e6 N vs 4e2 N
+    assert aw.metrics.max_error < 0.5 * plain.metrics.max_error
+    assert np.abs(aw.tensions_cmd).max() < 1e-2 * np.abs(plain.tensions_cmd).max()
