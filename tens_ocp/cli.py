@@ -331,7 +331,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
             print(f"  error: max {m.max_error:.3g} ({m.worst_coordinate}), rms {m.rms_error:.3g}, "
                   f"final {m.final_error:.3g} (rad or m)")
             print(f"  tensions: [{m.min_tension_n:.4g}, {m.max_tension_n:.4g}] N commanded, saturated "
-                  f"{m.saturated_s:.4g} s ({100 * m.saturated_fraction:.3g} %), effort {m.effort_n2_s:.4g} N^2 s, "
+                  f"{m.saturated_s:.4g} s ({100 * m.saturated_fraction:.3g} %, by up to {m.max_clipped_n:.3g} N), effort {m.effort_n2_s:.4g} N^2 s, "
                   f"chattering {m.chattering_n_per_s:.4g} N/s")
         if res.gain is not None:
             g = res.gain

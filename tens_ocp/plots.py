@@ -143,7 +143,10 @@ def plot_tracking(res: "TrackingResult", out_dir: Path) -> list[Path]:
     m = res.tensions_cmd.shape[1]
     for i in range(m):
         ax.plot(res.t, res.tensions_cmd[:, i], lw=1.0, label=res.tendon_names[i] if m <= 12 else None)
-    sat = np.any((res.tensions_cmd < 0) | (res.tensions_cmd > res.yield_forces), axis=1)
+    from .control.tracking import SATURATION_RTOL
+
+    tol = SATURATION_RTOL * float(res.yield_forces.max())
+    sat = np.any((res.tensions_cmd < -tol) | (res.tensions_cmd > res.yield_forces + tol), axis=1)
     if sat.any():
         ax.fill_between(res.t, 0, 1, where=sat, transform=ax.get_xaxis_transform(), color="C3",
                         alpha=0.15, lw=0, label="saturated (clipped)")

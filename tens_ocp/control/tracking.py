@@ -68,10 +68,15 @@ class TrackingMetrics:
     final_error : float
         ``max_i |z_i|`` at the end of the run.
     saturated_s : float
-        Time with some commanded tension outside ``[0, f_y]`` (clipped), seconds,
-        measured on the recorded samples.
+        Time with some commanded tension outside ``[0, f_y]`` by more than
+        :data:`SATURATION_RTOL` of max f_y (clipped), seconds, measured on the recorded
+        samples.
     saturated_fraction : float
         ``saturated_s`` over the run's duration.
+    max_clipped_n : float
+        Largest amount by which a commanded tension was clipped, N: tells a saturation
+        that matters from a plan at δ = 1 grazing its limits by the interpolation of its
+        profile.
     max_tension_n, min_tension_n : float
         Extremes of the commanded tensions (before clipping).
     effort_n2_s : float
@@ -89,6 +94,7 @@ class TrackingMetrics:
     final_error: float
     saturated_s: float
     saturated_fraction: float
+    max_clipped_n: float
     max_tension_n: float
     min_tension_n: float
     effort_n2_s: float
@@ -609,12 +615,20 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
                    arr("r", (0, n)), arr("V", (0,)), arr("req", (0,)), arr("gbar", (0,)))
 
 
+#: Clipping by less than this fraction of the largest yield force is not counted as
+#: saturation (it is still reported by ``max_clipped_n``): a plan at δ = 1 touches the
+#: limits, and its interpolated profile grazes them by up to ~0.06 % of f_y at N = 300
+#: (0.015 % at N = 1000, measured on two-link-pulley-arm).
+SATURATION_RTOL = 1e-3
+
+
 def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMetrics:
     t, z = rec.t, rec.z
     duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
     absz = np.abs(z)
     i_max = np.unravel_index(int(np.argmax(absz)), absz.shape) if absz.size else (0, 0)
-    sat = np.any((rec.t_cmd < 0.0) | (rec.t_cmd > fy), axis=1)
+    tol = SATURATION_RTOL * float(fy.max())
+    sat = np.any((rec.t_cmd < -tol) | (rec.t_cmd > fy + tol), axis=1)
     dt = np.diff(t)
     # a sample's saturation flag stands for the interval that follows it
     sat_s = float(np.sum(dt[sat[:-1]])) if t.size > 1 else 0.0
@@ -633,6 +647,7 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
         final_error=float(absz[-1].max()),
         saturated_s=sat_s,
         saturated_fraction=sat_s / duration if duration > 0 else 0.0,
+        max_clipped_n=float(np.abs(rec.t_cmd - rec.t_app).max()) if rec.t_cmd.size else 0.0,
         max_tension_n=float(rec.t_cmd.max()),
         min_tension_n=float(rec.t_cmd.min()),
         effort_n2_s=effort,

@@ -267,3 +267,17 @@ def test_anti_windup_limits_the_damage_of_a_plan_without_reserve():
     # measured: max error 0.86 rad vs 0.34 rad, |t| up to 7e6 N vs 4e2 N
     assert aw.metrics.max_error < 0.5 * plain.metrics.max_error
     assert np.abs(aw.tensions_cmd).max() < 1e-2 * np.abs(plain.tensions_cmd).max()
+
+
+def test_full_range_plan_grazes_its_limits_without_counting_as_saturated():
+    """δ = 1, exact model: the plan touches 0 and f_y; the tracked tensions graze them by
+    the profile interpolation only (below SATURATION_RTOL), reported by max_clipped_n."""
+    from tens_ocp.control.tracking import SATURATION_RTOL
+
+    prob = tens_ocp.load_problem("tensegrity-link")
+    sol = tens_ocp.solve(prob, method="phase-plane", grid=200)
+    res = track(prob, reference=sol)
+    fy = float(prob.model.yield_forces.max())
+    assert 0.0 < res.metrics.max_clipped_n < SATURATION_RTOL * fy  # measured 1e-5 of f_y
+    assert res.metrics.saturated_s == 0.0
+    assert res.metrics.max_error < 1e-6  # clipping of 1e-4 N leaves the tracking intact
