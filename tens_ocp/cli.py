@@ -335,7 +335,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
                   f"chattering {m.chattering_n_per_s:.4g} N/s")
         if res.gain is not None:
             g = res.gain
-            print(f"  gain condition (5): |k_d| = {abs(g.k_d):.4g} (designed from {g.design_required:.4g}), "
+            design = "given" if np.isnan(g.design_required) else f"designed from {g.design_required:.4g}"
+            print(f"  gain condition (5): |k_d| = {abs(g.k_d):.4g} ({design}), "
                   f"largest requirement on the run {g.run_required_max:.4g}, g_bar <= {g.g_bar_max:.3g}, "
                   f"holds at {100 * g.holds_fraction:.4g} % of the samples")
         print(f"  {res.stats['control_steps']} control steps, allocation {res.stats['allocation_wall_s']:.3g} s "

@@ -130,7 +130,7 @@ def plot_tracking(res: "TrackingResult", out_dir: Path) -> list[Path]:
         floor = max(float(res.lyapunov.max()), 1e-300) * 1e-12  # V₁ = 0 at a zero start error
         ax2.semilogy(res.t, np.maximum(res.lyapunov, floor), lw=1.2, label="V₁ = ½ rᵀ M r")
         if res.gain is not None:
-            bad = np.abs(res.gain.k_d) < res.required_gain
+            bad = ~res.gain_holds
             if bad.any():
                 ax2.plot(res.t[bad], np.maximum(res.lyapunov[bad], floor), "x", ms=3, color="C3",
                          label="gain condition (5) violated")

@@ -47,10 +47,9 @@ def gain_requirement(G: np.ndarray, G_est_pinv: np.ndarray, tau_ideal: np.ndarra
     Returns
     -------
     required, g_bar, d_t_inf : float
-        ``‖d_t‖∞ / (1 − ḡ)`` (``inf`` when ``ḡ ≥ 1``), ``ḡ = ‖I − G Ĝ⁺‖∞`` and ``‖d_t‖∞``.
+        ``‖d_t‖∞ / (1 − ḡ)`` (``inf`` when ``ḡ ≥ 1``), ``ḡ = ‖G G̃⁺‖∞`` and ``‖d_t‖∞``.
     """
-    n = G.shape[0]
-    E = np.eye(n) - G @ G_est_pinv
+    E = G @ (np.linalg.pinv(G) - G_est_pinv)  # G G̃⁺ (= I − G Ĝ⁺ when G has full row rank)
     g_bar = float(np.abs(E).sum(axis=1).max())
     d_t = d_w + tau_ideal - G @ t_nominal
     d_inf = float(np.abs(d_t).max())
@@ -68,7 +67,7 @@ class GainCheck:
         The robust gain used (≤ 0).
     design_required : float
         ``max ‖d_t‖∞/(1 − ḡ)`` along the reference (zero tracking error, disturbance at
-        its bound), the value ``|k_d|`` was designed from.
+        its bound), the value ``|k_d|`` was designed from; ``nan`` when ``k_d`` was given.
     run_required_max : float
         The largest requirement met along the closed-loop run (recorded samples).
     g_bar_max : float

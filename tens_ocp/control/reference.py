@@ -80,7 +80,7 @@ class Reference:
 
     def path_state(self, t: float) -> tuple[float, float, float]:
         """``(s, ṡ, s̈)`` at time ``t`` (seconds); held at the end after ``T``."""
-        if t >= self.T:
+        if t > self.T:  # at T itself: the left limit of the last piece
             return self.end_s, self.end_speed, 0.0
         if t <= 0.0:
             t = 0.0

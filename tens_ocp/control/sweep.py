@@ -6,6 +6,13 @@ reserve ``(1 − δ) f_y/2`` on every tendon for the controller, at the price of
 maneuver. :func:`delta_sweep` measures both sides: for each δ, the minimum time (phase
 plane) and the closed-loop tracking error and saturation under the given model errors and
 disturbance.
+
+Each δ is tracked with the defaults of :func:`~tens_ocp.control.tracking.track` relative
+to its own plan: bandwidth ω = 20/T, and a relative disturbance of the given fraction of
+that plan's peak generalized force at 4/T Hz (faster plans get higher gains and larger,
+faster disturbances). Pass a law with ``bandwidth_rad_s`` and a
+:class:`~tens_ocp.control.uncertainty.Disturbance` with ``amplitude`` and
+``frequency_hz`` to hold them fixed across δ.
 """
 
 from __future__ import annotations

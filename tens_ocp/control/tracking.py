@@ -124,8 +124,10 @@ class TrackingResult:
         ``"continuous"`` or ``"digital F Hz"``.
     t : ndarray, shape (K,)
         Recorded times, seconds.
-    q, qd, q_ref, error : ndarray, shape (K, n)
-        State, reference and error ``z = q − q_d``.
+    q, qd : ndarray, shape (K, n)
+        Measured configuration and velocity ``q̇`` (not the reference).
+    q_ref, error : ndarray, shape (K, n)
+        Reference ``q_d`` and error ``z = q − q_d``.
     tensions_cmd, tensions_applied : ndarray, shape (K, m)
         Commanded allocation and the clipped tensions the plant received, N.
     yield_forces : ndarray, shape (m,)
@@ -134,7 +136,10 @@ class TrackingResult:
     lyapunov : ndarray, shape (K,)
         ``V₁ = ½ rᵀ M r`` with the true M (robust law; empty otherwise).
     required_gain : ndarray, shape (K,)
-        ``‖d_t‖∞ / (1 − ḡ)`` along the run (robust law; empty otherwise).
+        ``‖d_t‖∞ / (1 − ḡ)`` along the run (robust law; empty otherwise), with the clipping
+        of the tensions counted in ``d_t``.
+    gain_holds : ndarray of bool, shape (K,)
+        Where ``|k_d|`` met ``required_gain`` (to round-off; robust law; empty otherwise).
     metrics : TrackingMetrics
     gain : GainCheck or None
         The gain condition (5) (robust law).
@@ -168,6 +173,7 @@ class TrackingResult:
     filtered_error: np.ndarray
     lyapunov: np.ndarray
     required_gain: np.ndarray
+    gain_holds: np.ndarray
     metrics: TrackingMetrics | None
     gain: GainCheck | None
     uncertainty: Uncertainty
@@ -283,10 +289,11 @@ class _Loop:
     def __post_init__(self) -> None:
         self.fused = _Fused(self.est, self.ref.path)
         self.plant_accel = _Plant(self.true, self.d_w)
+        self.clip_tol = SATURATION_RTOL * float(self.fy.max())
 
     def nu_rate(self, z: np.ndarray, t_cmd: np.ndarray, t_app: np.ndarray) -> np.ndarray:
         """ν̇ = z, frozen while a tension is clipped when the law asks for anti-windup."""
-        if getattr(self.law, "anti_windup", False) and np.any(t_cmd != t_app):
+        if getattr(self.law, "anti_windup", False) and np.any(np.abs(t_cmd - t_app) > self.clip_tol):
             return np.zeros_like(z)
         return z
 
@@ -468,7 +475,9 @@ def track(
     alloc = _Allocator(fy, method, min_tension)
     loop = _Loop(true, est, ref, None, alloc, d_w, fy)
     if isinstance(law_spec, RobustLyapunov):
-        design = 0.0 if (unc.exact and d_w.zero) else _design_gain(loop, law_spec, T, peak_speed)
+        skip = (unc.exact and d_w.zero) or law_spec.gain is not None  # nothing to design
+        design = float("nan") if law_spec.gain is not None else (
+            0.0 if skip else _design_gain(loop, law_spec, T, peak_speed))
         k_d = law_spec.gain if law_spec.gain is not None else -law_spec.gain_margin * design
         loop.law = law_spec.bind(T, k_d, peak_speed)
     else:
@@ -477,6 +486,11 @@ def track(
 
     if settle_s is None:
         settle_s = 0.25 * T if ref.end_speed == 0.0 else 0.0
+    if settle_s > 0.0 and ref.end_speed != 0.0:
+        raise ValueError(f"settle_s = {settle_s:g} s needs a maneuver that ends at rest; this one ends "
+                         f"at ṡ = {ref.end_speed:.4g} 1/s and the reference is not defined after T")
+    if settle_s < 0.0:
+        raise ValueError(f"settle_s must be >= 0, got {settle_s}")
     t_end = T + float(settle_s)
     q0, v0, _ = ref.at(0.0)
     x0 = np.concatenate([q0 + z0, v0, np.zeros(n)])
@@ -601,7 +615,9 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
             Mh = np.array(loop.est.M(q))
             tau_true = loop.law.ideal(z, zd, nu, v_ref, a_ref, v, M, V, g.ravel(), Mh)
             Gh_pinv = np.linalg.pinv(Gh)
-            t_nom = t_cmd - Gh_pinv @ out.tau_robust
+            # what the plant receives beyond the robust part: the nominal tensions and the
+            # clipping, G(t_app − t_cmd), which adds to the total disturbance d_t
+            t_nom = t_app - Gh_pinv @ out.tau_robust
             req, g_bar, _ = gain_requirement(G, Gh_pinv, tau_true, t_nom, loop.d_w(float(tk)))
             cols["r"].append(out.r)
             cols["V"].append(0.5 * float(out.r @ M @ out.r))
@@ -658,12 +674,13 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
 
 def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, d_w, design, k_d,
               tau_scale):
-    gain = None
+    gain, gain_holds = None, np.zeros(0, dtype=bool)
     if rec.required.size:
         # d_t is a difference of two torque evaluations; with the exact model it is
         # round-off (~1e-15 of the torque scale). 1e-9 of the peak reference torque separates
         # that from any model error that matters.
         holds = np.abs(k_d) >= rec.required - 1e-9 * tau_scale
+        gain_holds = holds
         gain = GainCheck(k_d=float(k_d), design_required=float(design),
                          run_required_max=float(rec.required.max()),
                          g_bar_max=float(rec.g_bar.max()), holds_fraction=float(holds.mean()))
@@ -674,7 +691,7 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
         T_reference_s=loop.ref.T, status=status, message=message, mode=mode,
         t=rec.t, q=rec.q, qd=rec.qd, q_ref=rec.q_ref, error=rec.z,
         tensions_cmd=rec.t_cmd, tensions_applied=rec.t_app, yield_forces=loop.fy.copy(),
-        filtered_error=rec.r, lyapunov=rec.lyapunov, required_gain=rec.required, metrics=metrics, gain=gain,
+        filtered_error=rec.r, lyapunov=rec.lyapunov, gain_holds=gain_holds, required_gain=rec.required, metrics=metrics, gain=gain,
         uncertainty=unc, disturbance_bound=d_w.bound,
         coordinate_names=loop.true.coordinate_names, tendon_names=loop.true.tendon_names,
     )

@@ -163,12 +163,32 @@ def test_lyapunov_function_decreases_where_gain_condition_holds(plans):
 
 
 def test_lyapunov_function_can_grow_without_the_robust_term(plans):
-    """Negative control: k_d = 0 with a disturbance violates (5), and V₁ grows there."""
+    """Negative control: with k_d = 0 under a disturbance (5) fails; after the initial
+    decrease from the start error, V₁ grows again at samples where it fails."""
     prob, sol = plans["tensegrity-link"]
-    res = _lyapunov_run(prob, sol, 0.0, 0.05, 0.0, 0.02)
-    violated = res.required_gain > 0.0
-    grows = np.diff(res.lyapunov) > 1e-9 * res.lyapunov.max()
-    assert np.any(grows & violated[:-1])
+    res = _lyapunov_run(prob, sol, 0.0, 0.05, 0.01, 0.02)
+    V = res.lyapunov
+    low = int(np.argmax(V < 0.01 * V[0]))  # the start error has been worked off
+    assert low > 0
+    grows = np.diff(V) > 1e-9 * V[0]
+    after = np.arange(V.size - 1) >= low
+    assert np.any(grows & after & ~res.gain_holds[:-1])
+
+
+def test_robust_law_with_geometry_errors_digital_loop(plans):
+    """Length and anchor errors make Ĝ⁺ differ from G⁺ (ḡ > 0, the seed's pseudoinverse
+    error); the robust law still beats computed torque, and (5), with the clipping of the
+    tensions counted in d_t, holds on the run."""
+    prob, sol = plans["two-link-pulley-arm"]
+    kw = dict(reference=sol, uncertainty=Uncertainty(mass=0.1, length=0.05, anchor=0.02),
+              disturbance=0.05, rate_hz=500.0)
+    ct = track(prob, "computed-torque", **kw)
+    rb = track(prob, "robust", **kw)
+    assert ct.ok and rb.ok
+    assert 1e-3 < rb.gain.g_bar_max < 1.0  # measured 0.048
+    # measured: computed torque 1.27e-2 rad, robust 3.0e-3 rad (both clip briefly)
+    assert rb.metrics.max_error < 0.5 * ct.metrics.max_error
+    assert rb.gain.holds and rb.gain.run_required_max <= abs(rb.gain.k_d)
 
 
 # --------------------------------------------------------------------------------------
