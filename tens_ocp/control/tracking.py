@@ -31,7 +31,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import solve_ivp, trapezoid
 
 from ..allocation import RealTimeAllocator
 from ..errors import TensOcpError
@@ -648,7 +648,7 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
     dt = np.diff(t)
     # a sample's saturation flag stands for the interval that follows it
     sat_s = float(np.sum(dt[sat[:-1]])) if t.size > 1 else 0.0
-    effort = float(np.trapezoid((rec.t_app ** 2).sum(axis=1), t)) if t.size > 1 else 0.0
+    effort = float(trapezoid((rec.t_app ** 2).sum(axis=1), t)) if t.size > 1 else 0.0
     tv = float(np.abs(np.diff(rec.t_cmd, axis=0)).sum()) / duration if duration > 0 else 0.0
     switches = 0.0
     if rec.r.size and duration > 0:
