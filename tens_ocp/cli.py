@@ -18,6 +18,7 @@ import numpy as np
 
 from . import __version__
 from .errors import ProblemFileError, TensOcpError
+from .progress import progress
 
 __all__ = ["main"]
 
@@ -183,17 +184,6 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return EXIT_OK if sol.ok else EXIT_FAIL
 
 
-def _progress(items, desc: str, enabled: bool):
-    """tqdm progress bar on stderr when wanted and installed; the plain items otherwise."""
-    if not enabled:
-        return items
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        return items
-    return tqdm(items, desc=desc, file=sys.stderr, leave=False)
-
-
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .compare import compare, write_compare
     from .golden import write_golden
@@ -205,7 +195,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     allocations = ["inf", "2"] if args.update_golden else [None]
     results, golden, status = [], [], EXIT_OK
     work = [(n, a) for n in names for a in allocations]
-    for name, alloc in _progress(work, "compare", not args.json and len(work) > 1):
+    for name, alloc in progress(work, "compare", not args.json and len(work) > 1):
         prob = load_problem(name)
         primary = alloc is None or alloc == prob.limits.allocation
         if alloc is not None:

@@ -180,17 +180,17 @@ class _BoundRobust:
     def switching(self, r: np.ndarray) -> np.ndarray:
         return np.sign(r) if self.sign else np.clip(r / self.phi, -1.0, 1.0)
 
+    def filtered(self, z, zd, v_ref, a_ref) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``r = Λz + ż``, ``q̇_r = q̇_d − Λz`` and ``q̈_r = q̈_d − Λż``."""
+        return zd + self.lam * z, v_ref - self.lam * z, a_ref - self.lam * zd
+
     def __call__(self, z, zd, nu, q_ref, v_ref, a_ref, v, M, V, g) -> LawOutput:
-        r = zd + self.lam * z
-        v_r = v_ref - self.lam * z
-        a_r = a_ref - self.lam * zd
+        r, v_r, a_r = self.filtered(z, zd, v_ref, a_ref)
         tau_nom = M @ (a_r - self.kappa * r) + V @ v_r + g
         tau_rob = self.k_d * self.switching(r)
         return LawOutput(tau_nom + tau_rob, tau_rob, r)
 
     def ideal(self, z, zd, nu, v_ref, a_ref, v, M_true, V_true, g_true, M_est) -> np.ndarray:
         """The nominal law with the true ``M, V, g`` and the same gain matrix ``K_r = κ M̂``."""
-        r = zd + self.lam * z
-        v_r = v_ref - self.lam * z
-        a_r = a_ref - self.lam * zd
+        r, v_r, a_r = self.filtered(z, zd, v_ref, a_ref)
         return M_true @ a_r + V_true @ v_r + g_true - self.kappa * (M_est @ r)

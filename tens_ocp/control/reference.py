@@ -25,7 +25,7 @@ path's end (rest-to-rest) so that settling can be observed.
 from __future__ import annotations
 
 import bisect
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -77,6 +77,10 @@ class Reference:
     end_s: float
     switch_times: tuple[float, ...] = ()
     T_mismatch_s: float = 0.0
+    _starts: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_starts", tuple(p.t0 for p in self.pieces))  # for bisect
 
     def path_state(self, t: float) -> tuple[float, float, float]:
         """``(s, ṡ, s̈)`` at time ``t`` (seconds); held at the end after ``T``."""
@@ -84,8 +88,7 @@ class Reference:
             return self.end_s, self.end_speed, 0.0
         if t <= 0.0:
             t = 0.0
-        starts = [p.t0 for p in self.pieces]
-        p = self.pieces[max(bisect.bisect_right(starts, t) - 1, 0)]
+        p = self.pieces[max(bisect.bisect_right(self._starts, t) - 1, 0)]
         s, sd = p.dense(t)
         return float(s), float(sd), 0.5 * float(p.profile(s, 1))
 
@@ -195,13 +198,12 @@ def _accel_bounds(sol: Solution):
     """``(s, b) -> (min s̈, max s̈)`` of the solution's problem and limits, or None."""
     if not sol.switching_points:
         return None
-    from ..mintime.common import path_dynamics
-    from ..region import AdmissibleRegion
+    from ..mintime.common import region_of
 
     prob = sol.source
-    lo, hi = prob.tension_bounds()
-    region = AdmissibleRegion(path_dynamics(prob), lo, hi, sol.allocation, center=(lo + hi) / 2.0)
-    return region.accel_bounds
+    if prob.limits.allocation != sol.allocation:
+        prob = prob.with_limits(allocation=sol.allocation)
+    return region_of(prob).accel_bounds
 
 
 def _profile_pieces(sol: Solution) -> list[CubicHermiteSpline]:

@@ -24,7 +24,9 @@ import numpy as np
 
 from ..errors import TensOcpError
 from ..problem import Problem, load_problem
+from ..progress import progress as show_progress
 from .tracking import TrackingResult, track
+from .uncertainty import Disturbance, Uncertainty
 
 __all__ = ["DeltaSweep", "DeltaSweepRow", "delta_sweep", "DEFAULT_DELTAS"]
 
@@ -152,20 +154,11 @@ def delta_sweep(
     if not deltas:
         raise ValueError("delta_sweep needs at least one delta")
     planned = [prob.with_limits(delta=d) for d in deltas]  # validates every δ first
-    items: Any = list(zip(deltas, planned))
-    if progress:
-        try:
-            from tqdm import tqdm
-
-            items = tqdm(items, desc="delta sweep", leave=False)
-        except ImportError:  # pragma: no cover - tqdm is a dependency
-            pass
-    unc = track_options.get("uncertainty")
-    dist = track_options.get("disturbance")
     out = DeltaSweep(problem=prob.name, controller=getattr(controller, "name", str(controller)),
-                     uncertainty=_describe_uncertainty(unc), disturbance=_fraction(dist))
+                     uncertainty=Uncertainty.coerce(track_options.get("uncertainty")).describe(),
+                     disturbance=Disturbance.coerce(track_options.get("disturbance")).fraction)
     nan = float("nan")
-    for d, pd in items:
+    for d, pd in show_progress(list(zip(deltas, planned)), "delta sweep", progress):
         opts = {} if grid is None else {"grid": grid}
         sol = solve(pd, method="phase-plane", **opts)
         if not sol.ok:
@@ -184,19 +177,3 @@ def delta_sweep(
             m.saturated_fraction, m.max_tension_n, m.min_tension_n, run.message))
         out.runs.append(run)
     return out
-
-
-def _describe_uncertainty(unc: Any) -> str:
-    from .uncertainty import Uncertainty
-
-    if isinstance(unc, Uncertainty):
-        return unc.describe()
-    return Uncertainty(mass=float(unc or 0.0)).describe()
-
-
-def _fraction(dist: Any) -> float:
-    from .uncertainty import Disturbance
-
-    if isinstance(dist, Disturbance):
-        return float(dist.fraction)
-    return float(dist or 0.0)

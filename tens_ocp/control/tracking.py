@@ -33,10 +33,12 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp, trapezoid
 
-from ..allocation import RealTimeAllocator
+from ..allocation import RealTimeAllocator, allocate_batch
+from ..gridmap import map_eval
 from ..errors import TensOcpError
 from ..model import TendonModel
 from ..problem import Problem, load_problem
+from ..progress import progress as show_progress
 from ..solution import Solution
 from .gain import GainCheck, gain_requirement
 from .laws import CONTROLLERS, ComputedTorque, RobustLyapunov, _BoundRobust
@@ -213,7 +215,7 @@ class _Allocator:
     """Real-time allocation with the controller's Ĝ (state kept along the run), timed."""
 
     def __init__(self, fy: np.ndarray, method: str, min_tension: float | None) -> None:
-        self.method = method
+        self.method, self.min_tension = method, min_tension
         self.rt = RealTimeAllocator(fy, method, min_tension)
         self.wall = 0.0
         self.calls = 0
@@ -226,8 +228,10 @@ class _Allocator:
         return res
 
 
-def _parts(model: TendonModel, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
-    return tuple(np.array(o) for o in model.control_parts(q, v))  # M, V, g(n,1), G
+def _parts_on(model: TendonModel, q: np.ndarray, v: np.ndarray) -> list[np.ndarray]:
+    """``M, V, g, G`` at K states in one mapped call: (K, n, n), (K, n, n), (K, n), (K, n, m)."""
+    M, V, g, G = map_eval(model.control_parts, q, v)
+    return [M, V, g[:, :, 0], G]
 
 
 class _Fused:
@@ -327,11 +331,8 @@ def _coerce_controller(controller: Any):
 def _reference_torques(model: TendonModel, ref: Reference, samples: int) -> tuple[np.ndarray, np.ndarray]:
     """Reference velocities q̇_d and forces τ_d = M q̈_d + V q̇_d + g (true model), (K, n) each."""
     q, v, a = ref.sample(np.linspace(0.0, ref.T, samples))
-    taus = []
-    for k in range(samples):
-        M, V, g, _ = _parts(model, q[k], v[k])
-        taus.append(M @ a[k] + V @ v[k] + g.ravel())
-    return v, np.array(taus)
+    M, V, g, _ = _parts_on(model, q, v)
+    return v, np.einsum("kij,kj->ki", M, a) + np.einsum("kij,kj->ki", V, v) + g
 
 
 def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, samples: int = 201):
@@ -341,13 +342,15 @@ def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, 
     probe = law.bind(T, 0.0, peak_speed)
     worst, worst_t = 0.0, 0.0
     zero = np.zeros(loop.true.n)
+    Mh, Vh, gh, Gh = _parts_on(loop.est, q, v)
+    M, V, g, G = _parts_on(loop.true, q, v)
+    tau_hat = np.array([probe(zero, zero, zero, q[k], v[k], a[k], v[k], Mh[k], Vh[k], gh[k]).tau
+                        for k in range(samples)])
+    t_nom = allocate_batch(Gh, tau_hat, loop.fy, loop.alloc.method, loop.alloc.min_tension).tensions
+    Gh_pinv = np.linalg.pinv(Gh)
     for k, tk in enumerate(times):
-        Mh, Vh, gh, Gh = _parts(loop.est, q[k], v[k])
-        M, V, g, G = _parts(loop.true, q[k], v[k])
-        tau_hat = probe(zero, zero, zero, q[k], v[k], a[k], v[k], Mh, Vh, gh.ravel()).tau
-        res = loop.alloc(Gh, tau_hat)
-        tau_true = probe.ideal(zero, zero, zero, v[k], a[k], v[k], M, V, g.ravel(), Mh)
-        _, g_bar, d_inf = gain_requirement(G, np.linalg.pinv(Gh), tau_true, res.tensions, zero)
+        tau_true = probe.ideal(zero, zero, zero, v[k], a[k], v[k], M[k], V[k], g[k], Mh[k])
+        _, g_bar, d_inf = gain_requirement(G[k], Gh_pinv[k], tau_true, t_nom[k], zero)
         if g_bar >= 1.0:
             raise TensOcpError(
                 f"gain condition (5) cannot hold at t = {tk:.4g} s: ḡ = ‖G G̃⁺‖∞ = {g_bar:.3g} ≥ 1 "
@@ -357,8 +360,6 @@ def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, 
         if req > worst:
             worst, worst_t = req, tk
     logger.info("gain condition (5): |k_d| >= %.4g (worst at t = %.4g s)", worst, worst_t)
-    loop.alloc.rt.reset()
-    loop.alloc.wall, loop.alloc.calls = 0.0, 0  # the loop's statistics start after the design
     return worst
 
 
@@ -444,8 +445,8 @@ def track(
         raise ValueError(f"rate_hz must be a positive number, got {rate_hz}")
     if samples < 2 or substeps < 1:
         raise ValueError(f"samples must be >= 2 and substeps >= 1, got {samples} and {substeps}")
-    unc = uncertainty if isinstance(uncertainty, Uncertainty) else Uncertainty(mass=float(uncertainty or 0.0))
-    dist = disturbance if isinstance(disturbance, Disturbance) else Disturbance(fraction=float(disturbance or 0.0))
+    unc = Uncertainty.coerce(uncertainty)
+    dist = Disturbance.coerce(disturbance)
     method = allocation or prob.limits.allocation
     min_tension = prob.limits.min_tension_n if method.endswith("min-force") else None
     if method.endswith("min-force") and min_tension is None:
@@ -546,14 +547,7 @@ def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substep
     K = int(math.ceil(t_end * rate - 1e-9))
     q, v, nu = x0[:n].copy(), x0[n:2 * n].copy(), x0[2 * n:].copy()
     times, states = [], []
-    steps = range(K + 1)
-    if progress:
-        try:
-            from tqdm import tqdm
-
-            steps = tqdm(steps, desc="track", leave=False)
-        except ImportError:  # pragma: no cover - tqdm is a dependency
-            pass
+    steps = show_progress(range(K + 1), "track", progress)
     hs = h / substeps
     status, message = "ok", "reached the end of the run"
     for k in steps:
@@ -603,7 +597,10 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
     n = loop.true.n
     robust = isinstance(loop.law, _BoundRobust)
     cols: dict[str, list] = {k: [] for k in ("q_ref", "z", "t_cmd", "t_app", "r", "V", "req", "gbar")}
-    for tk, x in zip(times, X):
+    if robust and times.size:
+        M_all, V_all, g_all, G_all = _parts_on(loop.true, X[:, :n], X[:, n:2 * n])
+        Mh_all = map_eval(loop.est.M, X[:, :n])[0]
+    for k, (tk, x) in enumerate(zip(times, X)):
         q, v, nu = x[:n], x[n:2 * n], x[2 * n:]
         t_cmd, t_app, z, zd, (q_ref, v_ref, a_ref), out, Gh = loop.control(float(tk), q, v, nu)
         cols["q_ref"].append(q_ref)
@@ -611,9 +608,8 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
         cols["t_cmd"].append(t_cmd)
         cols["t_app"].append(t_app)
         if robust:
-            M, V, g, G = _parts(loop.true, q, v)
-            Mh = np.array(loop.est.M(q))
-            tau_true = loop.law.ideal(z, zd, nu, v_ref, a_ref, v, M, V, g.ravel(), Mh)
+            M, G = M_all[k], G_all[k]
+            tau_true = loop.law.ideal(z, zd, nu, v_ref, a_ref, v, M, V_all[k], g_all[k], Mh_all[k])
             Gh_pinv = np.linalg.pinv(Gh)
             # what the plant receives beyond the robust part: the nominal tensions and the
             # clipping, G(t_app − t_cmd), which adds to the total disturbance d_t

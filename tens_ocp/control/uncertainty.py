@@ -59,6 +59,11 @@ class Uncertainty:
         if self.anchor < 0.0:
             raise ValueError(f"uncertainty 'anchor' must be >= 0 (a fraction of the longest bar), got {self.anchor}")
 
+    @classmethod
+    def coerce(cls, value: "Uncertainty | float | None") -> "Uncertainty":
+        """An :class:`Uncertainty` as given, or a relative mass error (a number or None)."""
+        return value if isinstance(value, cls) else cls(mass=float(value or 0.0))
+
     @property
     def exact(self) -> bool:
         """True when the estimated model equals the true one."""
@@ -129,6 +134,11 @@ class Disturbance:
             raise ValueError(f"disturbance fraction must be >= 0, got {self.fraction}")
         if self.frequency_hz is not None and not (math.isfinite(self.frequency_hz) and self.frequency_hz >= 0.0):
             raise ValueError(f"disturbance frequency must be >= 0 Hz, got {self.frequency_hz}")
+
+    @classmethod
+    def coerce(cls, value: "Disturbance | float | None") -> "Disturbance":
+        """A :class:`Disturbance` as given, or a relative amplitude (a number or None)."""
+        return value if isinstance(value, cls) else cls(fraction=float(value or 0.0))
 
     def resolve(self, tau_peak: np.ndarray, T: float) -> "DisturbanceSignal":
         """The concrete signal for a maneuver of duration ``T`` with peak forces ``tau_peak``."""

@@ -9,7 +9,14 @@ from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, PolygonStack
 from ..solution import Solution, Status, SwitchingPoint
 
-__all__ = ["path_dynamics", "make_region", "make_region_stack", "region_on_grid", "allocate_profile", "finish_solution", "violation_tolerance"]
+__all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile", "finish_solution", "violation_tolerance"]
+
+
+def region_of(problem: Problem) -> AdmissibleRegion:
+    """The admissible region of ``problem`` with its limits and allocation (centre t_d)."""
+    lo, hi = problem.tension_bounds()
+    return AdmissibleRegion(path_dynamics(problem), lo, hi, problem.limits.allocation,
+                            center=(lo + hi) / 2.0)
 
 
 def path_dynamics(problem: Problem) -> PathDynamics:
@@ -44,8 +51,7 @@ def region_on_grid(problem: Problem, grid: np.ndarray) -> tuple[
     """The region of ``problem`` (no polygon built yet), its path dynamics on ``grid`` and
     the grid points where G loses rank (empty infeasible polygons with the reason)."""
     dyn = path_dynamics(problem)
-    lo, hi = problem.tension_bounds()
-    region = AdmissibleRegion(dyn, lo, hi, problem.limits.allocation, center=(lo + hi) / 2.0)
+    region = region_of(problem)
     g = dyn.evaluate(grid)
     # Rank loss is judged against the scale of G along the whole path: a G that vanishes
     # uniformly (tendons aligned with the bars) has full rank relative to itself.

@@ -1,0 +1,21 @@
+"""Progress bars for long runs: tqdm on stderr when wanted, the plain items otherwise."""
+
+from __future__ import annotations
+
+import sys
+from typing import Iterable, TypeVar
+
+__all__ = ["progress"]
+
+T = TypeVar("T")
+
+
+def progress(items: Iterable[T], desc: str, enabled: bool = True) -> Iterable[T]:
+    """``items`` wrapped in a tqdm bar on stderr (``enabled`` and tqdm installed)."""
+    if not enabled:
+        return items
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return items
+    return tqdm(items, desc=desc, file=sys.stderr, leave=False)
