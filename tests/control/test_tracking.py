@@ -275,6 +275,41 @@ def test_sign_law_runs_digitally_and_chatters(plans):
     assert sign.metrics.chattering_n_per_s > 10 * smooth.metrics.chattering_n_per_s
 
 
+def test_digital_plant_integration_is_fourth_order(plans):
+    """The plant between samples is classical RK4 with the held tensions: halving its step
+    (``substeps``) at a fixed 40 Hz rate divides the change of the final error by 2⁴ = 16.
+    Measured ratios 17.0 and 16.5 (substeps 2→4→8); the bounds [3.7, 4.3] on the observed
+    order leave room for the pre-asymptotic first ratio, and round-off is far below (the
+    differences are 1e-10..1e-12 on errors of 1e-5)."""
+    prob, sol = plans["tensegrity-link"]
+    z = [track(prob, "computed-torque", reference=sol, initial_error=0.01, rate_hz=40.0,
+               substeps=k).error[-1, 0] for k in (2, 4, 8, 16)]
+    d = np.abs(np.diff(z))
+    order = np.log2(d[:-1] / d[1:])
+    assert np.all((order > 3.7) & (order < 4.3)), order
+
+
+def test_digital_loop_converges_to_the_continuous_loop(plans):
+    """Zero-order hold: the digital loop differs from the continuous one (DOP853, rtol
+    1e-10) by O(h), h = 1/rate. From 500 to 2000 Hz first order predicts a 4x smaller
+    largest difference; measured 20x (the hold error at each jump of q̈_d depends on where
+    the switch falls in its period, so the constant varies). Asserting at least 3x keeps
+    first-order convergence as the claim. The continuous run is interpolated at the
+    digital sample times by a cubic spline on 4001 samples (error ~ 1e-10, far below)."""
+    from scipy.interpolate import CubicSpline
+
+    prob, sol = plans["tensegrity-link"]
+    cont = track(prob, "computed-torque", reference=sol, initial_error=0.01, samples=4001)
+    z_cont = CubicSpline(cont.t, cont.error[:, 0])
+    gaps = []
+    for rate in (500.0, 2000.0):
+        dig = track(prob, "computed-torque", reference=sol, initial_error=0.01, rate_hz=rate)
+        assert dig.ok and dig.metrics.saturated_s == 0.0
+        gaps.append(np.abs(dig.error[:, 0] - z_cont(dig.t)).max())
+    assert gaps[1] < gaps[0] / 3.0, gaps
+    assert gaps[0] < 0.1 * 0.01  # and at 500 Hz it already follows it to 10 % of z(0)
+
+
 def test_anti_windup_limits_the_damage_of_a_plan_without_reserve():
     """δ = 1 leaves no tension for feedback: the loop saturates; conditional integration
     keeps the integral from winding up (commanded tensions and errors much smaller)."""
