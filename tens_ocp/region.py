@@ -38,6 +38,60 @@ _ALPHA_ZERO = 1e-12  # |α| below this: the row bounds b alone (a velocity limit
 _FLOAT_ROWS = 24  # polygons with at most this many rows answer queries in plain Python floats
 
 
+def facet_normals(gens: np.ndarray) -> np.ndarray:
+    """Unit normals of the hyperplanes spanned by n − 1 generators.
+
+    Parameters
+    ----------
+    gens : ndarray, shape (..., n, n − 1)
+        The generators of each facet as columns.
+
+    Returns
+    -------
+    ndarray, shape (..., n)
+        y with ``gensᵀ y = 0`` and ``|y| = 1`` (sign arbitrary).
+
+    Notes
+    -----
+    y solves ``[gens | x]ᵀ y = e_n`` for a fixed generic unit vector x (an LU solve, about
+    3x cheaper than the complete QR whose last column is the normal, measured on stacks of
+    12 x 11 matrices). Where x lies too close to the span of the generators the residual
+    ``|gensᵀ y|`` exceeds 1e-12 · |gens| and that facet falls back to the QR. Any y gives
+    a valid (outer) zonotope inequality, so the accuracy only affects how tight a candidate
+    facet is, and certification is exact either way.
+    """
+    n = gens.shape[-2]
+    x = _generic_unit(n)
+    A = np.concatenate([gens, np.broadcast_to(x[:, None], gens.shape[:-1] + (1,))], axis=-1)
+    e = np.zeros((n, 1))
+    e[-1] = 1.0
+    with np.errstate(all="ignore"):
+        try:
+            y = np.linalg.solve(np.swapaxes(A, -1, -2), np.broadcast_to(e, A.shape[:-1] + (1,)))[..., 0]
+        except np.linalg.LinAlgError:  # an exactly singular one: all by QR
+            y = np.full(gens.shape[:-1], np.nan)
+        y = y / np.linalg.norm(y, axis=-1, keepdims=True)
+        resid = np.abs(np.einsum("...nj,...n->...j", gens, y)).max(axis=-1, initial=0.0)
+        scale = np.abs(gens).max(axis=(-1, -2), initial=0.0)
+        bad = ~(resid <= 1e-12 * np.maximum(scale, 1e-300))
+    if np.any(bad):
+        Q, _ = np.linalg.qr(gens[bad], mode="complete")
+        y[bad] = Q[..., -1]
+    return y
+
+
+_UNIT: dict[int, np.ndarray] = {}
+
+
+def _generic_unit(n: int) -> np.ndarray:
+    """A fixed pseudo-random unit vector of Rⁿ (the same in every run)."""
+    x = _UNIT.get(n)
+    if x is None:
+        x = np.random.default_rng(20261213 + n).normal(size=n)
+        x = _UNIT[n] = x / np.linalg.norm(x)
+    return x
+
+
 def _split_floats(al: list, be: list, ga: list) -> tuple[list, list, list]:
     """Rows as float tuples split by the sign of α (see :meth:`HalfPlanes._rows_as_floats`)."""
     pos = [(a, b, g) for a, b, g in zip(al, be, ga) if a > _ALPHA_ZERO]
@@ -545,8 +599,7 @@ class AdmissibleRegion:
         lo, hi = self.lower, self.upper
         subs = np.array(list(self._facets))
         gens = np.swapaxes(G, 1, 2)[:, subs]  # (N, F, n − 1, n): the generators of each facet
-        Q, _ = np.linalg.qr(np.swapaxes(gens, 2, 3), mode="complete")
-        Y = Q[..., -1]  # (N, F, n): facet normals
+        Y = facet_normals(np.swapaxes(gens, 2, 3))  # (N, F, n)
         Y = np.concatenate([Y, -Y], axis=1)
         h = np.einsum("kfn,kn->kf", Y, G @ ((lo + hi) / 2.0)) + np.abs(Y @ G) @ ((hi - lo) / 2.0)
         rows = (np.einsum("kfn,kn->kf", Y, u), np.einsum("kfn,kn->kf", Y, v2),
@@ -641,9 +694,7 @@ class AdmissibleRegion:
         lo, hi = self.lower, self.upper
         tc, r = G @ ((lo + hi) / 2.0), (hi - lo) / 2.0
         subs = np.array(list(self._facets))
-        # normal of each facet: the last column of a complete QR of its n − 1 generators
-        Q, _ = np.linalg.qr(np.swapaxes(G.T[subs], 1, 2), mode="complete")
-        Y = Q[:, :, -1]
+        Y = facet_normals(np.swapaxes(G.T[subs], 1, 2))  # normal of each facet's n − 1 generators
         Y = np.vstack([Y, -Y])
         h = Y @ tc + np.abs(Y @ G) @ r
         scale = float(max(np.abs(u).max(initial=0), np.abs(v2).max(initial=0), 1e-300))

@@ -124,3 +124,21 @@ def test_stacked_polygons_equal_point_by_point_polygons(name, allocation):
         assert (t.a_lo, t.a_hi) == pytest.approx((t_ref.a_lo, t_ref.a_hi), rel=1e-9, abs=1e-9, nan_ok=True)
         for b in (0.0, 0.5 * t_ref.b_max if np.isfinite(t_ref.b_max) else 1.0):
             assert hp.accel_bounds(b) == pytest.approx(ref.accel_bounds(b), rel=1e-12, abs=1e-12)
+
+
+def test_facet_normals_are_orthogonal_unit_vectors_and_fall_back_to_qr():
+    """facet_normals against the definition (gensᵀy = 0, |y| = 1) and the last column of a
+    complete QR (the same line up to sign), including a facet whose generators span the
+    solver's fixed auxiliary vector (singular LU system: the QR fallback must answer)."""
+    from tens_ocp.region import _generic_unit, facet_normals
+
+    rng = np.random.default_rng(3)
+    n = 12
+    gens = rng.normal(size=(5, 7, n, n - 1))
+    gens[2, 3, :, 0] = _generic_unit(n) * 2.0  # x in the span: the LU system is singular
+    y = facet_normals(gens)
+    assert np.all(np.isfinite(y))
+    np.testing.assert_allclose(np.linalg.norm(y, axis=-1), 1.0, atol=1e-14)
+    assert np.abs(np.einsum("...nj,...n->...j", gens, y)).max() < 1e-12 * np.abs(gens).max()
+    Q = np.linalg.qr(gens, mode="complete")[0][..., -1]
+    np.testing.assert_allclose(np.abs(np.einsum("...n,...n->...", Q, y)), 1.0, atol=1e-12)

@@ -112,15 +112,18 @@ class _Oracle:
             self._cache[s] = hp
         return hp
 
-    def _near_hp(self, s: float) -> HalfPlanes | None:
-        """The polygon of an approximately predicted point within ``_NEAR`` of ``s``."""
+    def _near_point(self, s: float) -> float | None:
+        """The approximately predicted point within ``_NEAR`` of ``s``, if any."""
         near = self._near
         if near.size == 0:
             return None
         j = int(np.argmin(np.abs(near - s)))
-        if abs(near[j] - s) > _NEAR:
-            return None
-        return self._cache.get(float(near[j]))
+        return float(near[j]) if abs(near[j] - s) <= _NEAR else None
+
+    def _near_hp(self, s: float) -> HalfPlanes | None:
+        """The polygon of an approximately predicted point within ``_NEAR`` of ``s``."""
+        x = self._near_point(s)
+        return None if x is None else self._cache.get(x)
 
     def _dynamics_many(self, s: np.ndarray) -> tuple[np.ndarray, ...]:
         """``(u, v2, v0, G)`` at the points ``s`` from one mapped call of a CasADi function
@@ -147,15 +150,14 @@ class _Oracle:
         and one stacked polygon build instead of one of each per point.
 
         ``approximate`` points (a retried step, known to ~1e-15) also serve queries within
-        ``_NEAR`` of them until the next prefetch. Certified queries (allocation "inf",
-        n ≥ 3) are not prefetched.
+        ``_NEAR`` of them until the next prefetch. With certified queries (allocation
+        "inf", n ≥ 3) the candidate polygons are prefetched instead, under the same rule.
         """
         pts = np.clip(np.asarray(s, float), 0.0, 1.0)
-        if self.region.point_certified:
-            if not approximate:
-                self._prefetch_candidates(pts)
-            return
         self._near = pts if approximate else _NO_POINTS
+        if self.region.point_certified:
+            self._prefetch_candidates(pts)
+            return
         new = sorted(set(pts.tolist()) - self._cache.keys())
         if len(new) < 2:
             return
@@ -182,6 +184,9 @@ class _Oracle:
     def _candidate(self, s: float) -> tuple[HalfPlanes | None, tuple]:
         s = float(min(max(s, 0.0), 1.0))
         got = self._cand.get(s)
+        if got is None:  # a retried step's point, predicted to within _NEAR?
+            x = self._near_point(s)
+            got = None if x is None else self._cand.get(x)
         if got is not None and got[0] == self.region.facet_version:
             return got[1], got[2]
         data = got[2] if got is not None else self.region.dynamics.at(s)
