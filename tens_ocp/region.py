@@ -591,24 +591,47 @@ class AdmissibleRegion:
         return _stack_from_rows(rows, ok, scale, rank_reason)
 
     def candidate_halfplanes_many(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray,
-                                  G: np.ndarray) -> list[HalfPlanes | None]:
-        """:meth:`candidate_halfplanes` at N points at once (one batched QR for all the
-        facet normals, one stacked normalization)."""
+                                  G: np.ndarray, previous: list | None = None) -> list[HalfPlanes | None]:
+        """:meth:`candidate_halfplanes` at N points at once (one batched solve for all the
+        facet normals, one stacked normalization); ``previous`` as there, one per point."""
         if not self._facets:
             return [None] * u.shape[0]
         lo, hi = self.lower, self.upper
         subs = np.array(list(self._facets))
-        gens = np.swapaxes(G, 1, 2)[:, subs]  # (N, F, n − 1, n): the generators of each facet
-        Y = facet_normals(np.swapaxes(gens, 2, 3))  # (N, F, n)
-        Y = np.concatenate([Y, -Y], axis=1)
+        Y0 = self._normals(G, subs, previous)  # (N, F, n)
+        Y = np.concatenate([Y0, -Y0], axis=1)
         h = np.einsum("kfn,kn->kf", Y, G @ ((lo + hi) / 2.0)) + np.abs(Y @ G) @ ((hi - lo) / 2.0)
         rows = (np.einsum("kfn,kn->kf", Y, u), np.einsum("kfn,kn->kf", Y, v2),
                 h - np.einsum("kfn,kn->kf", Y, v0))
         scale = np.maximum(np.abs(u).max(axis=1, initial=0), np.abs(v2).max(axis=1, initial=0))
         hps = _stack_from_rows(rows, np.ones(rows[0].shape, bool), scale, {}).halfplanes(with_tops=False)
-        for hp in hps:
+        for k, hp in enumerate(hps):
             object.__setattr__(hp, "_subs", subs)
+            object.__setattr__(hp, "_normals", Y0[k])
         return hps
+
+    def _normals(self, G: np.ndarray, subs: np.ndarray, previous: list | None) -> np.ndarray:
+        """Normals (N, F, n) of the facets ``subs`` at N points with tendon matrices G.
+
+        ``previous[k]`` is a candidate polygon built earlier from the same G[k]: the facets
+        are kept in the order they were learnt, so when its facets are the first ones of
+        ``subs`` their normals are reused and only the newer facets are computed.
+        """
+        F = len(subs)
+        reuse = 0
+        if previous is not None:
+            lengths = []
+            for hp in previous:
+                old = None if hp is None else hp.__dict__.get("_subs")
+                ok = old is not None and len(old) <= F and np.array_equal(old, subs[:len(old)])
+                lengths.append(len(old) if ok else 0)
+            reuse = min(lengths, default=0)
+        gens = np.swapaxes(np.swapaxes(G, 1, 2)[:, subs[reuse:]], 2, 3)  # (N, F', n, n − 1)
+        fresh = facet_normals(gens) if F > reuse else np.zeros((G.shape[0], 0, G.shape[1]))
+        if reuse == 0:
+            return fresh
+        old = np.stack([hp.__dict__["_normals"][:reuse] for hp in previous])
+        return np.concatenate([old, fresh], axis=1)
 
     def _rows_stack(self, u, v2, v0, G) -> tuple[tuple, np.ndarray, np.ndarray, dict[int, str]]:
         """Unnormalized rows (N, K), their mask, the scale per point and rank-loss reasons."""
@@ -682,24 +705,27 @@ class AdmissibleRegion:
         """True when single queries use certified candidate facets (allocation "inf", n ≥ 3)."""
         return self.allocation == "inf" and self.n >= 3
 
-    def candidate_halfplanes(self, u, v2, v0, G) -> HalfPlanes | None:
+    def candidate_halfplanes(self, u, v2, v0, G, previous: HalfPlanes | None = None) -> HalfPlanes | None:
         """Outer polygon from the remembered zonotope facets (valid, not yet certified).
 
         Every y ∈ Rⁿ gives a valid inequality ``yᵀ(u a + v2 b + v0) ≤ h_Z(y)`` with
         ``h_Z(y) = yᵀG t_c + Σ r_i |yᵀG_i|``; for y normal to n − 1 generators it is a
         facet of Z = G·box. The polygon of any set of them contains the admissible one.
+        ``previous``: a candidate polygon built earlier from the same G, whose facet
+        normals are reused (see :meth:`_normals`).
         """
         if not self._facets:
             return None
         lo, hi = self.lower, self.upper
         tc, r = G @ ((lo + hi) / 2.0), (hi - lo) / 2.0
         subs = np.array(list(self._facets))
-        Y = facet_normals(np.swapaxes(G.T[subs], 1, 2))  # normal of each facet's n − 1 generators
-        Y = np.vstack([Y, -Y])
+        Y0 = self._normals(G[None], subs, None if previous is None else [previous])[0]
+        Y = np.vstack([Y0, -Y0])
         h = Y @ tc + np.abs(Y @ G) @ r
         scale = float(max(np.abs(u).max(initial=0), np.abs(v2).max(initial=0), 1e-300))
         hp = _normalize(Y @ u, Y @ v2, h - Y @ v0, scale)
         object.__setattr__(hp, "_subs", subs)
+        object.__setattr__(hp, "_normals", Y0)
         return hp
 
     def certify(self, u, v2, v0, G, points: np.ndarray) -> bool:

@@ -142,3 +142,29 @@ def test_facet_normals_are_orthogonal_unit_vectors_and_fall_back_to_qr():
     assert np.abs(np.einsum("...nj,...n->...j", gens, y)).max() < 1e-12 * np.abs(gens).max()
     Q = np.linalg.qr(gens, mode="complete")[0][..., -1]
     np.testing.assert_allclose(np.abs(np.einsum("...n,...n->...", Q, y)), 1.0, atol=1e-12)
+
+
+def test_candidate_polygons_reusing_earlier_normals_equal_fresh_ones():
+    """A candidate polygon built after more facets were learnt, reusing the normals of an
+    earlier one at the same point, equals one computed from scratch (same rows, bit for
+    bit: the reused normals are the ones a fresh solve gives), batched and single."""
+    prob = load_problem("helix-mcmp")
+    region, g, _ = make_region(prob, np.linspace(0, 1, 12))
+    ks = np.array([2, 7, 11])
+    data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in ks]
+    first = region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks])
+    single = region.candidate_halfplanes(*data[0])
+    known = set(region._facets)
+    m, n = region.m, region.n
+    extra = [f for f in (tuple(range(j, j + n - 1)) for j in range(m - n + 2)) if f not in known][:3]
+    assert extra, "no unknown facet to add"
+    for f in extra:
+        region._facets[f] = None
+    reused = region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks], previous=first)
+    fresh = region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks])
+    for a, b in zip(reused, fresh):
+        assert len(a.alpha) == len(b.alpha) > len(first[0].alpha)
+        for x, y in ((a.alpha, b.alpha), (a.beta, b.beta), (a.gamma, b.gamma)):
+            np.testing.assert_array_equal(x, y)
+    one = region.candidate_halfplanes(*data[0], previous=single)
+    np.testing.assert_array_equal(one.gamma, region.candidate_halfplanes(*data[0]).gamma)

@@ -171,26 +171,38 @@ class _Oracle:
     def _prefetch_candidates(self, pts: np.ndarray) -> None:
         """Candidate polygons (remembered facets) at the points, built in one batch."""
         version = self.region.facet_version
-        new = sorted(x for x in set(pts.tolist()) if self._cand.get(x, (None,))[0] != version)
-        if len(new) < 2 or not self.region.knows_facets:
+        todo = sorted(x for x in set(pts.tolist()) if self._cand.get(x, (None,))[0] != version)
+        if len(todo) < 2 or not self.region.knows_facets:
             return
-        u, v2, v0, G = self._dynamics_many(np.array(new))
-        hps = self.region.candidate_halfplanes_many(u, v2, v0, G)
+        # points seen before (facets learnt since): their dynamics and facet normals are kept
+        stale = [x for x in todo if x in self._cand]
+        new = [x for x in todo if x not in self._cand]
+        built = []
+        if stale:
+            old = [self._cand[x] for x in stale]
+            u, v2, v0, G = (np.stack(a) for a in zip(*(o[2] for o in old)))
+            hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=[o[1] for o in old])
+            built += [(x, hp, o[2]) for x, hp, o in zip(stale, hps, old)]
+        if new:
+            u, v2, v0, G = self._dynamics_many(np.array(new))
+            hps = self.region.candidate_halfplanes_many(u, v2, v0, G)
+            built += [(x, hp, (u[k], v2[k], v0[k], G[k])) for k, (x, hp) in enumerate(zip(new, hps))]
         if len(self._cand) > 4096:
             self._cand.clear()
-        for k, (x, hp) in enumerate(zip(new, hps)):
-            self._cand[x] = (version, hp, (u[k], v2[k], v0[k], G[k]))
+        for x, hp, data in built:
+            self._cand[x] = (version, hp, data)
 
     def _candidate(self, s: float) -> tuple[HalfPlanes | None, tuple]:
         s = float(min(max(s, 0.0), 1.0))
         got = self._cand.get(s)
         if got is None:  # a retried step's point, predicted to within _NEAR?
             x = self._near_point(s)
-            got = None if x is None else self._cand.get(x)
+            if x is not None and x in self._cand:
+                s, got = x, self._cand[x]  # answer (and keep) it as that point
         if got is not None and got[0] == self.region.facet_version:
             return got[1], got[2]
         data = got[2] if got is not None else self.region.dynamics.at(s)
-        hp = self.region.candidate_halfplanes(*data)
+        hp = self.region.candidate_halfplanes(*data, previous=None if got is None else got[1])
         if len(self._cand) > 4096:
             self._cand.clear()
         self._cand[s] = (self.region.facet_version, hp, data)
