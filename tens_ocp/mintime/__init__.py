@@ -8,7 +8,8 @@ import time
 from typing import Any
 
 from ..problem import Problem
-from ..solution import Solution
+from ..solution import Solution, Status
+from .common import rank_loss
 
 __all__ = ["METHODS", "solve"]
 
@@ -33,6 +34,13 @@ def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solu
         Fields of the method's options dataclass (e.g. ``grid=1000``); unknown names raise
         ``TypeError``.
 
+    Returns
+    -------
+    Solution
+        Infeasible, for every method alike, when G(s) loses rank anywhere on the
+        continuous path (:func:`~tens_ocp.mintime.common.rank_loss`: the seed's allocation
+        needs G of full row rank), with the path point.
+
     Raises
     ------
     ValueError
@@ -44,6 +52,13 @@ def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solu
     mod = importlib.import_module(mod_name)
     opts = getattr(mod, opt_name)(**options)
     t0 = time.perf_counter()
+    loss = rank_loss(problem)
+    if loss is not None:
+        lo, hi = problem.tension_bounds()
+        return Solution(problem=problem.name, method=method, status=Status.INFEASIBLE,
+                        message=f"no admissible tensions at s = {loss.s:.6g}: {loss.reason}",
+                        infeasible_at=loss.s, tension_lower=lo, tension_upper=hi,
+                        allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
     sol = mod.solve(problem, opts)
     sol.stats.setdefault("wall_s", time.perf_counter() - t0)
     return sol

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..dynamics import PathDynamics, PathDynamicsGrid
@@ -9,7 +11,17 @@ from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, PolygonStack
 from ..solution import Solution, Status, SwitchingPoint
 
-__all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile", "finish_solution", "violation_tolerance"]
+__all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
+           "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "RANK_RTOL"]
+
+RANK_RTOL = 1e-9
+"""G has lost rank where its smallest singular value is at most this times the largest
+singular value of G along the whole path (a G that vanishes uniformly, tendons aligned
+with the bars, keeps full rank relative to itself)."""
+
+_RANK_SAMPLES = 401  # uniform samples of the continuous rank check (ends included)
+_DIP = 0.05  # sampled local minima of σ_min/scale below this are refined on the path
+_ZERO_VELOCITY_RTOL = 1e-9  # |q′| at an end below this times max |q′|: a zero-inertia end
 
 
 def region_of(problem: Problem) -> AdmissibleRegion:
@@ -17,6 +29,97 @@ def region_of(problem: Problem) -> AdmissibleRegion:
     lo, hi = problem.tension_bounds()
     return AdmissibleRegion(path_dynamics(problem), lo, hi, problem.limits.allocation,
                             center=(lo + hi) / 2.0)
+
+
+@dataclass(frozen=True)
+class RankLoss:
+    """Where G loses rank along the path (see :func:`rank_loss`).
+
+    Attributes
+    ----------
+    s : float
+        Path point of the smallest ``σ_min(G(s))``.
+    sigma_min, scale : float
+        That singular value and the largest singular value of G along the path.
+    """
+
+    s: float
+    sigma_min: float
+    scale: float
+
+    @property
+    def reason(self) -> str:
+        return (f"G loses rank (smallest singular value {self.sigma_min:.3g} vs {self.scale:.3g} along "
+                "the path): the tendons cannot produce every generalized force there")
+
+
+def rank_loss(problem: Problem) -> RankLoss | None:
+    """The first path point where G(s) loses rank, on the continuous path, or None.
+
+    Every method and ``tens-ocp show`` use this one verdict, so that it does not depend on
+    which grid a method samples. σ_min(G(s)) is sampled at 401 uniform points; each
+    sampled local minimum below 5 % of the scale is refined by golden-section search in the
+    bracket of its two neighbouring samples (to ~1e-16 in s), so that a singular configuration
+    between samples (σ_min ∝ |s − s*|, a V-shaped dip) is found. Rank is lost where
+    ``σ_min ≤ RANK_RTOL · scale``. Cached on the problem.
+    """
+    cache = problem.__dict__.setdefault("_cache", {})
+    if "rank_loss" in cache:
+        return cache["rank_loss"]
+    from scipy.optimize import minimize_scalar
+
+    dyn = path_dynamics(problem)
+    grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
+    sv = np.linalg.svd(dyn.evaluate(grid).G, compute_uv=False)  # (K, n), descending
+    scale = float(sv[:, 0].max())
+    smin = sv[:, -1]
+    found: list[RankLoss] = []
+    if not scale > 0 or not np.all(np.isfinite(sv)):
+        bad = int(np.argmax(~np.isfinite(smin) | (smin <= 0))) if scale > 0 else 0
+        found.append(RankLoss(float(grid[bad]), float(smin[bad]) if np.isfinite(smin[bad]) else 0.0,
+                              scale if np.isfinite(scale) else 0.0))
+    else:
+        def sigma_min(s: float) -> float:
+            return float(np.linalg.svd(dyn.at(s)[3], compute_uv=False)[-1])
+
+        left = np.r_[np.inf, smin[:-1]]
+        right = np.r_[smin[1:], np.inf]
+        dips = np.nonzero((smin <= left) & (smin <= right) & (smin < _DIP * scale))[0]
+        for k in dips:
+            best_s, best = float(grid[k]), float(smin[k])
+            if best > RANK_RTOL * scale:
+                a, b = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])
+                try:  # golden section inside the sampled bracket: reaches |s − s*| ~ 1e-16
+                    r = minimize_scalar(sigma_min, bracket=(a, best_s, b), method="golden",
+                                        options={"xtol": 1e-15})
+                    inside = a <= r.x <= b
+                except ValueError:  # not a strict bracket (an end sample, or a flat minimum)
+                    inside = False
+                if not inside:
+                    r = minimize_scalar(sigma_min, bounds=(a, b), method="bounded", options={"xatol": 1e-13})
+                if r.fun < best:
+                    best_s, best = float(r.x), float(r.fun)
+            if best <= RANK_RTOL * scale:
+                found.append(RankLoss(best_s, best, scale))
+    out = min(found, key=lambda r: r.s) if found else None
+    cache["rank_loss"] = out
+    return out
+
+
+def free_ends(problem: Problem) -> tuple[bool, bool]:
+    """Is the path at rest in the coordinates at its start and at its end (``q′ = 0``)?
+
+    There u = M q′ = 0 (a zero-inertia point): the path acceleration does not act on the
+    structure, the tendons bound ṡ² alone, and q̇ = q′ ṡ = 0 whatever ṡ. A boundary path
+    speed there is no condition on the motion, so the methods leave it free (up to the
+    velocity limit). ``|q′| ≤ 1e-9 · max |q′|`` on 401 samples counts as zero.
+    """
+    cache = problem.__dict__.setdefault("_cache", {})
+    if "free_ends" not in cache:
+        dq = np.linalg.norm(problem.path.evaluate(np.linspace(0.0, 1.0, _RANK_SAMPLES))[1], axis=1)
+        tol = _ZERO_VELOCITY_RTOL * float(dq.max(initial=0.0))
+        cache["free_ends"] = (bool(dq[0] <= tol), bool(dq[-1] <= tol))
+    return cache["free_ends"]
 
 
 def path_dynamics(problem: Problem) -> PathDynamics:
@@ -58,9 +161,8 @@ def region_on_grid(problem: Problem, grid: np.ndarray) -> tuple[
     sv = np.linalg.svd(g.G, compute_uv=False)  # (N, n), descending
     scale = float(sv[:, 0].max())
     lost = {int(k): HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
-                               f"G loses rank (smallest singular value {sv[k, -1]:.3g} vs "
-                               f"{scale:.3g} along the path)")
-            for k in np.nonzero(sv[:, -1] <= 1e-9 * scale)[0]}
+                               RankLoss(float(grid[k]), float(sv[k, -1]), scale).reason)
+            for k in np.nonzero(sv[:, -1] <= RANK_RTOL * scale)[0]}
     return region, g, lost
 
 
