@@ -343,7 +343,8 @@ def _tops_rows(al, be, ga, valid, feasible) -> tuple[np.ndarray, np.ndarray, np.
         empty |= (b_hi < b_lo - _GEOM_TOL * (1.0 + np.abs(b_lo))) | (b_hi < -_GEOM_TOL) | ~feasible
     finite = np.isfinite(b_hi) & ~empty
     lo, hi = _bounds_rows(al, be, ga, valid, np.where(finite, b_hi, 0.0))
-    mid = 0.5 * (lo + hi)
+    with np.errstate(invalid="ignore"):  # -inf + inf where u = 0 (the a-range is unbounded)
+        mid = 0.5 * (lo + hi)
     swap = lo > hi  # round-off at the vertex
     lo, hi = np.where(swap, mid, lo), np.where(swap, mid, hi)
     b_max = np.where(empty, -np.inf, b_hi)

@@ -35,7 +35,7 @@ from ..dynamics import PathDynamics
 from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
-from .common import finish_solution, make_region_stack, region_on_grid
+from .common import finish_solution, free_ends, make_region_stack, region_on_grid
 
 __all__ = ["PhasePlaneOptions", "solve"]
 
@@ -363,6 +363,24 @@ def _bounds_query(b: float):
     return q
 
 
+# Zero-inertia ends (q′ = 0, see common.free_ends): the switching curves start this far
+# from the end, where u = O(ε) and the bounds are finite. There b stays within O(ε) of
+# its end value (the velocity limit), so the constant piece over [0, ε] or [1 − ε, 1]
+# changes T by O(ε²) relative; the ratios (γ − βb)/α lose ~1e-16/ε = 1e-10 relative to
+# cancellation, at the integration tolerance.
+_EPS_END = 1e-6
+
+
+def _end_speed2(oracle: "_Oracle", s: float) -> float:
+    """Largest admissible speed² at a zero-inertia end (the tendons bound ṡ² alone)."""
+    top = oracle.mvc(s)
+    if not np.isfinite(top):
+        raise _Infeasible(s, f"the path is at rest in the coordinates at s = {s:g} (q′ = 0) and nothing "
+                          "bounds the path speed there: the minimum time is not attained (give a path "
+                          "with q′ ≠ 0 at its ends)")
+    return top * (1.0 - 1e-12)
+
+
 class _Unbounded(Exception):
     def __init__(self, s: float) -> None:
         super().__init__(s)
@@ -482,11 +500,12 @@ def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.nd
     """:func:`_slope_left` at many points, and the MVC and ``a_lo`` at the top there."""
     sc = np.maximum(s, h)
     k = s.size
-    if np.array_equal(sc, s):  # one query less per point
-        b, a_lo = oracle.tops_many(np.concatenate([s, s - h]))
-        return (b[:k] - b[k:]) / h, b[:k], a_lo[:k]
-    b, a_lo = oracle.tops_many(np.concatenate([s, sc, sc - h]))
-    return (b[k:2 * k] - b[2 * k:]) / h, b[:k], a_lo[:k]
+    with np.errstate(invalid="ignore"):  # inf − inf where the MVC is unbounded (tested by the caller)
+        if np.array_equal(sc, s):  # one query less per point
+            b, a_lo = oracle.tops_many(np.concatenate([s, s - h]))
+            return (b[:k] - b[k:]) / h, b[:k], a_lo[:k]
+        b, a_lo = oracle.tops_many(np.concatenate([s, sc, sc - h]))
+        return (b[k:2 * k] - b[2 * k:]) / h, b[:k], a_lo[:k]
 
 
 def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
@@ -551,10 +570,11 @@ def _classify(oracle: _Oracle, s: float) -> str:
 
 
 def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndarray,
-              opts: PhasePlaneOptions) -> list[_Piece]:
-    """Upper boundary B(s) of the controllable states, as pieces ordered by s."""
+              opts: PhasePlaneOptions, s_end: float = 1.0) -> list[_Piece]:
+    """Upper boundary B(s) of the controllable states, as pieces ordered by s, from the
+    end state ``(s_end, b_end)`` (``s_end < 1`` next to a zero-inertia end, see :func:`solve`)."""
     pieces: list[_Piece] = []
-    s_cur, b_cur = 1.0, b_end
+    s_cur, b_cur = s_end, b_end
     for _ in range(opts.max_arcs):
         def hit_mvc(s, y):
             return oracle.margin(s, y[0])
@@ -594,16 +614,18 @@ def _piece_at(pieces: list[_Piece], s: float) -> _Piece:
 
 
 def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
-             opts: PhasePlaneOptions) -> tuple[list[_Piece], list[SwitchingPoint]]:
+             opts: PhasePlaneOptions, s_start: float = 0.0,
+             s_stop: float = 1.0) -> tuple[list[_Piece], list[SwitchingPoint]]:
+    """The minimum-time profile from ``(s_start, b_start)``, under B, up to ``s_stop``."""
     def Bfun(s: float) -> float:
         return _piece_at(B, s).b(s)
 
     pieces: list[_Piece] = []
     switches: list[SwitchingPoint] = []
-    s_cur, b_cur = 0.0, b_start
-    if b_start > Bfun(0.0) * (1 + 1e-9) + 1e-14:
-        raise _Infeasible(0.0, f"the start speed² {b_start:.6g} exceeds the largest one from which the "
-                          f"end can still be reached ({Bfun(0.0):.6g})")
+    s_cur, b_cur = s_start, b_start
+    if b_start > Bfun(s_start) * (1 + 1e-9) + 1e-14:
+        raise _Infeasible(s_start, f"the start speed² {b_start:.6g} exceeds the largest one from which the "
+                          f"end can still be reached ({Bfun(s_start):.6g})")
     for _ in range(opts.max_arcs):
         def meet(s, y):
             return y[0] - Bfun(s)
@@ -614,7 +636,7 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
             return y[0] + 1e-14 if s > s_cur + 1e-12 else 1.0
 
         stall.terminal, stall.direction = True, -1
-        sol = _arc(oracle, s_cur, b_cur, 1.0, "max", [meet, stall], opts)
+        sol = _arc(oracle, s_cur, b_cur, s_stop, "max", [meet, stall], opts)
         if sol.status < 0:
             raise _Infeasible(s_cur, f"acceleration curve integration failed: {sol.message}")
         s_m = float(sol.t[-1])
@@ -623,7 +645,7 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
                               "acceleration stops it (e.g. gravity cannot be overcome)")
         if s_m > s_cur:
             pieces.append(_Piece(s_cur, s_m, "accel", lambda s, d=sol.sol: d(s)[0]))
-        if s_m >= 1.0 or not sol.t_events[0].size:
+        if s_m >= s_stop or not sol.t_events[0].size:
             break
         # follow B from s_m to the right end of its piece, then through MVC rides
         p = _piece_at(B, s_m)
@@ -634,14 +656,14 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
             p = B[idx]
             pieces.append(_Piece(s_follow, p.s1, p.kind, p.fn))
             s_follow = p.s1
-            if s_follow >= 1.0 or idx + 1 >= len(B):
+            if s_follow >= s_stop or idx + 1 >= len(B):
                 break
             nxt = B[idx + 1]
             if p.kind == "decel" and nxt.kind == "mvc":
                 # a deceleration curve that started on the MVC: leave it accelerating
                 break
             idx += 1
-        if s_follow >= 1.0:
+        if s_follow >= s_stop:
             break
         s_cur = s_follow
         b_cur = Bfun(s_cur) * (1 - 1e-12)
@@ -708,9 +730,13 @@ def _profile_accel(oracle: _Oracle, grid_bounds: Callable, grid: np.ndarray, b_g
     half the MVC slope (one-sided, :func:`_slope_right`, left at s = 1) on MVC arcs."""
     lo, hi = grid_bounds(b_grid)
     swap = lo > hi  # on the MVC up to round-off
-    mid = 0.5 * (lo + hi)
+    with np.errstate(invalid="ignore"):  # inf − inf at zero-inertia points, replaced below
+        mid = 0.5 * (lo + hi)
     lo, hi = np.where(swap, mid, lo), np.where(swap, mid, hi)
     a = np.where(kind == "accel", hi, lo)
+    bad = ~np.isfinite(a)
+    if np.any(bad):  # u = 0 (s̈ does not act there): half the profile's slope b′/2
+        a[bad] = 0.5 * np.gradient(b_grid, grid)[bad]
     on_mvc = np.nonzero(kind == "mvc")[0]
     if on_mvc.size:
         s = grid[on_mvc]
@@ -787,8 +813,11 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
                         stats={"wall_s": time.perf_counter() - t0}, **base)
     b0 = problem.boundary.start_speed_per_s ** 2
     b1 = problem.boundary.end_speed_per_s ** 2
+    free0, free1 = free_ends(problem)
     try:
-        for s_b, bb, label in ((0.0, b0, "start"), (1.0, b1, "end")):
+        for s_b, bb, label, free in ((0.0, b0, "start", free0), (1.0, b1, "end", free1)):
+            if free:
+                continue
             lo, hi = oracle.bounds(s_b, bb)
             if lo > hi:
                 top = oracle.mvc(s_b)
@@ -797,16 +826,27 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
                         f"allocation '{region.allocation}'")
                 raise _Infeasible(s_b, f"the {label} state (s = {s_b:g}, ṡ = {np.sqrt(bb):.6g} 1/s) is not "
                                   f"admissible: {hint}")
-        if b0 == 0.0 and oracle.bounds(0.0, 0.0)[1] <= 0.0:
+        if b0 == 0.0 and not free0 and oracle.bounds(0.0, 0.0)[1] <= 0.0:
             raise _Infeasible(0.0, "the structure cannot start from rest: the largest path acceleration at "
                               f"s = 0 is {oracle.bounds(0.0, 0.0)[1]:.6g} <= 0 (the tendons cannot move it "
                               "forward, e.g. against gravity)")
-        if b1 == 0.0 and oracle.bounds(1.0, 0.0)[0] >= 0.0:
+        if b1 == 0.0 and not free1 and oracle.bounds(1.0, 0.0)[0] >= 0.0:
             raise _Infeasible(1.0, "the structure cannot come to rest at s = 1: the smallest path "
                               f"acceleration there is {oracle.bounds(1.0, 0.0)[0]:.6g} >= 0 (the end "
                               "configuration cannot be held)")
-        B = _backward(oracle, b1, grid, mvc_grid, opts)
-        pieces, switches = _forward(oracle, b0, B, grid, opts)
+        s_end, s_start = 1.0, 0.0
+        if free1:  # start the backward pass next to the end, at its velocity limit
+            b1, s_end = _end_speed2(oracle, 1.0), 1.0 - _EPS_END
+        B = _backward(oracle, b1, grid, mvc_grid, opts, s_end=s_end)
+        if free1:
+            B.append(_Piece(s_end, 1.0, "decel", lambda s, c=b1: np.full(np.shape(s), c)))
+        if free0:
+            b0, s_start = min(_end_speed2(oracle, 0.0), _piece_at(B, _EPS_END).b(_EPS_END)), _EPS_END
+        pieces, switches = _forward(oracle, b0, B, grid, opts, s_start=s_start, s_stop=s_end)
+        if free0:
+            pieces.insert(0, _Piece(0.0, s_start, "accel", lambda s, c=b0: np.full(np.shape(s), c)))
+        if free1 and pieces[-1].s1 < 1.0:
+            pieces.append(B[-1])
         b_arrive = pieces[-1].b(1.0)
         if abs(b_arrive - b1) > 1e-6 * max(1.0, b1):
             raise _Infeasible(1.0, f"the end speed² {b1:.6g} cannot be reached (the fastest admissible "

@@ -44,3 +44,34 @@ def test_no_rank_loss_on_the_named_problems():
 
     for name in list_problems():
         assert rank_loss(load_problem(name)) is None, name
+
+
+CLAMPED = ('kind = "joint-line"\nstart_deg = [30.0]\nend_deg = [150.0]',
+           'kind = "joint-spline"\nwaypoints_deg = [[30.0], [90.0], [150.0]]\nend_condition = "clamped"')
+
+
+def _pulley_closed_form() -> float:
+    """Bang-bang time of the pulley link over 30° → 150°: 2√(Δθ I / (r f_y)), I = m a²/3,
+    with the parameters of problems/pulley-link.toml (a = √3/2 m, m = 1 kg, r = 0.1 m,
+    f_y = 10 N, δ = 1)."""
+    a, mass, r, fy = np.sqrt(3) / 2, 1.0, 0.1, 10.0
+    return 2.0 * np.sqrt(np.deg2rad(120.0) * mass * a**2 / 3.0 / (r * fy))
+
+
+@pytest.mark.parametrize("start_speed", [0.0, 0.5])
+def test_clamped_spline_phase_plane_is_the_closed_form(tmp_path, start_speed):
+    """pulley-link on a clamped spline through 30°, 90°, 150°: a monotone reparametrization
+    of the straight sweep, so the same minimum time. q′ = 0 at both ends makes them
+    zero-inertia points: the requested path speed there (0 or 0.5 1/s) is no condition on
+    q̇ = q′ṡ = 0, and the profile arrives at the velocity limit. Measured agreement
+    6e-13; 1e-9 covers the O(ε²) end pieces and the integration tolerance 1e-10."""
+    src = open(load_problem("pulley-link").source).read().replace(*CLAMPED)
+    src = src.replace("start_speed_per_s = 0.0", f"start_speed_per_s = {start_speed}")
+    f = tmp_path / "clamped.toml"
+    f.write_text(src)
+    prob = load_problem(str(f))
+    sol = solve(prob, method="phase-plane", grid=400)
+    assert sol.ok, sol.message
+    assert sol.T == pytest.approx(_pulley_closed_form(), rel=1e-9)
+    assert np.all(np.isfinite(sol.sdd)) and sol.max_violation == 0.0
+    assert sol.sd[0] > 0 and sol.sd[-1] > 0  # arrives and leaves at the end velocity limits
