@@ -196,6 +196,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     results, golden, status = [], [], EXIT_OK
     work = [(n, a) for n in names for a in allocations]
     for name, alloc in progress(work, "compare", not args.json and len(work) > 1):
+        args.current_problem = name  # named in main()'s message for a numerical failure
         prob = load_problem(name)
         primary = alloc is None or alloc == prob.limits.allocation
         if alloc is not None:
@@ -336,6 +337,19 @@ def _cmd_track(args: argparse.Namespace) -> int:
     return EXIT_OK if res.ok else EXIT_FAIL
 
 
+def _grid_points(text: str) -> int:
+    """``--grid`` value: an integer >= :data:`tens_ocp.problem.MIN_GRID` (argparse type)."""
+    from .problem import MIN_GRID
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= {MIN_GRID}, got {text!r}") from None
+    if value < MIN_GRID:
+        raise argparse.ArgumentTypeError(f"must be >= {MIN_GRID} (got {value})")
+    return value
+
+
 # ---------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``tens-ocp``."""
@@ -365,7 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("solve", help="minimum-time maneuver of a problem by one method")
     sp.add_argument("problem", metavar="NAME|FILE")
     sp.add_argument("--method", default="phase-plane", choices=list(METHODS), help="default: phase-plane")
-    sp.add_argument("--grid", type=int, default=None, help="path grid points (default: the problem's)")
+    sp.add_argument("--grid", type=_grid_points, default=None, help="path grid points, >= 3 (default: the problem's)")
     sp.add_argument("--allocation", choices=["inf", "2"], default=None,
                     help="override the problem's allocation ('inf': eta free, '2': eta = eta_2*)")
     sp.add_argument("--solver", choices=["ipopt", "clarabel"], default=None,
@@ -380,7 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--all", action="store_true", help="every named problem, with a progress bar")
     sp.add_argument("--methods", nargs="+", choices=list(METHODS), default=None,
                     help="methods to run (default: all)")
-    sp.add_argument("--grid", type=int, default=None, help="grid points for every method (default: the problem's)")
+    sp.add_argument("--grid", type=_grid_points, default=None, help="grid points for every method, >= 3 (default: the problem's)")
     sp.add_argument("--json", action="store_true", help="print one JSON object with a 'results' list")
     sp.add_argument("--no-resim", action="store_true", help="skip the forward re-simulation")
     sp.add_argument("--update-golden", action="store_true",
@@ -414,7 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--bandwidth", type=float, default=None, metavar="RAD_S",
                     help="closed-loop bandwidth omega (default 20/T)")
     sp.add_argument("--initial-error", type=float, default=0.0, help="initial error added to every coordinate (rad or m)")
-    sp.add_argument("--grid", type=int, default=None, help="path grid of the phase-plane reference (default: the problem's)")
+    sp.add_argument("--grid", type=_grid_points, default=None, help="path grid of the phase-plane reference, >= 3 (default: the problem's)")
     sp.add_argument("--delta-sweep", type=float, nargs="*", default=None, metavar="D",
                     help="plan with each delta (default 0.5 ... 1.0) and report min time, tracking error and saturation")
     sp.add_argument("--json", action="store_true", help="print one JSON object")
@@ -443,6 +457,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ProblemFileError as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except np.linalg.LinAlgError as exc:  # a ValueError: caught first, never a bare numpy message
+        where = (getattr(args, "current_problem", None) or getattr(args, "problem", None)
+                 or getattr(args, "name", None) or args.command)
+        print(f"tens-ocp: error: {where}: numerical failure (numpy.linalg.LinAlgError): {exc}",
+              file=sys.stderr)
+        return EXIT_FAIL
     except (TensOcpError, ValueError) as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_FAIL

@@ -22,8 +22,10 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from .errors import ModelError, PathError, ProblemFileError
+from .gridmap import map_eval
 from .model.families import FAMILIES
 from .model.spec import Anchor, Bar, ModelSpec, Tendon
 from .model.tendon_model import TendonModel
@@ -40,6 +42,7 @@ __all__ = [
     "PathSpec",
     "ALLOCATIONS",
     "PATH_KINDS",
+    "MIN_GRID",
     "load_problem",
     "problem_from_dict",
     "list_problems",
@@ -49,6 +52,14 @@ __all__ = [
 ALLOCATIONS = ("inf", "2")
 PATH_KINDS = ("joint-line", "joint-spline", "helix-tube")
 _REQUIRED = object()
+_LIST_AT_MOST = 5  # offending tendons named in one message
+MIN_GRID = 3
+"""Smallest path grid a problem file (or the CLI's ``--grid``) accepts: on 2 points toppra
+and the convex method fail with messages that do not say why."""
+CABLE_SAMPLES = 201
+"""Uniform samples of s ∈ [0, 1] (both ends included) on which cable lengths are checked."""
+MIN_CABLE_LENGTH_M = 1e-9
+"""A cable shorter than this somewhere on the path has coinciding ends (no direction)."""
 
 
 # ---------------------------------------------------------------------------------------
@@ -157,6 +168,9 @@ class Problem:
         ------
         ProblemFileError
             If a changed value is not allowed (same rules as the ``[limits]`` table).
+        ValueError
+            If ``min_tension_n`` is not below the upper tension limit ``(1 + δ) f_y/2`` of
+            every tendon (the message is the problem file's, without the file name).
         """
         current = {"delta": self.limits.delta, "allocation": self.limits.allocation,
                    "min_tension_n": self.limits.min_tension_n}
@@ -166,6 +180,9 @@ class Problem:
         current.update(changes)
         tab = _Table({k: v for k, v in current.items() if v is not None}, "[limits]", self.source)
         limits, _ = _parse_limits(tab)
+        msg = _min_tension_message(limits, self.model)
+        if msg:
+            raise ValueError(msg)
         new = replace(self, limits=limits)
         # model, path and path dynamics do not depend on the limits: share them
         new.__dict__["model"] = self.model
@@ -315,6 +332,45 @@ def _parse_limits(tab: _Table) -> tuple[Limits, float | None]:
     tmin = tab.get("min_tension_n", "float", None, check=_nonnegative)
     tab.finish()
     return Limits(delta=delta, allocation=alloc, min_tension_n=tmin), fy
+
+
+def _min_tension_message(limits: Limits, model: TendonModel) -> str | None:
+    """Why ``limits.min_tension_n`` leaves some tendon no tension range (None if it does not).
+
+    The upper limit of tendon i is ``(1 + δ) f_y,i/2``; a lower bound at or above it leaves
+    no admissible tension (unchecked, the allocation later failed with "yield_force must be
+    > 0", naming neither file nor key). Per-tendon yield forces can differ, so the check
+    needs the model.
+    """
+    tmin = limits.min_tension_n
+    if tmin is None or model.m == 0:
+        return None
+    upper = (1.0 + limits.delta) * model.yield_forces / 2.0
+    bad = np.flatnonzero(tmin >= upper)
+    if bad.size == 0:
+        return None
+    more = f" and {bad.size - _LIST_AT_MOST} more" if bad.size > _LIST_AT_MOST else ""
+    if np.all(upper[bad] == upper[bad[0]]):
+        names = ", ".join(f"'{model.tendon_names[i]}'" for i in bad[:_LIST_AT_MOST])
+        which = f"{names}{more} ({upper[bad[0]]:.6g} N)"
+    else:
+        which = ", ".join(f"'{model.tendon_names[i]}' ({upper[i]:.6g} N)" for i in bad[:_LIST_AT_MOST]) + more
+    return (f"[limits] key 'min_tension_n': must be below the upper tension limit (1 + delta) f_y/2 "
+            f"(delta = {limits.delta:g}) of every tendon (got {tmin!r}); no tension range is left "
+            f"for tendon(s) {which}")
+
+
+def _parse_methods(tab: _Table) -> tuple[str, ...]:
+    """``[solver] methods``: names from :data:`tens_ocp.mintime.METHODS` (empty: all)."""
+    from .mintime import METHODS  # here: tens_ocp.mintime imports this module
+
+    methods = tab.get("methods", "strs", ())
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        plural = "s" if len(unknown) > 1 else ""
+        raise tab.error("methods", f"unknown method{plural} {', '.join(map(repr, unknown))}; "
+                        f"methods: {', '.join(METHODS)}")
+    return methods
 
 
 def _parse_family(tab: _Table, family: str, yield_force: float | None) -> ModelSpec:
@@ -610,6 +666,66 @@ def _parse_path(tab: _Table, model: TendonModel) -> tuple[PathSpec, GeometricPat
     return spec, built
 
 
+def _shortest_cable(model: TendonModel, path: GeometricPath) -> str | None:
+    """Message for the first cable whose ends coincide somewhere on the path (None if none).
+
+    A cable of length ℓ < ``MIN_CABLE_LENGTH_M`` has no direction ``(p_to − p_from)/ℓ``,
+    so G (and every solver) gets 0/0 there. The lengths are evaluated on
+    ``CABLE_SAMPLES`` uniform values of s (one mapped evaluation of the path and one of the
+    model's ``lengths``). Between two samples a length falls by at most about the change
+    over one sample spacing, so a sampled local minimum ℓ_k ≤ 2 max(|ℓ_k − ℓ_{k±1}|) may
+    hide a zero (a cable whose ends pass through each other has ℓ ≈ v |s − s*|, giving
+    ℓ_k ≤ |ℓ_k − ℓ_{k−1}|/2 at the nearer sample): those are refined on the continuous
+    path by minimizing ℓ² (smooth where ℓ has a kink) over the two neighbouring intervals.
+    """
+    cables = np.asarray(model.cable_indices, dtype=int)
+    if cables.size == 0:
+        return None
+    s = np.linspace(0.0, 1.0, CABLE_SAMPLES)
+    Q = path.evaluate(s)[0]
+    L = map_eval(model.lengths, Q)[0][:, cables, 0]  # (samples, cables)
+
+    def length_at(si: float, i: int) -> float:
+        """Length of tendon ``i`` at ``s = si`` on the continuous path (two direct calls)."""
+        q = np.asarray(path.function(si)[0], float).ravel()
+        return float(np.asarray(model.lengths(q))[i, 0])
+
+    found: list[tuple[int, float, float]] = []  # (tendon index, s, length)
+    step = np.abs(np.diff(L, axis=0))
+    pad = np.full((1, cables.size), np.inf)
+    zero = np.zeros((1, cables.size))
+    local_min = (L <= np.vstack([pad, L[:-1]])) & (L <= np.vstack([L[1:], pad]))
+    slope = np.maximum(np.vstack([zero, step]), np.vstack([step, zero]))
+    for j, i in enumerate(int(c) for c in cables):
+        k = int(np.argmin(L[:, j]))
+        if L[k, j] < MIN_CABLE_LENGTH_M:
+            found.append((i, float(s[k]), float(L[k, j])))
+            continue
+        for k in np.flatnonzero(local_min[:, j] & (L[:, j] <= 2.0 * slope[:, j])):
+            sk0 = float(s[k])
+            lo, hi = s[max(k - 1, 0)] - sk0, s[min(k + 1, s.size - 1)] - sk0
+            # in the offset u = s − s_k, as the bounded method's tolerance is relative to |u|
+            res = minimize_scalar(lambda u, sk0=sk0, i=i: length_at(sk0 + u, i) ** 2, bounds=(lo, hi),
+                                  method="bounded", options={"xatol": 1e-14})
+            sk = sk0 + float(res.x)
+            lk = length_at(sk, i)
+            if lk < MIN_CABLE_LENGTH_M:
+                found.append((i, sk, lk))
+                break
+    if not found:
+        return None
+    i, sk, lk = found[0]
+    q = np.asarray(path.function(sk)[0], float).ravel()
+    config = ", ".join(
+        f"{nm} = {np.degrees(v):.6g} deg" if unit == "rad" else f"{nm} = {v:.6g} m"
+        for nm, unit, v in zip(model.coordinate_names, model.coordinate_units, q))
+    also = [model.tendon_names[t] for t, _, _ in found[1:]]
+    also_txt = f" (also {', '.join(map(repr, also))})" if also else ""
+    return (f"[model] tendon '{model.tendon_names[i]}': its ends coincide at s = {sk:.6g} "
+            f"(length {lk:.3g} m; configuration {config}): the cable direction and G are "
+            f"undefined there{also_txt}")
+
+
 def build_path(spec: PathSpec) -> GeometricPath:
     """Build the :class:`GeometricPath` of a validated :class:`PathSpec`."""
     p = spec.params
@@ -641,7 +757,15 @@ def problem_from_dict(data: dict[str, Any], name: str = "problem", source: str =
     limits, fy = _parse_limits(top.table("limits"))
     spec, family = _parse_model(top.table("model"), fy)
     model = TendonModel(spec)
+    msg = _min_tension_message(limits, model)
+    if msg:
+        raise ProblemFileError(f"{source}: {msg}")
     path_spec, built_path = _parse_path(top.table("path"), model)
+    if built_path is None:
+        built_path = build_path(path_spec)
+    short = _shortest_cable(model, built_path)
+    if short is not None:
+        raise ProblemFileError(f"{source}: {short}")
     bt = top.table("boundary")
     boundary = Boundary(
         bt.get("start_speed_per_s", "float", 0.0, check=_nonnegative),
@@ -650,15 +774,14 @@ def problem_from_dict(data: dict[str, Any], name: str = "problem", source: str =
     bt.finish()
     st = top.table("solver")
     solver = SolverDefaults(
-        grid=st.get("grid", "int", 1000, check=lambda v: None if v >= 2 else "must be >= 2"),
-        methods=st.get("methods", "strs", ()),
+        grid=st.get("grid", "int", 1000, check=lambda v: None if v >= MIN_GRID else f"must be >= {MIN_GRID}"),
+        methods=_parse_methods(st),
     )
     st.finish()
     top.finish()
     prob = Problem(name, description, source, spec, family, limits, path_spec, boundary, solver)
-    prob.__dict__["model"] = model  # reuse the model built for validation
-    if built_path is not None:
-        prob.__dict__["path"] = built_path
+    prob.__dict__["model"] = model  # reuse the model and path built for validation
+    prob.__dict__["path"] = built_path
     return prob
 
 

@@ -75,3 +75,60 @@ end_deg = [90.0]
     data = json.loads(capsys.readouterr().out)
     assert data["full_row_rank_along_path"] is True
     assert not any(v["exists"] for v in data["positive_self_stress"].values())
+
+
+@pytest.mark.parametrize("argv", [
+    ["solve", "pulley-link", "--grid", "2"],
+    ["compare", "pulley-link", "--grid", "2"],
+    ["track", "pulley-link", "--grid", "2"],
+    ["solve", "pulley-link", "--grid", "many"],
+])
+def test_grid_option_below_three_is_a_usage_error(capsys, argv):
+    """Every --grid has the problem file's minimum of 3 points (2 made toppra and convex fail
+    with unrelated messages): argparse rejects it with exit status 2 before anything runs."""
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --grid:" in err and ">= 3" in err
+
+
+def test_grid_of_three_runs_toppra_and_convex(tmp_path, capsys):
+    """The smallest accepted grid is usable by the two methods that failed on 2 points; the
+    pulley-link is a bang-bang maneuver, so the status is all this checks (not T)."""
+    assert main(["compare", "pulley-link", "--grid", "3", "--methods", "toppra", "convex",
+                 "--no-resim", "--json", "--out", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [(e["method"], e["status"], e["grid"]) for e in data["results"]] == [("toppra", "ok", 3), ("convex", "ok", 3)]
+
+
+@pytest.mark.parametrize("argv,where", [
+    (["show", "pulley-link"], "pulley-link"),
+    (["compare", "--all", "--no-resim"], "helix-mcmp"),
+])
+def test_numpy_linalg_failure_is_reported_with_the_problem(monkeypatch, tmp_path, capsys, argv, where):
+    """numpy's LinAlgError is a ValueError; the generic fallback must not print its bare text
+    ("SVD did not converge") but name the problem (with --all: the one being solved) and
+    say it is a numerical failure, exit status 1."""
+    import sys
+
+    import numpy as np
+
+    import tens_ocp.cli as cli
+
+    compare_module = sys.modules["tens_ocp.compare"]  # the package attribute is the function
+
+    def fail(*_args, **_kwargs):
+        raise np.linalg.LinAlgError("SVD did not converge")
+
+    monkeypatch.setattr(cli, "show_data", fail)
+    monkeypatch.setattr(compare_module, "compare", fail)
+    from tens_ocp.problem import list_problems
+
+    one = {"helix-mcmp": list_problems()["helix-mcmp"]}  # --all over one problem
+    monkeypatch.setattr("tens_ocp.problem.list_problems", lambda: one)
+    argv = argv + ["--out", str(tmp_path)] if argv[0] == "compare" else argv
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert err == (f"tens-ocp: error: {where}: numerical failure (numpy.linalg.LinAlgError): "
+                   "SVD did not converge\n")

@@ -83,7 +83,14 @@ BAD_EDITS = [
      r"'start_deg': expected a list of numbers"),
     ("negative-speed", GOOD_FAMILY, "start_speed_per_s = 0.0", "start_speed_per_s = -1.0",
      r"\[boundary\] key 'start_speed_per_s': must be >= 0"),
-    ("grid-too-small", GOOD_FAMILY, "grid = 1000", "grid = 1", r"\[solver\] key 'grid': must be >= 2"),
+    ("grid-too-small", GOOD_FAMILY, "grid = 1000", "grid = 1", r"\[solver\] key 'grid': must be >= 3"),
+    # 2 points used to pass and then made toppra and convex fail with unrelated messages
+    ("grid-2", GOOD_FAMILY, "grid = 1000", "grid = 2", r"\[solver\] key 'grid': must be >= 3 \(got 2\)"),
+    ("unknown-method", GOOD_FAMILY, "grid = 1000", 'grid = 1000\nmethods = ["convex", "bogus"]',
+     r"\[solver\] key 'methods': unknown method 'bogus'; methods: phase-plane, toppra, collocation, convex$"),
+    ("min-tension-above-upper", GOOD_GENERIC, "delta = 1.0", "delta = 0.9\nmin_tension_n = 300.0",
+     r"\[limits\] key 'min_tension_n': must be below the upper tension limit .* \(got 300.0\); .*"
+     r"'upper-left', .* \(190 N\)"),
     ("toml-syntax", GOOD_FAMILY, "delta = 1.0", "delta = = 1.0", r"not valid TOML"),
     ("unknown-node", GOOD_GENERIC, 'to = "far-left"', 'to = "n9"',
      r"tendon 'fore-left' 'from'|tendon 'fore-left' 'to' names unknown node 'n9'; anchors: "),
@@ -137,3 +144,163 @@ def test_python_dash_m_entry_point_runs():
                          cwd=REPO, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "tensegrity-link" in out.stdout
+
+
+# ---------------------------------------------------------------------------------------
+# min_tension_n against the upper tension limits (1 + delta) f_y/2 of the model's tendons
+# ---------------------------------------------------------------------------------------
+def _with_tendon_yield(text: str, tendon: str, fy: float) -> str:
+    """GOOD_GENERIC with a per-tendon yield force for ``tendon``."""
+    old = f'name = "{tendon}"'
+    assert old in text
+    return text.replace(old, f"{old}\nyield_force_n = {fy}", 1)
+
+
+def test_min_tension_at_or_above_the_smallest_upper_limit_is_a_file_error(tmp_path):
+    """Per-tendon yield forces differ, so only the weak tendon is named, with its own limit.
+
+    two-link-arm has f_y = 200 N (upper limit 200 N at delta = 1); 'elbow' gets 100 N, so its
+    upper limit is 100 N and min_tension_n = 100 (equal: an empty range) must be rejected
+    for 'elbow' alone, while 99.5 N is allowed.
+    """
+    base = _with_tendon_yield(GOOD_GENERIC, "elbow", 100.0)
+    for tmin in (100.0, 150.0):
+        path = tmp_path / f"tmin-{tmin:g}.toml"
+        path.write_text(base.replace("delta = 1.0", f"delta = 1.0\nmin_tension_n = {tmin}", 1))
+        with pytest.raises(ProblemFileError) as info:
+            load_problem(str(path))
+        msg = str(info.value)
+        assert msg.startswith(f"{path}: [limits] key 'min_tension_n': ")
+        assert f"(got {tmin})" in msg and "'elbow' (100 N)" in msg and "upper-left" not in msg
+    ok = tmp_path / "tmin-ok.toml"
+    ok.write_text(base.replace("delta = 1.0", "delta = 1.0\nmin_tension_n = 99.5", 1))
+    lo, hi = load_problem(str(ok)).tension_bounds()
+    assert np.all(lo < hi)
+
+
+def test_with_limits_checks_min_tension_against_the_upper_limits(tmp_path):
+    """Library use: the same text as the file error, without the file, as a ValueError.
+
+    With f_y = 100 N, min_tension_n = 60 N is below the upper limit (1 + delta) f_y/2 at
+    delta = 1 (100 N) and 0.5 (75 N) but not at delta = 0.1 (55 N): lowering delta alone must
+    be rejected, and so must min_tension_n = 120 N at delta = 1.
+    """
+    path = tmp_path / "arm.toml"
+    path.write_text(GOOD_GENERIC.replace("yield_force_n = 200.0", "yield_force_n = 100.0\nmin_tension_n = 60.0"))
+    prob = load_problem(str(path))
+    with pytest.raises(ValueError) as info:
+        prob.with_limits(delta=0.1)
+    msg = str(info.value)
+    assert not isinstance(info.value, ProblemFileError) and str(path) not in msg
+    assert msg.startswith("[limits] key 'min_tension_n': must be below the upper tension limit")
+    assert "(got 60.0)" in msg and "(55 N)" in msg
+    with pytest.raises(ValueError, match=r"'min_tension_n'.*\(got 120.0\)"):
+        prob.with_limits(min_tension_n=120.0)
+    assert prob.with_limits(delta=0.5).tension_bounds()[0][0] == 60.0  # upper 75 N: allowed
+
+
+# ---------------------------------------------------------------------------------------
+# cables whose ends coincide somewhere on the path
+# ---------------------------------------------------------------------------------------
+ZERO_LENGTH_CABLE = """
+description = "cable anchor coincides with the bar tip at the start (zero-length cable)"
+[model]
+dimension = 2
+[[model.anchors]]
+name = "pin"
+position_m = [0.0, 0.0]
+[[model.anchors]]
+name = "A"
+position_m = [A_X, A_Y]
+[[model.anchors]]
+name = "B"
+position_m = [0.0, 0.8]
+[[model.anchors]]
+name = "C"
+position_m = [0.0, -0.8]
+[[model.bars]]
+name = "bar"
+base = "pin"
+length_m = 0.5
+mass_kg = 1.0
+[[model.tendons]]
+name = "tb"
+from = "bar.tip"
+to = "B"
+[[model.tendons]]
+name = "ta"
+from = "bar.tip"
+to = "A"
+[[model.tendons]]
+name = "tc"
+from = "bar.tip"
+to = "C"
+[limits]
+yield_force_n = 10.0
+[path]
+kind = "joint-line"
+start_deg = [0.0]
+end_deg = [60.0]
+"""
+
+
+def _anchor_file(tmp_path: Path, radius_m: float, angle_deg: float) -> Path:
+    """ZERO_LENGTH_CABLE with anchor A at polar (radius_m, angle_deg); the tip circle has radius 0.5."""
+    th = np.radians(angle_deg)
+    path = tmp_path / f"anchor-{radius_m!r}-{angle_deg!r}.toml"
+    path.write_text(ZERO_LENGTH_CABLE.replace("A_X", repr(float(radius_m * np.cos(th))))
+                    .replace("A_Y", repr(float(radius_m * np.sin(th)))))
+    return path
+
+
+def test_cable_with_coinciding_ends_at_a_path_end_is_a_file_error(tmp_path, capsys):
+    """The robustness run's e15: anchor A = bar tip at s = 0 used to end in "SVD did not converge"."""
+    path = tmp_path / "e15.toml"
+    path.write_text(ZERO_LENGTH_CABLE.replace("A_X", "0.5").replace("A_Y", "0.0"))
+    with pytest.raises(ProblemFileError) as info:
+        load_problem(str(path))
+    assert str(info.value) == (
+        f"{path}: [model] tendon 'ta': its ends coincide at s = 0 (length 0 m; configuration "
+        "bar.theta = 0 deg): the cable direction and G are undefined there")
+    for cmd in ("show", "compare"):
+        assert main([cmd, str(path), "--out", str(tmp_path)] if cmd == "compare" else [cmd, str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "tendon 'ta': its ends coincide" in err
+
+
+def test_cable_zero_between_samples_is_found_on_the_continuous_path(tmp_path):
+    """A at 30.1 deg on the tip circle: the tip passes through it at s* = 30.1/60, between the
+    201 samples (spacing 0.005 in s, nearest samples 0.5 and 0.505 where the cable is ~0.9 mm
+    and ~1.7 mm long), so only the refinement on the continuous path can find it. The
+    message prints s to 6 significant digits, hence the 1e-6 comparison with s*."""
+    with pytest.raises(ProblemFileError, match=r"tendon 'ta': its ends coincide at s = 0\.501667 ") as info:
+        load_problem(str(_anchor_file(tmp_path, 0.5, 30.1)))
+    s_found = float(str(info.value).split("at s = ")[1].split(" ")[0])
+    assert abs(s_found - 30.1 / 60) < 1e-6  # printed to 6 significant digits
+    assert "configuration bar.theta = 30.1 deg" in str(info.value)
+
+
+@pytest.mark.parametrize("radius_m", [0.5 + 1e-6, 0.5 - 1e-6, 0.45])
+def test_short_but_nonzero_cable_is_accepted(tmp_path, radius_m):
+    """Near misses (the tip passes 1 um, and 5 cm, from A) are valid: the shortest length is
+    |radius - 0.5| >= 1e-6 m, far above the 1e-9 m threshold."""
+    prob = load_problem(str(_anchor_file(tmp_path, radius_m, 30.1)))
+    s = np.linspace(0, 1, 20001)
+    ell = np.array([np.asarray(prob.model.lengths(q)).ravel()[1] for q in prob.path(s)])
+    assert ell.min() >= abs(radius_m - 0.5) * (1 - 1e-6)
+
+
+def test_helix_mcmp_cable_check_is_fast():
+    """The cable check costs one mapped evaluation; a loose bound (the brief's 50 ms budget,
+    measured about 6 ms) so that a slow machine does not fail it spuriously."""
+    import time
+
+    import tens_ocp.problem as problem_module
+
+    prob = load_problem("helix-mcmp")
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        assert problem_module._shortest_cable(prob.model, prob.path) is None
+        best = min(best, time.perf_counter() - t0)
+    assert best < 0.05
