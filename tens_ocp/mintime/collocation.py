@@ -95,7 +95,7 @@ from ..dynamics import PathDynamics, PathDynamicsGrid
 from ..gridmap import map_eval
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import allocate_profile, finish_solution, path_dynamics, violation_tolerance
+from .common import allocate_profile, end_speed_band, finish_solution, free_ends, path_dynamics, violation_tolerance
 from .ocp_common import (
     TensionBox,
     bare_region,
@@ -271,9 +271,11 @@ def _profile_from_path_speed(s: np.ndarray, b: np.ndarray, a: np.ndarray, source
 
 
 def _slow_profile(problem: Problem, check: PathDynamicsGrid) -> tuple[_Profile, bool]:
-    """The slow admissible guess of the module docstring; False if none was admissible."""
-    b0 = problem.boundary.start_speed_per_s ** 2
-    b1 = problem.boundary.end_speed_per_s ** 2
+    """The slow admissible guess of the module docstring; False if none was admissible.
+    It starts (ends) at rest at a free, zero-inertia end."""
+    free0, free1 = free_ends(problem)
+    b0 = 0.0 if free0 else problem.boundary.start_speed_per_s ** 2
+    b1 = 0.0 if free1 else problem.boundary.end_speed_per_s ** 2
     s = check.s
     hi = problem.tension_bounds()[1]
     tol = violation_tolerance(hi)
@@ -593,8 +595,19 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     sd0, sd1 = problem.boundary.start_speed_per_s * T0, problem.boundary.end_speed_per_s * T0
     lbx[i_s] = ubx[i_s] = 0.0
     lbx[i_s + N] = ubx[i_s + N] = 1.0
-    lbx[i_sd] = ubx[i_sd] = sd0
-    lbx[i_sd + N] = ubx[i_sd + N] = sd1
+    # zero-inertia ends: ṡ is no condition on q̇ = q′ṡ = 0 there, but the end node is no
+    # collocation point, so its speed band (the tendon rows at u = 0) is imposed directly
+    for free, i, sd_given, s_end in zip(free_ends(problem), (i_sd, i_sd + N), (sd0, sd1), (0.0, 1.0)):
+        if not free:
+            lbx[i] = ubx[i] = sd_given
+            continue
+        b_lo, b_hi = end_speed_band(problem, s_end)
+        if b_lo > b_hi:
+            stats["wall_s"] = time.perf_counter() - t_start
+            return not_solved(problem, "collocation", Status.INFEASIBLE,
+                              f"no admissible speed at the zero-inertia end s = {s_end:g}", box, stats,
+                              infeasible_at=s_end)
+        lbx[i], ubx[i] = np.sqrt(b_lo) * T0, np.sqrt(b_hi) * T0
     x0 = np.clip(x0, lbx, ubx)
     stats["build_s"] = time.perf_counter() - t_start
     sol, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)

@@ -12,7 +12,8 @@ from ..region import AdmissibleRegion, HalfPlanes, PolygonStack
 from ..solution import Solution, Status, SwitchingPoint
 
 __all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
-           "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "RANK_RTOL"]
+           "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "end_speed_band",
+           "RANK_RTOL"]
 
 RANK_RTOL = 1e-9
 """G has lost rank where its smallest singular value is at most this times the largest
@@ -120,6 +121,28 @@ def free_ends(problem: Problem) -> tuple[bool, bool]:
         tol = _ZERO_VELOCITY_RTOL * float(dq.max(initial=0.0))
         cache["free_ends"] = (bool(dq[0] <= tol), bool(dq[-1] <= tol))
     return cache["free_ends"]
+
+
+def end_speed_band(problem: Problem, s: float) -> tuple[float, float]:
+    """``(b_lo, b_hi)``: the admissible speeds² at a zero-inertia end ``s`` (0 or 1).
+
+    There u = 0 and the polygon's rows bound b alone (``β b ≤ γ``); ``b_lo > b_hi`` if no
+    speed is admissible. Used by the grid methods, whose transcriptions have no tendon
+    constraint at the end node itself.
+    """
+    region = region_of(problem)
+    hp = region.halfplanes_from(*path_dynamics(problem).at(s))
+    if not hp.feasible:
+        return 0.0, -1.0
+    lo, hi = 0.0, np.inf
+    for al, be, ga in zip(hp.alpha, hp.beta, hp.gamma):
+        if abs(al) > 1e-9:  # not a pure speed row (u is ~0 here, up to round-off)
+            continue
+        if be > 0:
+            hi = min(hi, ga / be)
+        elif be < 0:
+            lo = max(lo, ga / be)
+    return float(lo), float(hi)
 
 
 def path_dynamics(problem: Problem) -> PathDynamics:

@@ -94,7 +94,7 @@ import scipy.sparse as sp
 from ..dynamics import PathDynamicsGrid
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import finish_solution, path_dynamics
+from .common import finish_solution, free_ends, path_dynamics
 from .ocp_common import (
     TensionBox,
     bare_region,
@@ -155,9 +155,11 @@ class ConvexOptions:
 class ConvexData:
     """The linear part of the transcription, in scaled variables.
 
-    The decision vector is ``x = [b̂_1 … b̂_{N−2}, â_0 … â_{N−1}, w_0 … w_{N−1}]``
+    The decision vector is ``x = [b̂ (free entries), â_0 … â_{N−1}, w_0 … w_{N−1}]``
     (``b = a_ref b̂``, ``a = a_ref â``, ``t_k = t_c + r ∘ w_k``, ``w_k`` of length m, point
-    by point); ``b̂_0`` and ``b̂_{N−1}`` are the fixed boundary values.
+    by point). ``b̂_1 … b̂_{N−2}`` are free; ``b̂_0`` and ``b̂_{N−1}`` are the fixed boundary
+    values, or free at a zero-inertia end (``q′ = 0``, :func:`.common.free_ends`: there
+    q̇ = q′ṡ = 0 whatever ṡ, and the tendon row of that point bounds ṡ² alone).
 
     Attributes
     ----------
@@ -165,7 +167,9 @@ class ConvexData:
     ds : ndarray, shape (N − 1,)
     a_ref : float
     b_ends : tuple of float
-        ``(b̂_0, b̂_{N−1})``.
+        ``(b̂_0, b̂_{N−1})`` where fixed (ignored at a free end).
+    free : tuple of bool
+        Is ``b̂_0`` / ``b̂_{N−1}`` a decision variable?
     A : scipy.sparse.csc_matrix, shape (rows, nx)
         Equality constraints ``A x = rhs`` (interval relations, then the tendon
         equations of every point), rows scaled to unit largest coefficient.
@@ -186,21 +190,33 @@ class ConvexData:
     m: int
     box: TensionBox
     start: np.ndarray | None = None
+    free: tuple[bool, bool] = (False, False)
 
     @property
     def N(self) -> int:
         return int(self.grid.size)
 
     @property
+    def nb(self) -> int:
+        """Number of free speeds² b̂ (the first entries of x)."""
+        return self.N - 2 + int(self.free[0]) + int(self.free[1])
+
+    @property
     def nx(self) -> int:
-        return (self.N - 2) + self.N + self.N * self.m
+        return self.nb + self.N + self.N * self.m
+
+    def full_b(self, bfree: np.ndarray) -> np.ndarray:
+        """All N scaled speeds² from the free ones (fixed ends filled in)."""
+        parts = [bfree[:1] if self.free[0] else [self.b_ends[0]], bfree[int(self.free[0]): self.nb - int(self.free[1])],
+                 bfree[self.nb - 1:] if self.free[1] else [self.b_ends[1]]]
+        return np.concatenate([np.asarray(p, float) for p in parts])
 
     def unpack(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(b, a, t)`` in physical units from a decision vector: shapes (N,), (N,), (N, m)."""
-        N, m = self.N, self.m
-        bh = np.concatenate([[self.b_ends[0]], x[: N - 2], [self.b_ends[1]]])
-        ah = x[N - 2: 2 * N - 2]
-        w = x[2 * N - 2:].reshape(N, m)
+        N, m, nb = self.N, self.m, self.nb
+        bh = self.full_b(x[:nb])
+        ah = x[nb: nb + N]
+        w = x[nb + N:].reshape(N, m)
         return self.a_ref * np.maximum(bh, 0.0), self.a_ref * ah, self.box.centre + self.box.radius * w
 
 
@@ -222,11 +238,16 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
     a_ref = float(np.median(ratio)) if ratio.size else 1.0
     if not np.isfinite(a_ref) or a_ref <= 0:
         a_ref = 1.0
-    b_ends = (problem.boundary.start_speed_per_s ** 2 / a_ref, problem.boundary.end_speed_per_s ** 2 / a_ref)
+    free_ends_ = free_ends(problem)
+    b_ends = tuple(0.0 if f else v ** 2 / a_ref for f, v in
+                   zip(free_ends_, (problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s)))
     ib = np.full(N, -1)  # column of b̂_k (-1: fixed boundary value)
-    ib[1:-1] = np.arange(N - 2)
-    ia = (N - 2) + np.arange(N)
-    iw = (2 * N - 2) + np.arange(N * m).reshape(N, m)
+    is_free = np.ones(N, bool)
+    is_free[0], is_free[-1] = free_ends_
+    nb = int(is_free.sum())
+    ib[is_free] = np.arange(nb)
+    ia = nb + np.arange(N)
+    iw = (nb + N) + np.arange(N * m).reshape(N, m)
     bfix = np.zeros(N)
     bfix[0], bfix[-1] = b_ends
 
@@ -265,16 +286,18 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
     rows.append(row0[free].ravel()); cols.append(np.repeat(ib[free], p)); vals.append(-Fv[free].ravel())
     rhs_dyn = rhs_dyn + Fv * bfix[:, None] * (~free)[:, None]
 
-    start = _feasible_start(s, b_ends, E, Fu, Fv, rhs_dyn)
+    start = _feasible_start(s, b_ends, E, Fu, Fv, rhs_dyn, free_ends_)
+    if start is not None:
+        start = np.concatenate([start[:N][is_free], start[N:]])
     nrows = (N - 1) + N * p
     A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(nrows, (N - 2) + N + N * m)).tocsr()
+                      shape=(nrows, nb + N + N * m)).tocsr()
     A.eliminate_zeros()
     rhs = np.concatenate([rhs_int, rhs_dyn.ravel()])
     rmax = np.asarray(abs(A).max(axis=1).todense()).ravel()
     rmax[rmax == 0] = 1.0
     D = sp.diags(1.0 / rmax)
-    return ConvexData(s, ds, a_ref, b_ends, (D @ A).tocsc(), rhs / rmax, m, box, start)
+    return ConvexData(s, ds, a_ref, b_ends, (D @ A).tocsc(), rhs / rmax, m, box, start, free_ends_)
 
 
 #: Rest states whose tensions are closer than this to a limit (in |w|, the offset from the
@@ -288,12 +311,14 @@ def _min_norm(E: np.ndarray, r: np.ndarray) -> np.ndarray:
     return np.einsum("kpm,kp->km", E, y)
 
 
-def _profile_shape(s: np.ndarray, b_ends: tuple[float, float]) -> tuple[np.ndarray, ...]:
-    """``b̂ = β₀ + B β₁`` with ``β₀ = b̂_0 (1 − s) + b̂_{N−1} s``, ``β₁ = 4 s (1 − s)``, and the
-    interval accelerations ``â_k = (b̂_{k+1} − b̂_k)/(2Δs_k)`` (``â_{N−1} = â_{N−2}``) likewise
-    split, ``â = α₀ + B α₁``: returns ``β₀, β₁, α₀, α₁``."""
+def _profile_shape(s: np.ndarray, b_ends: tuple[float, float],
+                   free: tuple[bool, bool] = (False, False)) -> tuple[np.ndarray, ...]:
+    """``b̂ = β₀ + B β₁`` with ``β₀ = b̂_0 (1 − s) + b̂_{N−1} s``, ``β₁ = 4 s (1 − s)`` (the
+    factor s, or 1 − s, dropped at a free end, so that b̂ > 0 there), and the interval
+    accelerations ``â_k = (b̂_{k+1} − b̂_k)/(2Δs_k)`` (``â_{N−1} = â_{N−2}``) likewise split,
+    ``â = α₀ + B α₁``: returns ``β₀, β₁, α₀, α₁``."""
     beta0 = b_ends[0] * (1 - s) + b_ends[1] * s
-    beta1 = 4.0 * s * (1 - s)
+    beta1 = np.ones_like(s) * (1.0 if free[0] else 2.0 * s) * (1.0 if free[1] else 2.0 * (1 - s))
     ds = np.diff(s)
 
     def acc(beta: np.ndarray) -> np.ndarray:
@@ -304,7 +329,8 @@ def _profile_shape(s: np.ndarray, b_ends: tuple[float, float]) -> tuple[np.ndarr
 
 
 def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, Fu: np.ndarray,
-                   Fv: np.ndarray, rhs_dyn: np.ndarray) -> np.ndarray | None:
+                   Fv: np.ndarray, rhs_dyn: np.ndarray,
+                   free: tuple[bool, bool] = (False, False)) -> np.ndarray | None:
     """A strictly feasible starting point of the transcription, or None.
 
     The profile ``b̂ = β₀ + B β₁`` (:func:`_profile_shape`) meets the interval relations
@@ -329,8 +355,15 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
         Tension block of the tendon rows.
     Fu, Fv, rhs_dyn : ndarray, shape (N, p)
         Coefficients of â and b̂ and the right-hand side (see :func:`build_data`).
+    free : tuple of bool
+        Free ends (zero-inertia): b̂ there is B β₁ > 0 instead of the boundary value.
+
+    Returns
+    -------
+    ndarray or None
+        ``[b̂ at all N points, â, w]``; :func:`build_data` drops the fixed b̂.
     """
-    beta0, beta1, alpha0, alpha1 = _profile_shape(s, b_ends)
+    beta0, beta1, alpha0, alpha1 = _profile_shape(s, b_ends, free)
     E = np.asarray(E)
     r0 = rhs_dyn + Fu * alpha0[:, None] + Fv * beta0[:, None]
     r1 = Fu * alpha1[:, None] + Fv * beta1[:, None]
@@ -347,16 +380,18 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
     if not (np.isfinite(B) and B > 0):
         return None
     bh, ah = beta0 + B * beta1, alpha0 + B * alpha1
-    return np.concatenate([bh[1:-1], ah, (w0 + B * w1).ravel()])
+    return np.concatenate([bh, ah, (w0 + B * w1).ravel()])  # all N speeds² (the caller keeps the free ones)
 
 
 def _initial_guess(data: ConvexData) -> np.ndarray:
     """A positive, interval-consistent starting point (the problem is convex: any will do)."""
     N, s = data.N, data.grid
     b0, b1 = data.b_ends
-    bh = b0 * (1 - s) + b1 * s + 0.1 * 4.0 * s * (1 - s)
+    bh = b0 * (1 - s) + b1 * s + 0.1 * _profile_shape(s, data.b_ends, data.free)[1]
     ah = np.diff(bh) / (2 * data.ds)
-    return np.concatenate([bh[1:-1], ah, [ah[-1]], np.zeros(N * data.m)])
+    keep = np.ones(N, bool)
+    keep[0], keep[-1] = data.free
+    return np.concatenate([bh[keep], ah, [ah[-1]], np.zeros(N * data.m)])
 
 
 def _time(data: ConvexData, x: np.ndarray) -> float:
@@ -367,15 +402,16 @@ def _time(data: ConvexData, x: np.ndarray) -> float:
 
 
 def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
-    N = data.N
+    N, nb = data.N, data.nb
     x = ca.MX.sym("x", data.nx)
-    bh = x[: N - 2]
-    sq = ca.vertcat(np.sqrt(data.b_ends[0]), ca.sqrt(bh), np.sqrt(data.b_ends[1]))
+    f0, f1 = data.free  # a free end's √b̂ is an expression, a fixed one a constant (√0 has no derivative)
+    sq = ca.vertcat(ca.sqrt(x[0]) if f0 else np.sqrt(data.b_ends[0]), ca.sqrt(x[int(f0): nb - int(f1)]),
+                    ca.sqrt(x[nb - 1]) if f1 else np.sqrt(data.b_ends[1]))
     T = ca.sum1(2.0 * data.ds / (sq[:-1] + sq[1:])) / np.sqrt(data.a_ref)
     A = sparse_dm(data.A)
     g = ca.mtimes(A, x)
     x0 = data.start if data.start is not None else _initial_guess(data)
-    n_bounds = (N - 2) + 2 * N * data.m
+    n_bounds = nb + 2 * N * data.m
     ipopt = ipopt_options(opts.tol, opts.max_iter, linear=True, exact_bounds=True, expand=False)
     ipopt["ipopt"].update(
         obj_scaling_factor=n_bounds / _time(data, x0),  # against the barrier's duality gap
@@ -391,8 +427,8 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
     p = ca.MX.sym("p", 0)
     ipopt["jac_g"] = ca.Function("jac_g", [x, p], [g, ca.MX(A)], ["x", "p"], ["g", "jac_g_x"])
     solver = ca.nlpsol("convex_mintime", "ipopt", {"x": x, "f": T, "g": g}, ipopt)
-    lbx = np.concatenate([np.zeros(N - 2), np.full(N, -np.inf), -np.ones(N * data.m)])
-    ubx = np.concatenate([np.full(N - 2, np.inf), np.full(N, np.inf), np.ones(N * data.m)])
+    lbx = np.concatenate([np.zeros(nb), np.full(N, -np.inf), -np.ones(N * data.m)])
+    ubx = np.concatenate([np.full(nb, np.inf), np.full(N, np.inf), np.ones(N * data.m)])
     res, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
     xs = np.array(res["x"]).ravel()
     stats = out.stats()
@@ -408,14 +444,16 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
 def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
     import cvxpy as cp
 
-    N, m = data.N, data.m
-    bi = cp.Variable(N - 2)
+    N, m, nb = data.N, data.m, data.nb
+    f0, f1 = data.free
+    bi = cp.Variable(nb)
     ah = cp.Variable(N)
     w = cp.Variable(N * m)
-    ci = cp.Variable(N - 2)  # c_k <= √b_k at the free points; the ends are the constants √b̂
+    ci = cp.Variable(nb)  # c_k <= √b_k at the free points; fixed ends are the constants √b̂
     d = cp.Variable(N - 1)
     x = cp.hstack([bi, ah, w])
-    c = cp.hstack([np.sqrt([data.b_ends[0]]), ci, np.sqrt([data.b_ends[1]])])
+    c = cp.hstack([ci[:1] if f0 else np.sqrt([data.b_ends[0]]), ci[int(f0): nb - int(f1)],
+                   ci[nb - 1:] if f1 else np.sqrt([data.b_ends[1]])])
     xc = c[:-1] + c[1:]
     cons = [
         data.A @ x == data.rhs,

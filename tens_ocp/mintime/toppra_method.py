@@ -21,7 +21,7 @@ import numpy as np
 
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import finish_solution, make_region
+from .common import end_speed_band, finish_solution, free_ends, make_region
 
 __all__ = ["ToppraOptions", "solve", "polygon_constraint"]
 
@@ -134,6 +134,16 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
                      parametrizer="ParametrizeConstAccel")
     sd0, sd1 = problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s
     t1 = time.perf_counter()
+    free0, free1 = free_ends(problem)
+    # zero-inertia ends (q′ = 0): the path speed there is free; the fastest profile arrives
+    # at (and leaves from) the velocity limit of the end, within toppra's controllable set
+    shrink = 1.0 - 1e-9  # stay inside the sets against round-off
+    if free1:
+        sd1 = np.sqrt(max(end_speed_band(problem, 1.0)[1], 0.0)) * shrink
+    if free0:
+        K = inst.compute_controllable_sets(sd1, sd1)
+        top0 = min(end_speed_band(problem, 0.0)[1], float(K[0, 1])) if np.all(np.isfinite(K[0])) else 0.0
+        sd0 = np.sqrt(max(top0, 0.0)) * shrink
     sdd_vec, sd_vec, _v, _K = inst.compute_parameterization(sd0, sd1, return_data=True)
     t_solve = time.perf_counter() - t1
     code = inst.problem_data.return_code

@@ -75,3 +75,46 @@ def test_clamped_spline_phase_plane_is_the_closed_form(tmp_path, start_speed):
     assert sol.T == pytest.approx(_pulley_closed_form(), rel=1e-9)
     assert np.all(np.isfinite(sol.sdd)) and sol.max_violation == 0.0
     assert sol.sd[0] > 0 and sol.sd[-1] > 0  # arrives and leaves at the end velocity limits
+
+
+ARM_CLAMPED = ('kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0, 120.0]',
+               'kind = "joint-spline"\nwaypoints_deg = [[20.0, 40.0], [45.0, 80.0], [70.0, 120.0]]\n'
+               'end_condition = "clamped"')
+
+
+@pytest.fixture(scope="module")
+def arm_clamped(tmp_path_factory):
+    """two-link-arm on a clamped spline through three equally spaced points of its straight
+    path: the same geometric path (each coordinate is the same monotone scalar spline,
+    scaled), so the same minimum time as the shipped problem, and zero-inertia ends."""
+    src = open(load_problem("two-link-arm").source).read()
+    assert ARM_CLAMPED[0] in src
+    f = tmp_path_factory.mktemp("clamped") / "arm-clamped.toml"
+    f.write_text(src.replace(*ARM_CLAMPED))
+    return load_problem(str(f)), solve(load_problem("two-link-arm"), method="phase-plane").T
+
+
+def test_clamped_two_dof_phase_plane_equals_the_straight_path(arm_clamped):
+    """Measured 8e-12 (both at the phase-plane integration tolerance, rtol 1e-10)."""
+    prob, T_line = arm_clamped
+    sol = solve(prob, method="phase-plane", grid=400)
+    assert sol.ok, sol.message
+    assert sol.T == pytest.approx(T_line, rel=1e-9)
+
+
+@pytest.mark.parametrize("method, grids", [("convex", (250, 1000)), ("toppra", (250, 1000)),
+                                           ("collocation", (50, 100))])
+def test_clamped_two_dof_grid_methods_converge_to_the_straight_path(arm_clamped, method, grids):
+    """The grid methods free the end speeds too and converge to the same time. Measured
+    errors (coarse, fine): convex 4.2e-3, 1.1e-3; toppra 1.2e-2, 2.9e-3; collocation 5.5e-4,
+    3.0e-4: observed orders 0.96, 1.00, 0.86 (the first-order schemes, and collocation
+    limited by the singular ends). Asserted: below 0.5 % on the fine grid, order >= 0.75,
+    and the limits hold (the tolerance of finish_solution)."""
+    prob, T_line = arm_clamped
+    errs = []
+    for N in grids:
+        sol = solve(prob, method=method, grid=N)
+        assert sol.ok, sol.message
+        errs.append(abs(sol.T - T_line) / T_line)
+    order = np.log(errs[0] / errs[1]) / np.log(grids[1] / grids[0])
+    assert errs[1] < 5e-3 and order >= 0.75, (errs, order)
