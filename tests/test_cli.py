@@ -38,6 +38,22 @@ def test_show_detects_rank_loss(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["full_row_rank_along_path"] is False
     assert data["rank_G"] == {"min": 0, "max": 1}
+    assert data["rank_loss"]["s"] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_show_reports_the_rank_loss_the_solvers_use(tmp_path, capsys):
+    """30° → 187°: θ = 180° (G = 0) at s = 150/157 falls between show's 101 samples, whose
+    per-sample ranks all look full; the continuous-path verdict of the solvers is shown."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "problems" / "tensegrity-link.toml").read_text()
+    f = tmp_path / "through-180.toml"
+    f.write_text(text.replace("end_deg = [150.0]", "end_deg = [187.0]"))
+    assert main(["show", str(f), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["rank_G"] == {"min": 1, "max": 1}  # the samples miss it
+    assert data["full_row_rank_along_path"] is False
+    assert data["rank_loss"]["s"] == pytest.approx(150 / 157, abs=1e-8)
 
 
 def test_show_detects_missing_self_stress(tmp_path, capsys):
