@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import importlib
 import time
+from dataclasses import replace
 from typing import Any
 
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import rank_loss
+from .common import boundary_diagnosis, rank_loss
 
 __all__ = ["METHODS", "solve"]
 
@@ -60,5 +61,11 @@ def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solu
                         infeasible_at=loss.s, tension_lower=lo, tension_upper=hi,
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
     sol = mod.solve(problem, opts)
+    if not sol.ok and sol.infeasible_at is None:
+        # the NLP/LP methods say that no profile exists, not where: the ends may tell
+        found = boundary_diagnosis(problem)
+        if found is not None:
+            sol = replace(sol, status=Status.INFEASIBLE, infeasible_at=found[0],
+                          message=f"{found[1]} ({method}: {sol.message})")
     sol.stats.setdefault("wall_s", time.perf_counter() - t0)
     return sol

@@ -8,12 +8,12 @@ import numpy as np
 
 from ..dynamics import PathDynamics, PathDynamicsGrid
 from ..problem import Problem
-from ..region import AdmissibleRegion, HalfPlanes, PolygonStack
+from ..region import AdmissibleRegion, HalfPlanes, PolygonStack, top_of
 from ..solution import Solution, Status, SwitchingPoint
 
 __all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
            "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "end_speed_band",
-           "RANK_RTOL"]
+           "boundary_diagnosis", "RANK_RTOL"]
 
 RANK_RTOL = 1e-9
 """G has lost rank where its smallest singular value is at most this times the largest
@@ -143,6 +143,48 @@ def end_speed_band(problem: Problem, s: float) -> tuple[float, float]:
         elif be < 0:
             lo = max(lo, ga / be)
     return float(lo), float(hi)
+
+
+def boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
+    """Why no maneuver can exist, judged at the path's two ends alone, or None.
+
+    Checks, on the exact polygons at s = 0 and s = 1: that tensions exist there at all; that
+    the given start and end states (s, ṡ) are admissible (skipped at a zero-inertia end,
+    where ṡ is free, :func:`free_ends`); that a start from rest can move forward and an end
+    at rest can be held. Returns ``(s, reason)`` for the first failing check. The phase-plane
+    solver runs it first; the grid methods run it when they find no profile, to name the
+    path point and the cause (their NLPs do not).
+    """
+    region = region_of(problem)
+    dyn = path_dynamics(problem)
+    free = free_ends(problem)
+    speeds = (problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s)
+    polys = {s: region.halfplanes_from(*dyn.at(s)) for s in (0.0, 1.0)}
+    for s, v, label, is_free in ((0.0, speeds[0], "start", free[0]), (1.0, speeds[1], "end", free[1])):
+        hp = polys[s]
+        if not hp.feasible:
+            return s, f"no admissible tensions at s = {s:g}: {hp.reason}"
+        if is_free:
+            continue
+        b = v ** 2
+        lo, hi = hp.accel_bounds(b)
+        if lo > hi:
+            top = top_of(hp).b_max
+            hint = (f"the largest admissible speed there is {np.sqrt(top):.6g} 1/s" if b > top else
+                    f"no tensions within the limits hold the structure there at that speed with "
+                    f"allocation '{region.allocation}'")
+            return s, f"the {label} state (s = {s:g}, ṡ = {v:.6g} 1/s) is not admissible: {hint}"
+    if speeds[0] == 0.0 and not free[0]:
+        hi = polys[0.0].accel_bounds(0.0)[1]
+        if hi <= 0.0:
+            return 0.0, ("the structure cannot start from rest: the largest path acceleration at s = 0 is "
+                         f"{hi:.6g} <= 0 (the tendons cannot move it forward, e.g. against gravity)")
+    if speeds[1] == 0.0 and not free[1]:
+        lo = polys[1.0].accel_bounds(0.0)[0]
+        if lo >= 0.0:
+            return 1.0, ("the structure cannot come to rest at s = 1: the smallest path acceleration there "
+                         f"is {lo:.6g} >= 0 (the end configuration cannot be held)")
+    return None
 
 
 def path_dynamics(problem: Problem) -> PathDynamics:

@@ -31,11 +31,10 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import DOP853, solve_ivp
 
-from ..dynamics import PathDynamics
 from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
-from .common import finish_solution, free_ends, make_region_stack, region_on_grid
+from .common import boundary_diagnosis, finish_solution, free_ends, make_region_stack, region_on_grid
 
 __all__ = ["PhasePlaneOptions", "solve"]
 
@@ -815,25 +814,9 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     b1 = problem.boundary.end_speed_per_s ** 2
     free0, free1 = free_ends(problem)
     try:
-        for s_b, bb, label, free in ((0.0, b0, "start", free0), (1.0, b1, "end", free1)):
-            if free:
-                continue
-            lo, hi = oracle.bounds(s_b, bb)
-            if lo > hi:
-                top = oracle.mvc(s_b)
-                hint = (f"the largest admissible speed there is {np.sqrt(top):.6g} 1/s" if bb > top else
-                        f"no tensions within the limits hold the structure there at that speed with "
-                        f"allocation '{region.allocation}'")
-                raise _Infeasible(s_b, f"the {label} state (s = {s_b:g}, ṡ = {np.sqrt(bb):.6g} 1/s) is not "
-                                  f"admissible: {hint}")
-        if b0 == 0.0 and not free0 and oracle.bounds(0.0, 0.0)[1] <= 0.0:
-            raise _Infeasible(0.0, "the structure cannot start from rest: the largest path acceleration at "
-                              f"s = 0 is {oracle.bounds(0.0, 0.0)[1]:.6g} <= 0 (the tendons cannot move it "
-                              "forward, e.g. against gravity)")
-        if b1 == 0.0 and not free1 and oracle.bounds(1.0, 0.0)[0] >= 0.0:
-            raise _Infeasible(1.0, "the structure cannot come to rest at s = 1: the smallest path "
-                              f"acceleration there is {oracle.bounds(1.0, 0.0)[0]:.6g} >= 0 (the end "
-                              "configuration cannot be held)")
+        bad_end = boundary_diagnosis(problem)
+        if bad_end is not None:
+            raise _Infeasible(*bad_end)
         s_end, s_start = 1.0, 0.0
         if free1:  # start the backward pass next to the end, at its velocity limit
             b1, s_end = _end_speed2(oracle, 1.0), 1.0 - _EPS_END

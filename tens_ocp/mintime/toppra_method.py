@@ -135,16 +135,22 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     sd0, sd1 = problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s
     t1 = time.perf_counter()
     free0, free1 = free_ends(problem)
-    # zero-inertia ends (q′ = 0): the path speed there is free; the fastest profile arrives
-    # at (and leaves from) the velocity limit of the end, within toppra's controllable set
-    shrink = 1.0 - 1e-9  # stay inside the sets against round-off
-    if free1:
-        sd1 = np.sqrt(max(end_speed_band(problem, 1.0)[1], 0.0)) * shrink
-    if free0:
-        K = inst.compute_controllable_sets(sd1, sd1)
-        top0 = min(end_speed_band(problem, 0.0)[1], float(K[0, 1])) if np.all(np.isfinite(K[0])) else 0.0
-        sd0 = np.sqrt(max(top0, 0.0)) * shrink
-    sdd_vec, sd_vec, _v, _K = inst.compute_parameterization(sd0, sd1, return_data=True)
+    quiet = logging.getLogger("toppra")  # its warnings repeat what the Solution's message says
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        # zero-inertia ends (q′ = 0): the path speed there is free; the fastest profile arrives
+        # at (and leaves from) the velocity limit of the end, within toppra's controllable set
+        shrink = 1.0 - 1e-9  # stay inside the sets against round-off
+        if free1:
+            sd1 = np.sqrt(max(end_speed_band(problem, 1.0)[1], 0.0)) * shrink
+        if free0:
+            K = inst.compute_controllable_sets(sd1, sd1)
+            top0 = min(end_speed_band(problem, 0.0)[1], float(K[0, 1])) if np.all(np.isfinite(K[0])) else 0.0
+            sd0 = np.sqrt(max(top0, 0.0)) * shrink
+        sdd_vec, sd_vec, _v, _K = inst.compute_parameterization(sd0, sd1, return_data=True)
+    finally:
+        quiet.setLevel(level)
     t_solve = time.perf_counter() - t1
     code = inst.problem_data.return_code
     stats = {"wall_s": time.perf_counter() - t0, "region_s": t_region, "toppra_s": t_solve,
@@ -157,6 +163,10 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
             if empty.size:
                 at = float(grid[empty.max()])
                 where = f": no state at s = {at:.6g} can reach the end"
+            elif not K[0, 0] - 1e-12 <= sd0 ** 2 <= K[0, 1] + 1e-12:
+                at = 0.0
+                where = (f": the start speed² {sd0 ** 2:.6g} is outside the controllable set "
+                         f"[{K[0, 0]:.6g}, {K[0, 1]:.6g}] at s = 0 (the end cannot be reached from it)")
         return Solution(status=Status.INFEASIBLE, infeasible_at=at,
                         message=f"toppra found no admissible profile ({code.value if hasattr(code, 'value') else code}){where}",
                         stats=stats, **base)
