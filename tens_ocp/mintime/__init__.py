@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import importlib
 import time
-from dataclasses import replace
 from typing import Any
 
 from ..problem import Problem
@@ -38,9 +37,10 @@ def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solu
     Returns
     -------
     Solution
-        Infeasible, for every method alike, when G(s) loses rank anywhere on the
-        continuous path (:func:`~tens_ocp.mintime.common.rank_loss`: the seed's allocation
-        needs G of full row rank), with the path point.
+        Infeasible, for every method alike and before it runs, when G(s) loses rank
+        anywhere on the continuous path (:func:`~tens_ocp.mintime.common.rank_loss`: the
+        seed's allocation needs G of full row rank) or an end state cannot exist
+        (:func:`~tens_ocp.mintime.common.boundary_diagnosis`), with the path point.
 
     Raises
     ------
@@ -54,18 +54,13 @@ def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solu
     opts = getattr(mod, opt_name)(**options)
     t0 = time.perf_counter()
     loss = rank_loss(problem)
-    if loss is not None:
+    found = (loss.s, f"no admissible tensions at s = {loss.s:.6g}: {loss.reason}") if loss is not None else \
+        boundary_diagnosis(problem)
+    if found is not None:  # the same verdict, path point and reason for every method
         lo, hi = problem.tension_bounds()
-        return Solution(problem=problem.name, method=method, status=Status.INFEASIBLE,
-                        message=f"no admissible tensions at s = {loss.s:.6g}: {loss.reason}",
-                        infeasible_at=loss.s, tension_lower=lo, tension_upper=hi,
+        return Solution(problem=problem.name, method=method, status=Status.INFEASIBLE, message=found[1],
+                        infeasible_at=found[0], tension_lower=lo, tension_upper=hi,
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
     sol = mod.solve(problem, opts)
-    if not sol.ok and sol.infeasible_at is None:
-        # the NLP/LP methods say that no profile exists, not where: the ends may tell
-        found = boundary_diagnosis(problem)
-        if found is not None:
-            sol = replace(sol, status=Status.INFEASIBLE, infeasible_at=found[0],
-                          message=f"{found[1]} ({method}: {sol.message})")
     sol.stats.setdefault("wall_s", time.perf_counter() - t0)
     return sol

@@ -153,8 +153,17 @@ def boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
     where ṡ is free, :func:`free_ends`); that a start from rest can move forward and an end
     at rest can be held. Returns ``(s, reason)`` for the first failing check. The phase-plane
     solver runs it first; the grid methods run it when they find no profile, to name the
-    path point and the cause (their NLPs do not).
+    path point and the cause (their NLPs do not). Cached on the problem per limits and
+    boundary speeds (the cache is shared with :meth:`Problem.with_limits` variants).
     """
+    cache = problem.__dict__.setdefault("_cache", {})
+    key = ("boundary_diagnosis", problem.limits, problem.boundary)
+    if key not in cache:
+        cache[key] = _boundary_diagnosis(problem)
+    return cache[key]
+
+
+def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
     region = region_of(problem)
     dyn = path_dynamics(problem)
     free = free_ends(problem)

@@ -247,15 +247,22 @@ def test_lagrange_coefficients_differentiate_polynomials_exactly():
 def test_gravity_that_cannot_be_held_fails_with_ipopts_message(tmp_path):
     """Tendons of 10 N cannot hold the vertical pulley link: no slow profile is admissible,
     Ipopt ends at a point of local infeasibility, and since the NLP is not convex the
-    result is 'failed' with Ipopt's status (the convex method proves infeasibility)."""
+    result is 'failed' with Ipopt's status (the convex method proves infeasibility).
+    The module is called directly: :func:`tens_ocp.solve` decides this case before any
+    method runs (the end-state check, asserted last)."""
+    from tens_ocp.mintime import collocation
+
     src = open(load_problem("pulley-link-vertical").source).read()
     f = tmp_path / "weak.toml"
     f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
-    sol = solve(load_problem(str(f)), method="collocation", grid=30)
+    sol = collocation.solve(load_problem(str(f)), CollocationOptions(grid=30))
     assert sol.status in (Status.FAILED, Status.INFEASIBLE)
     assert math.isnan(sol.T)
     assert "Ipopt" in sol.message and sol.stats["return_status"] in sol.message
     assert "not admissible" in sol.message  # the initial guess says so too
+    shared = solve(load_problem(str(f)), method="collocation", grid=30)
+    assert shared.status is Status.INFEASIBLE and shared.infeasible_at == 0.0
+    assert "cannot start from rest" in shared.message
 
 
 def test_ipopt_failure_is_a_failed_solution():

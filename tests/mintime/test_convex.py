@@ -198,11 +198,15 @@ def test_deterministic():
 def test_gravity_that_cannot_be_held_is_infeasible(tmp_path, solver):
     """Tendons of 10 N cannot hold the vertical pulley link (r f_y < m g a/2): no profile.
 
-    All constraints are linear, so Ipopt's infeasibility verdict is a certificate."""
+    All constraints are linear, so Ipopt's infeasibility verdict is a certificate. The
+    module is called directly (its own verdict): :func:`tens_ocp.solve` and the CLI decide
+    this case before any method runs, from the end state."""
+    from tens_ocp.mintime import convex
+
     src = open(load_problem("pulley-link-vertical").source).read()
     f = tmp_path / "weak.toml"
     f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
-    sol = solve(load_problem(str(f)), method="convex", grid=100, solver=solver)
+    sol = convex.solve(load_problem(str(f)), ConvexOptions(grid=100, solver=solver))
     assert sol.status is Status.INFEASIBLE
     assert math.isnan(sol.T)
     assert "no admissible profile" in sol.message and solver.capitalize()[:5] in sol.message
