@@ -18,9 +18,10 @@ helix, L-BFGS), the previous default, as the baseline of the same run.
 Goals (issue 5): convex at N = 1000 under 1 s, growing no faster than linearly in N;
 collocation at N = 100 under 2 s. No assertion: the numbers are printed, with a summary per
 problem (the goal rows, the ratio to the exact-path baseline, and the log-log slope of the
-convex wall time against N for N ≥ 500, 1 for linear growth; wall rather than CPU time
-because MUMPS's BLAS may run a second thread on the larger KKT fronts, which adds CPU time
-without shortening the run).
+convex wall time against N for N ≥ 500, 1 for linear growth, and of the wall time per
+Ipopt iteration, which separates the cost of one KKT factorization from the slow growth
+of the iteration count; wall rather than CPU time because MUMPS's BLAS may run a second
+thread on the larger KKT fronts, which adds CPU time without shortening the run).
 
 Run:  python benchmarks/bench_ocp.py [--quick] [--problems NAME ...]
 """
@@ -64,8 +65,12 @@ def summary(name: str, convex_runs: dict[int, tuple], colloc: tuple | None, exac
         lines.append(f"  convex N = 1000: wall {wall:.3f} s, cpu {cpu:.3f} s (goal < 1 s)")
     big = sorted(N for N in convex_runs if N >= 500)
     if len(big) >= 2:
-        slope = np.polyfit(np.log(big), np.log([convex_runs[N][1] for N in big]), 1)[0]
-        lines.append(f"  convex wall ~ N^{slope:.2f} over N = {big[0]}..{big[-1]} (goal <= 1)")
+        wall = np.array([convex_runs[N][1] for N in big])
+        iters = np.array([convex_runs[N][0].stats.get("iterations", 1) for N in big], float)
+        slope = np.polyfit(np.log(big), np.log(wall), 1)[0]
+        per_it = np.polyfit(np.log(big), np.log(wall / iters), 1)[0]
+        lines.append(f"  convex wall ~ N^{slope:.2f} over N = {big[0]}..{big[-1]} (goal <= 1); per Ipopt "
+                     f"iteration ~ N^{per_it:.2f}, iterations {int(iters[0])}..{int(iters[-1])}")
     if colloc is not None:
         _, wall, cpu = colloc
         lines.append(f"  collocation N = 100: wall {wall:.3f} s, cpu {cpu:.3f} s (goal < 2 s)"
