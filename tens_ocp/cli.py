@@ -109,7 +109,8 @@ def show_data(name: str, samples: int = 101) -> dict[str, Any]:
         "rank_G": {"min": int(rep.rank.min()), "max": int(rep.rank.max())},
         "nullity_G": {"min": int(rep.nullity.min()), "max": int(rep.nullity.max())},
         "full_row_rank_along_path": rep.full_row_rank and loss is None,
-        "rank_loss": None if loss is None else {"s": loss.s, "sigma_min": loss.sigma_min, "scale": loss.scale},
+        "rank_loss": None if loss is None else {"s": loss.s, "sigma_min": loss.sigma_min, "scale": loss.scale,
+                                                "reason": loss.reason},
         "positive_self_stress": {
             k: {"exists": v.exists, "margin": v.margin} for k, v in rep.self_stress.items()
         },
@@ -147,8 +148,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
           + ("full row rank everywhere" if data["full_row_rank_along_path"] else "NOT full row rank everywhere"))
     if data["rank_loss"] is not None:
         rl = data["rank_loss"]
-        print(f"             G loses rank at s = {rl['s']:.6g} (smallest singular value {rl['sigma_min']:.3g} vs "
-              f"{rl['scale']:.3g} along the path): every method reports the maneuver infeasible there")
+        print(f"             at s = {rl['s']:.6g}: {rl['reason']}; every method reports the maneuver infeasible")
     ss = data["positive_self_stress"]
     print("self-stress  " + "; ".join(
         f"{k}: {'yes' if v['exists'] else 'no'} (margin {v['margin']:.3g})" for k, v in ss.items()))

@@ -47,9 +47,16 @@ class RankLoss:
     s: float
     sigma_min: float
     scale: float
+    too_few_tendons: tuple[int, int] | None = None
+    """``(m, n)`` when the network has fewer tendons than coordinates (rank lost everywhere)."""
 
     @property
     def reason(self) -> str:
+        if self.too_few_tendons is not None:
+            m, n = self.too_few_tendons
+            return (f"G loses rank everywhere: {m} tendon{'s' if m != 1 else ''} for {n} coordinates "
+                    "(at least n tendons, and more for a self-stress, are needed to produce every "
+                    "generalized force)")
         return (f"G loses rank (smallest singular value {self.sigma_min:.3g} vs {self.scale:.3g} along "
                 "the path): the tendons cannot produce every generalized force there")
 
@@ -70,8 +77,12 @@ def rank_loss(problem: Problem) -> RankLoss | None:
     from scipy.optimize import minimize_scalar
 
     dyn = path_dynamics(problem)
+    if problem.model.m < problem.model.n:
+        cache["rank_loss"] = RankLoss(0.0, 0.0, 0.0, (problem.model.m, problem.model.n))
+        return cache["rank_loss"]
     grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
-    sv = np.linalg.svd(dyn.evaluate(grid).G, compute_uv=False)  # (K, n), descending
+    G = dyn.evaluate(grid).G
+    sv = _singular_values(G)  # (K, n), descending, zeros when m < n
     scale = float(sv[:, 0].max())
     smin = sv[:, -1]
     found: list[RankLoss] = []
@@ -81,7 +92,7 @@ def rank_loss(problem: Problem) -> RankLoss | None:
                               scale if np.isfinite(scale) else 0.0))
     else:
         def sigma_min(s: float) -> float:
-            return float(np.linalg.svd(dyn.at(s)[3], compute_uv=False)[-1])
+            return float(_singular_values(dyn.at(s)[3][None])[0, -1])
 
         left = np.r_[np.inf, smin[:-1]]
         right = np.r_[smin[1:], np.inf]
@@ -105,6 +116,17 @@ def rank_loss(problem: Problem) -> RankLoss | None:
     out = min(found, key=lambda r: r.s) if found else None
     cache["rank_loss"] = out
     return out
+
+
+def _singular_values(G: np.ndarray) -> np.ndarray:
+    """The n singular values of each (n, m) matrix of the stack G, descending: the SVD gives
+    min(n, m) of them, so with fewer tendons than coordinates (m < n) the missing ones are
+    the zeros of the rank deficit."""
+    sv = np.linalg.svd(G, compute_uv=False)
+    n = G.shape[1]
+    if sv.shape[1] < n:
+        sv = np.concatenate([sv, np.zeros((sv.shape[0], n - sv.shape[1]))], axis=1)
+    return sv
 
 
 def free_ends(problem: Problem) -> tuple[bool, bool]:
@@ -232,7 +254,7 @@ def region_on_grid(problem: Problem, grid: np.ndarray) -> tuple[
     g = dyn.evaluate(grid)
     # Rank loss is judged against the scale of G along the whole path: a G that vanishes
     # uniformly (tendons aligned with the bars) has full rank relative to itself.
-    sv = np.linalg.svd(g.G, compute_uv=False)  # (N, n), descending
+    sv = _singular_values(g.G)  # (N, n), descending
     scale = float(sv[:, 0].max())
     lost = {int(k): HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
                                RankLoss(float(grid[k]), float(sv[k, -1]), scale).reason)

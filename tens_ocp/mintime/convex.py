@@ -239,6 +239,11 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
     if not np.isfinite(a_ref) or a_ref <= 0:
         a_ref = 1.0
     free_ends_ = free_ends(problem)
+    u_rows = g.u.copy()
+    # at a zero-inertia end q′ = 0 exactly, so u = M q′ = 0: the round-off left in u would
+    # let the unconstrained last acceleration (no interval follows it) grow to ~1e19 and
+    # fake a torque u a there, allowing a speed above the end's velocity limit
+    u_rows[[k for k, f in ((0, free_ends_[0]), (N - 1, free_ends_[1])) if f]] = 0.0
     b_ends = tuple(0.0 if f else v ** 2 / a_ref for f, v in
                    zip(free_ends_, (problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s)))
     ib = np.full(N, -1)  # column of b̂_k (-1: fixed boundary value)
@@ -271,7 +276,7 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
         Fs = np.broadcast_to(np.eye(n), (N, n, n))
         E = g.G * r[None, None, :]
         p = n
-    Fu = np.einsum("kpn,kn->kp", Fs, g.u) * a_ref
+    Fu = np.einsum("kpn,kn->kp", Fs, u_rows) * a_ref
     Fv = np.einsum("kpn,kn->kp", Fs, g.v2) * a_ref
     rhs_dyn = np.einsum("kpn,kn->kp", Fs, g.v0 - np.einsum("knm,m->kn", g.G, tc))
     row0 = (N - 1) + np.arange(N)[:, None] * p + np.arange(p)[None, :]  # (N, p)
@@ -429,6 +434,8 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
     solver = ca.nlpsol("convex_mintime", "ipopt", {"x": x, "f": T, "g": g}, ipopt)
     lbx = np.concatenate([np.zeros(nb), np.full(N, -np.inf), -np.ones(N * data.m)])
     ubx = np.concatenate([np.full(nb, np.inf), np.full(N, np.inf), np.ones(N * data.m)])
+    if f1:  # â_{N−1} acts nowhere at a zero-inertia end (u = 0, no interval after it)
+        lbx[nb + N - 1] = ubx[nb + N - 1] = 0.0
     res, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
     xs = np.array(res["x"]).ravel()
     stats = out.stats()
@@ -458,6 +465,7 @@ def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, 
     cons = [
         data.A @ x == data.rhs,
         w >= -1, w <= 1,
+        *([ah[N - 1] == 0] if f1 else []),  # acts nowhere at a zero-inertia end (see _solve_ipopt)
         cp.SOC(bi + 1, cp.vstack([2 * ci, bi - 1]), axis=0),
         cp.SOC(xc + d, cp.vstack([2 * np.ones(N - 1), xc - d]), axis=0),
     ]
@@ -540,6 +548,6 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     if N >= 2:
         a_profile[-1] = a[-2]
     checked = np.ones(N, bool)
-    checked[-1] = False
+    checked[-1] = data.free[1]  # at a zero-inertia end the tensions do not depend on s̈
     return finish_solution(problem, "convex", grid, g, t_grid, sqb, a_profile, T, np.full(N, np.nan), [], stats,
                            bare_region(problem, box), checked=checked)

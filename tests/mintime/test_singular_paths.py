@@ -106,8 +106,8 @@ def test_clamped_two_dof_phase_plane_equals_the_straight_path(arm_clamped):
                                            ("collocation", (50, 100))])
 def test_clamped_two_dof_grid_methods_converge_to_the_straight_path(arm_clamped, method, grids):
     """The grid methods free the end speeds too and converge to the same time. Measured
-    errors (coarse, fine): convex 4.2e-3, 1.1e-3; toppra 1.2e-2, 2.9e-3; collocation 5.5e-4,
-    3.0e-4: observed orders 0.96, 1.00, 0.86 (the first-order schemes, and collocation
+    errors (coarse, fine): convex 1.5e-3, 3.8e-4; toppra 1.2e-2, 2.9e-3; collocation 5.5e-4,
+    3.0e-4: observed orders 1.00, 1.00, 0.86 (the first-order schemes, and collocation
     limited by the singular ends). Asserted: below 0.5 % on the fine grid, order >= 0.75,
     and the limits hold (the tolerance of finish_solution)."""
     prob, T_line = arm_clamped
@@ -118,3 +118,38 @@ def test_clamped_two_dof_grid_methods_converge_to_the_straight_path(arm_clamped,
         errs.append(abs(sol.T - T_line) / T_line)
     order = np.log(errs[0] / errs[1]) / np.log(grids[1] / grids[0])
     assert errs[1] < 5e-3 and order >= 0.75, (errs, order)
+
+
+def test_clamped_convex_ipopt_and_socp_agree_and_respect_the_end_limit(arm_clamped):
+    """At a free end the last acceleration acts on nothing: with the round-off left in
+    u = M q′ Ipopt once drove it to ~1e19 and faked a torque there (T 1.1e-3 below the
+    phase plane, end tensions −148..348 N against 0..200 N, hidden by the unchecked last
+    node). Now u is exactly 0 there: Ipopt and the SOCP (Clarabel, an independent solver)
+    agree (1e-6, both at tolerance 1e-8..1e-9), every node's tensions are checked, and the
+    first-order time lies above the exact one."""
+    prob, T_line = arm_clamped
+    a = solve(prob, method="convex", grid=250)
+    b = solve(prob, method="convex", grid=250, solver="clarabel")
+    assert a.ok and b.ok
+    assert a.T == pytest.approx(b.T, rel=1e-6)
+    assert a.T > T_line
+    assert a.stats["decision_violation"] <= 1e-6 and a.max_violation <= 1e-6
+    assert np.all(np.abs(a.stats["decision_sdd"]) < 1e6)
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_fewer_tendons_than_coordinates_is_rank_loss(tmp_path, method):
+    """two-link-pulley-arm with its elbow tendons removed: 2 tendons for 2 coordinates
+    would still have full rank, so keep one: m = 1 < n = 2, rank lost everywhere (the SVD
+    returns only min(n, m) singular values, so this must not depend on them)."""
+    src = open(load_problem("two-link-pulley-arm").source).read()
+    head, *tendons = src.split("[[model.tendons]]")
+    last = tendons[-1]
+    rest = last[last.index("[limits]"):]
+    f = tmp_path / "one-tendon.toml"
+    f.write_text(head + "[[model.tendons]]" + tendons[0] + rest)
+    prob = load_problem(str(f))
+    assert (prob.model.m, prob.model.n) == (1, 2)
+    sol = solve(prob, method=method, grid=50)
+    assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
+    assert "1 tendon for 2 coordinates" in sol.message
