@@ -8,6 +8,7 @@ solve, 2 bad input (unknown name, malformed problem file, bad option).
 from __future__ import annotations
 
 import argparse
+import math
 import json
 import logging
 import sys
@@ -340,9 +341,34 @@ def _cmd_track(args: argparse.Namespace) -> int:
                   f"holds at {100 * g.holds_fraction:.4g} % of the samples")
         print(f"  {res.stats['control_steps']} control steps, allocation {res.stats['allocation_wall_s']:.3g} s "
               f"of {res.stats['wall_s']:.3g} s")
+        for w in res.warnings:
+            print(f"  warning: {w}")
         for f in files:
             print(f"  wrote {f}")
     return EXIT_OK if res.ok else EXIT_FAIL
+
+
+def _number(text: str, low: float, high: float = math.inf, low_open: bool = True) -> float:
+    """A finite number in ``(low, high]`` (``[low, high]`` if not ``low_open``): argparse type."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    ok = math.isfinite(value) and (value > low if low_open else value >= low) and value <= high
+    if not ok:
+        lo = "(" if low_open else "["
+        hi = "]" if math.isfinite(high) else ")"
+        raise argparse.ArgumentTypeError(f"must lie in {lo}{low:g}, {high:g}{hi} (got {text})")
+    return value
+
+
+def _delta(text: str) -> float:
+    """``--delta``: the saturation level δ ∈ (0, 1] (Theorem 1)."""
+    return _number(text, 0.0, 1.0)
+
+
+def _positive(text: str) -> float:
+    return _number(text, 0.0)
 
 
 def _grid_points(text: str) -> int:
@@ -427,17 +453,17 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default 4/T; @0 is a constant bias); default none (0.05 with --delta-sweep)")
     sp.add_argument("--allocation", choices=list(ALLOCATION_METHODS), default=None,
                     help="real-time allocation (default: the problem's)")
-    sp.add_argument("--delta", type=float, default=None, help="plan the reference with this delta (default: the problem's)")
-    sp.add_argument("--rate-hz", type=float, default=None, help="digital control rate (default: continuous-time feedback)")
+    sp.add_argument("--delta", type=_delta, default=None, help="plan the reference with this delta in (0, 1] (default: the problem's)")
+    sp.add_argument("--rate-hz", type=_positive, default=None, help="digital control rate, > 0 (default: continuous-time feedback)")
     sp.add_argument("--robust-input", choices=["saturation", "sign"], default="saturation",
                     help="robust law: boundary layer (default) or sign (needs --rate-hz)")
     sp.add_argument("--anti-windup", action="store_true",
                     help="computed torque: freeze the error integral while a tension is clipped")
-    sp.add_argument("--bandwidth", type=float, default=None, metavar="RAD_S",
+    sp.add_argument("--bandwidth", type=_positive, default=None, metavar="RAD_S",
                     help="closed-loop bandwidth omega (default 20/T)")
     sp.add_argument("--initial-error", type=float, default=0.0, help="initial error added to every coordinate (rad or m)")
     sp.add_argument("--grid", type=_grid_points, default=None, help="path grid of the phase-plane reference, >= 3 (default: the problem's)")
-    sp.add_argument("--delta-sweep", type=float, nargs="*", default=None, metavar="D",
+    sp.add_argument("--delta-sweep", type=_delta, nargs="*", default=None, metavar="D",
                     help="plan with each delta (default 0.5 ... 1.0) and report min time, tracking error and saturation")
     sp.add_argument("--json", action="store_true", help="print one JSON object")
     sp.add_argument("--plot", action="store_true", help="write error and tension plots (or the sweep plot)")

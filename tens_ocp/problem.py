@@ -409,7 +409,7 @@ def _parse_generic(tab: _Table, yield_force: float | None) -> ModelSpec:
         at.where += f" '{name}'"
         pos = at.get("position_m", "floats", length=dim)
         at.finish()
-        anchors.append(Anchor(name, pos))
+        anchors.append(_built(at, Anchor, name, pos))
     bars = []
     raw_bars = tab.get("bars", "tables")
     for i, raw in enumerate(raw_bars):
@@ -425,7 +425,7 @@ def _parse_generic(tab: _Table, yield_force: float | None) -> ModelSpec:
         if kind == "free" and base is not None:
             raise bt.error("base", "a free bar has no base (its centre position is a coordinate)")
         bt.finish()
-        bars.append(Bar(name, kind, length, mass, base))
+        bars.append(_built(bt, Bar, name, kind, length, mass, base))
     tendons = []
     for i, raw in enumerate(tab.get("tendons", "tables")):
         tt = _Table(raw, f"[[model.tendons]] #{i + 1}", tab.source)
@@ -437,10 +437,10 @@ def _parse_generic(tab: _Table, yield_force: float | None) -> ModelSpec:
             raise tt.error("yield_force_n", "missing: give it here or as [limits] yield_force_n")
         k = tt.get("stiffness_n_per_m", "float", 1.0e4, check=_positive)
         if kind == "cable":
-            t = Tendon(name, "cable", fy, k, from_node=tt.get("from", "str"), to_node=tt.get("to", "str"))
+            t = _built(tt, Tendon, name, "cable", fy, k, from_node=tt.get("from", "str"), to_node=tt.get("to", "str"))
         else:
-            t = Tendon(
-                name, "joint", fy, k,
+            t = _built(
+                tt, Tendon, name, "joint", fy, k,
                 bar=tt.get("bar", "str"),
                 angle=tt.get("angle", "str", "theta", choices=("theta", "phi")),
                 radius_m=tt.get("radius_m", "float", check=_positive),
@@ -455,6 +455,15 @@ def _parse_generic(tab: _Table, yield_force: float | None) -> ModelSpec:
         return ModelSpec(dim, grav, tuple(anchors), tuple(bars), tuple(tendons))
     except ModelError as exc:
         raise ProblemFileError(f"{tab.source}: [model]: {exc}") from None
+
+
+def _built(table: _Table, cls: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """``cls(*args, **kwargs)`` (a model part that checks itself), its ModelError turned into
+    a ProblemFileError naming the file and the table entry."""
+    try:
+        return cls(*args, **kwargs)
+    except ModelError as exc:
+        raise ProblemFileError(f"{table.source}: {table.where}: {exc}") from None
 
 
 def _parse_model(tab: _Table, yield_force: float | None) -> tuple[ModelSpec, str | None]:

@@ -11,11 +11,12 @@ T = TypeVar("T")
 
 
 def progress(items: Iterable[T], desc: str, enabled: bool = True) -> Iterable[T]:
-    """``items`` wrapped in a tqdm bar on stderr (``enabled`` and tqdm installed)."""
+    """``items`` wrapped in a tqdm bar on stderr (``enabled``, tqdm installed and stderr a
+    terminal: a bar redrawn into a log file or a pipe is only noise)."""
     if not enabled:
         return items
     try:
         from tqdm import tqdm
     except ImportError:  # pragma: no cover - tqdm is a dependency
         return items
-    return tqdm(items, desc=desc, file=sys.stderr, leave=False)
+    return tqdm(items, desc=desc, file=sys.stderr, leave=False, disable=None)  # None: off if not a tty

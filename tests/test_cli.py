@@ -148,3 +148,14 @@ def test_numpy_linalg_failure_is_reported_with_the_problem(monkeypatch, tmp_path
     err = capsys.readouterr().err
     assert err == (f"tens-ocp: error: {where}: numerical failure (numpy.linalg.LinAlgError): "
                    "SVD did not converge\n")
+
+
+@pytest.mark.parametrize("argv, option", [(["--delta", "1.5"], "--delta"), (["--rate-hz", "0"], "--rate-hz"),
+                                          (["--bandwidth", "-1"], "--bandwidth"), (["--delta-sweep", "0"], "--delta-sweep")])
+def test_track_options_out_of_range_name_the_option(argv, option, capsys):
+    """Bad option values are the option's fault (exit 2, named), not the problem file's."""
+    with pytest.raises(SystemExit) as exc:
+        main(["track", "pulley-link", *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert f"argument {option}:" in err and "[limits]" not in err

@@ -304,3 +304,33 @@ def test_helix_mcmp_cable_check_is_fast():
         assert problem_module._shortest_cable(prob.model, prob.path) is None
         best = min(best, time.perf_counter() - t0)
     assert best < 0.05
+
+
+def test_model_part_errors_name_the_file_and_entry(tmp_path):
+    """A cable with both ends on one node is refused by the model part itself (ModelError);
+    the problem file reader must still name the file and the [[model.tendons]] entry."""
+    f = tmp_path / "same-node.toml"
+    f.write_text("""
+[model]
+dimension = 2
+[[model.anchors]]
+name = "pin"
+position_m = [0.0, 0.0]
+[[model.bars]]
+name = "bar"
+base = "pin"
+length_m = 1.0
+mass_kg = 1.0
+[[model.tendons]]
+name = "loop"
+from = "bar.tip"
+to = "bar.tip"
+[limits]
+yield_force_n = 10.0
+[path]
+kind = "joint-line"
+start_deg = [0.0]
+end_deg = [90.0]
+""")
+    with pytest.raises(ProblemFileError, match=r"same-node\.toml: \[\[model\.tendons\]\] #1 'loop': .*same node"):
+        load_problem(str(f))

@@ -63,6 +63,10 @@ class Reference:
         ``T_mismatch_s``).
     end_speed : float
         ``ṡ(T)`` (1/s); zero for rest-to-rest maneuvers.
+    end_at_rest : bool
+        The structure is at rest at T (``q̇ = q′ṡ = 0``): ``ṡ(T) = 0``, or q′ = 0 at a
+        zero-inertia end (a clamped spline), where ṡ(T) > 0 is only the parametrization's.
+        After T the reference then holds q(end) with zero velocity and acceleration.
     switch_times : tuple of float
         Times of the switching points, where ``s̈`` (and so ``q̈_d``) jumps; an
         integrator should not step across them.
@@ -77,6 +81,7 @@ class Reference:
     end_s: float
     switch_times: tuple[float, ...] = ()
     T_mismatch_s: float = 0.0
+    end_at_rest: bool = True
     _starts: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -85,7 +90,7 @@ class Reference:
     def path_state(self, t: float) -> tuple[float, float, float]:
         """``(s, ṡ, s̈)`` at time ``t`` (seconds); held at the end after ``T``."""
         if t > self.T:  # at T itself: the left limit of the last piece
-            return self.end_s, self.end_speed, 0.0
+            return self.end_s, 0.0 if self.end_at_rest else self.end_speed, 0.0
         if t <= 0.0:
             t = 0.0
         p = self.pieces[max(bisect.bisect_right(self._starts, t) - 1, 0)]
@@ -145,9 +150,12 @@ def reference_from_solution(solution: Solution) -> Reference:
     T = pieces[-1].t1
     end_speed = float(sd[-1]) if sd[-1] > 0 else 0.0
     end_s = float(x[0]) if end_speed == 0.0 else end_s
+    from ..mintime.common import free_ends
+
     return Reference(path=solution.source.path, pieces=tuple(pieces), T=T, end_speed=end_speed,
                      end_s=end_s, switch_times=tuple(switches),
-                     T_mismatch_s=T - float(solution.T))
+                     T_mismatch_s=T - float(solution.T),
+                     end_at_rest=end_speed == 0.0 or free_ends(solution.source)[1])
 
 
 def _integrate_piece(prof: CubicHermiteSpline, t0: float, x0: np.ndarray, s_end: float, last: bool):

@@ -154,6 +154,10 @@ class TrackingResult:
         allocation) and ``allocation_wall_s`` (time in the real-time allocator);
         ``allocation_routes`` (how the allocator solved its steps).
     coordinate_names, tendon_names : tuple of str
+    warnings : tuple of str
+        Why a completed run may not be a good one: tendons saturated for more than
+        ``SATURATED_WARN`` of the run (with the remedy when the plan has no tension
+        reserve), or a largest error beyond the whole motion of the reference.
     """
 
     problem: str
@@ -183,6 +187,7 @@ class TrackingResult:
     stats: dict[str, Any] = field(default_factory=dict)
     coordinate_names: tuple[str, ...] = ()
     tendon_names: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -205,6 +210,7 @@ class TrackingResult:
             "metrics": self.metrics.summary() if self.metrics else None,
             "gain_condition": self.gain.summary() if self.gain else None,
             "stats": {k: v for k, v in self.stats.items() if isinstance(v, (int, float, str, bool))},
+            "warnings": list(self.warnings),
         }
 
 
@@ -486,8 +492,8 @@ def track(
         loop.law = law_spec.bind(T)
 
     if settle_s is None:
-        settle_s = 0.25 * T if ref.end_speed == 0.0 else 0.0
-    if settle_s > 0.0 and ref.end_speed != 0.0:
+        settle_s = 0.25 * T if ref.end_at_rest else 0.0
+    if settle_s > 0.0 and not ref.end_at_rest:
         raise ValueError(f"settle_s = {settle_s:g} s needs a maneuver that ends at rest; this one ends "
                          f"at ṡ = {ref.end_speed:.4g} 1/s and the reference is not defined after T")
     if settle_s < 0.0:
@@ -682,6 +688,7 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
                          g_bar_max=float(rec.g_bar.max()), holds_fraction=float(holds.mean()))
     metrics = _metrics(rec, loop.fy, loop.true.coordinate_names) if rec.t.size else None
     delta = reference.source.limits.delta if reference.source is not None else prob.limits.delta
+    warnings = _warnings(metrics, rec, float(delta)) if metrics is not None else ()
     return TrackingResult(
         problem=prob.name, controller=law_spec.name, allocation=loop.alloc.method, delta=float(delta),
         T_reference_s=loop.ref.T, status=status, message=message, mode=mode,
@@ -690,4 +697,25 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
         filtered_error=rec.r, lyapunov=rec.lyapunov, gain_holds=gain_holds, required_gain=rec.required, metrics=metrics, gain=gain,
         uncertainty=unc, disturbance_bound=d_w.bound,
         coordinate_names=loop.true.coordinate_names, tendon_names=loop.true.tendon_names,
+        warnings=warnings,
     )
+
+
+SATURATED_WARN = 0.05
+"""Fraction of a run with clipped tensions above which :class:`TrackingResult` warns."""
+
+
+def _warnings(m: TrackingMetrics, rec: "_Record", delta: float) -> tuple[str, ...]:
+    """The :attr:`TrackingResult.warnings` of a run."""
+    out = []
+    if m.saturated_fraction > SATURATED_WARN:
+        why = (" The plan (δ = 1) uses the whole tension range and leaves no reserve for the "
+               "feedback: plan with δ < 1 (--delta, Problem.with_limits)." if delta >= 1.0 else
+               f" The plan's reserve (δ = {delta:g}) does not cover the feedback: lower δ.")
+        out.append(f"the tendons were saturated {100 * m.saturated_fraction:.3g} % of the run (clipped by up "
+                   f"to {m.max_clipped_n:.3g} N): the loop could not apply what it commanded.{why}")
+    motion = float(np.max(np.ptp(rec.q_ref, axis=0), initial=0.0))
+    if motion > 0 and m.max_error > motion:
+        out.append(f"the largest tracking error ({m.max_error:.3g}, {m.worst_coordinate}) exceeds the whole "
+                   f"motion of the reference ({motion:.3g}): the structure did not follow the plan")
+    return tuple(out)

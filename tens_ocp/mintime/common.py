@@ -205,11 +205,13 @@ def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
                     f"no tensions within the limits hold the structure there at that speed with "
                     f"allocation '{region.allocation}'")
             return s, f"the {label} state (s = {s:g}, ṡ = {v:.6g} 1/s) is not admissible: {hint}"
+    gravity = any(problem.model_spec.gravity_m_per_s2)
     if speeds[0] == 0.0 and not free[0]:
         hi = polys[0.0].accel_bounds(0.0)[1]
         if hi <= 0.0:
+            why = "against gravity" if gravity else "the tendons' forces at rest push it backwards or not at all"
             return 0.0, ("the structure cannot start from rest: the largest path acceleration at s = 0 is "
-                         f"{hi:.6g} <= 0 (the tendons cannot move it forward, e.g. against gravity)")
+                         f"{hi:.6g} <= 0 (the tendons cannot move it forward: {why})")
     if speeds[1] == 0.0 and not free[1]:
         lo = polys[1.0].accel_bounds(0.0)[0]
         if lo >= 0.0:

@@ -41,12 +41,12 @@ def test_track_delta_sweep_reports_time_and_saturation(capsys, tmp_path):
 @pytest.mark.parametrize("argv, message", [
     (["--controller", "robust", "--robust-input", "sign"], "sign law"),
     (["--disturbance", "abc"], "--disturbance"),
-    (["--delta", "1.5"], "delta"),
 ])
 def test_track_bad_input_exits_nonzero(capsys, argv, message):
     code = main(["track", "tensegrity-link", "--grid", "100", *argv])
     assert code != 0
     assert message in capsys.readouterr().err
+    # (out-of-range option values, e.g. --delta 1.5, are argparse errors: tests/test_cli.py)
 
 
 def test_track_infeasible_reference_exits_nonzero(capsys):

@@ -91,6 +91,7 @@ def test_exact_model_tracks_to_integrator_tolerance(plans, name, controller):
     # integrator crosses the kinks of the profile's slope at the grid points)
     assert m.max_error < 1e-7, m
     assert m.saturated_s == 0.0
+    assert res.warnings == ()  # negative control of the warnings
     # commanded tensions stay in the plan's band (1 ± δ) f_y/2 up to the interpolation of
     # the profile, which converges with the grid (measured excess 0.06 % of f_y at
     # N = 300 and 0.015 % at N = 1000 for the 2-DOF arm)
@@ -322,6 +323,10 @@ def test_anti_windup_limits_the_damage_of_a_plan_without_reserve():
     # measured: max error 0.86 rad vs 0.34 rad, |t| up to 7e6 N vs 4e2 N
     assert aw.metrics.max_error < 0.5 * plain.metrics.max_error
     assert np.abs(aw.tensions_cmd).max() < 1e-2 * np.abs(plain.tensions_cmd).max()
+    # the run completes, but says why it is not a good one and what to change
+    assert plain.ok and any("saturated" in w and "no reserve" in w for w in plain.warnings)
+    # 0.86 rad on a 2.09 rad turn: large, but not beyond the motion itself
+    assert not any("exceeds the whole motion" in w for w in plain.warnings)
 
 
 def test_full_range_plan_grazes_its_limits_without_counting_as_saturated():
@@ -336,3 +341,38 @@ def test_full_range_plan_grazes_its_limits_without_counting_as_saturated():
     assert 0.0 < res.metrics.max_clipped_n < SATURATION_RTOL * fy  # measured 1e-5 of f_y
     assert res.metrics.saturated_s == 0.0
     assert res.metrics.max_error < 1e-6  # clipping of 1e-4 N leaves the tracking intact
+
+
+def test_plan_with_zero_inertia_ends_settles_at_rest(tmp_path):
+    """A clamped-spline plan ends with ṡ(T) > 0 but q̇ = q′ṡ = 0 (q′(1) = 0): the structure
+    is at rest, so the run settles for T/4 after T with the reference holding q(1) (zero
+    velocity and acceleration). With an initial error of 0.01 rad on the exact model the
+    computed-torque loop ends at the integrator tolerance (measured 8e-11 rad)."""
+    src = open(tens_ocp.load_problem("pulley-link").source).read().replace(
+        'kind = "joint-line"\nstart_deg = [30.0]\nend_deg = [150.0]',
+        'kind = "joint-spline"\nwaypoints_deg = [[30.0], [90.0], [150.0]]\nend_condition = "clamped"')
+    f = tmp_path / "clamped.toml"
+    f.write_text(src)
+    prob = tens_ocp.load_problem(str(f)).with_limits(delta=DELTA)
+    res = track(prob, "computed-torque", initial_error=0.01)
+    assert res.ok, res.message
+    assert res.t[-1] == pytest.approx(1.25 * res.T_reference_s, rel=1e-9)
+    assert abs(res.error[-1, 0]) < 1e-8
+    ref = reference_from_solution(tens_ocp.solve(prob, method="phase-plane"))
+    assert ref.end_speed > 0 and ref.end_at_rest
+    _q, qd, qdd = ref.at(1.1 * ref.T)
+    assert np.all(qd == 0.0) and np.all(qdd == 0.0)
+
+
+def test_warning_when_the_error_exceeds_the_motion():
+    """The second warning, on synthetic metrics (a real run needs seconds: two-link-arm,
+    robust law, δ = 1, 5 % disturbance, measured 2.03 rad error on a 1.40 rad motion)."""
+    from types import SimpleNamespace
+
+    from tens_ocp.control.tracking import _warnings
+
+    rec = SimpleNamespace(q_ref=np.array([[0.0, 0.0], [1.0, 1.4]]))
+    m = SimpleNamespace(saturated_fraction=0.0, max_clipped_n=0.0, max_error=2.03, worst_coordinate="fore.theta")
+    (w,) = _warnings(m, rec, 1.0)
+    assert "exceeds the whole motion of the reference (1.4)" in w
+    assert _warnings(SimpleNamespace(**{**vars(m), "max_error": 1.3}), rec, 1.0) == ()
