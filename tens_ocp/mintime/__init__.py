@@ -62,5 +62,30 @@ def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solu
                         infeasible_at=found[0], tension_lower=lo, tension_upper=hi,
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
     sol = mod.solve(problem, opts)
+    if not sol.ok and sol.infeasible_at is None and method != "phase-plane":
+        sol = _explained(problem, method, sol)
     sol.stats.setdefault("wall_s", time.perf_counter() - t0)
+    return sol
+
+
+def _explained(problem: Problem, method: str, sol: Solution) -> Solution:
+    """A grid method's failure with the phase-plane verdict attached.
+
+    The NLP and LP methods say that they found no profile, not where or why (and a local
+    NLP solver's "infeasible" is no proof). The phase-plane solver, run on the failure
+    path only, either locates the obstruction (e.g. a start speed from which the end
+    cannot be reached: status infeasible, with its path point) or finds a maneuver, which
+    the message then reports: the method failed, the problem did not.
+    """
+    from dataclasses import replace
+
+    from .phase_plane import solve as phase_plane
+
+    ref = phase_plane(problem)
+    if ref.status is Status.INFEASIBLE:
+        return replace(sol, status=Status.INFEASIBLE, infeasible_at=ref.infeasible_at,
+                       message=f"{ref.message} (phase-plane check; {method}: {sol.message})")
+    if ref.ok:
+        return replace(sol, message=f"{sol.message}; a maneuver exists: the phase-plane method finds "
+                                    f"T = {ref.T:.6g} s")
     return sol

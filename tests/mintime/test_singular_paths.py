@@ -153,3 +153,25 @@ def test_fewer_tendons_than_coordinates_is_rank_loss(tmp_path, method):
     sol = solve(prob, method=method, grid=50)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
     assert "1 tendon for 2 coordinates" in sol.message
+
+
+@pytest.mark.parametrize("method", ["convex", "collocation", "toppra"])
+def test_unstoppable_start_speed_is_located_by_every_method(tmp_path, method):
+    """pulley-link starting at 3 1/s: admissible at s = 0, but too fast to stop by s = 1
+    (the largest start speed² from which the end can be reached is 2 r f_y/(I Δθ) =
+    3.81972 1/s², full deceleration over the whole path, I = m a²/3 = 0.25 kg m²). The grid methods only say that their
+    NLP/LP has no solution; the answer carries the phase-plane verdict and its path point."""
+    prob = _variant(tmp_path, "pulley-link", "start_speed_per_s = 0.0", "start_speed_per_s = 3.0", "fast.toml")
+    sol = solve(prob, method=method, grid=100)
+    assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
+    assert ("exceeds the largest one from which the end can still be reached" in sol.message
+            or "outside the controllable set" in sol.message)  # toppra's own, equivalent verdict
+    assert f"{2 * 0.1 * 10.0 / (0.25 * np.deg2rad(120.0)):.6g}" in sol.message  # the closed form
+
+
+def test_a_method_failure_says_that_a_maneuver_exists():
+    """Ipopt stopped after 2 iterations: 'failed', and the message reports the phase-plane
+    time, so the user knows the method failed and not the problem."""
+    sol = solve(load_problem("two-link-arm"), method="collocation", grid=30, max_iter=2)
+    assert sol.status is Status.FAILED
+    assert "a maneuver exists: the phase-plane method finds T = 0.225" in sol.message
