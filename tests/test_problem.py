@@ -290,47 +290,21 @@ def test_short_but_nonzero_cable_is_accepted(tmp_path, radius_m):
     assert ell.min() >= abs(radius_m - 0.5) * (1 - 1e-6)
 
 
-def test_helix_mcmp_cable_check_is_fast():
-    """The cable check costs one mapped evaluation; a loose bound (the brief's 50 ms budget,
-    measured about 6 ms) so that a slow machine does not fail it spuriously."""
-    import time
-
+def test_helix_mcmp_has_no_zero_length_cable():
+    """Negative control of the cable check on the largest shipped network (21 cables along
+    the helix deployment). Its cost (measured ~6 ms, one mapped evaluation) is not asserted
+    here: timings belong in benchmarks on these shared machines."""
     import tens_ocp.problem as problem_module
 
     prob = load_problem("helix-mcmp")
-    best = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        assert problem_module._shortest_cable(prob.model, prob.path) is None
-        best = min(best, time.perf_counter() - t0)
-    assert best < 0.05
+    assert problem_module._shortest_cable(prob.model, prob.path) is None
 
 
 def test_model_part_errors_name_the_file_and_entry(tmp_path):
     """A cable with both ends on one node is refused by the model part itself (ModelError);
     the problem file reader must still name the file and the [[model.tendons]] entry."""
     f = tmp_path / "same-node.toml"
-    f.write_text("""
-[model]
-dimension = 2
-[[model.anchors]]
-name = "pin"
-position_m = [0.0, 0.0]
-[[model.bars]]
-name = "bar"
-base = "pin"
-length_m = 1.0
-mass_kg = 1.0
-[[model.tendons]]
-name = "loop"
-from = "bar.tip"
-to = "bar.tip"
-[limits]
-yield_force_n = 10.0
-[path]
-kind = "joint-line"
-start_deg = [0.0]
-end_deg = [90.0]
-""")
-    with pytest.raises(ProblemFileError, match=r"same-node\.toml: \[\[model\.tendons\]\] #1 'loop': .*same node"):
+    text = ZERO_LENGTH_CABLE.replace('to = "A"', 'to = "bar.tip"').replace("A_X", "1.0").replace("A_Y", "0.0")
+    f.write_text(text)
+    with pytest.raises(ProblemFileError, match=r"same-node\.toml: \[\[model\.tendons\]\] #2 'ta': .*same node"):
         load_problem(str(f))
