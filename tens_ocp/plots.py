@@ -45,8 +45,15 @@ def plot_phase_plane(solutions: Sequence[Solution], path: Path, title: str = "")
     mvc = np.sqrt(np.clip(ref.mvc, 0, None)) if ref.mvc.size else np.zeros(0)
     top = max((float(np.nanmax(s.sd)) for s in solutions if s.sd.size), default=1.0)
     if mvc.size and np.any(np.isfinite(mvc)):
-        ax.plot(ref.s, np.where(np.isfinite(mvc), mvc, np.nan), "k-", lw=1.2, label="maximum velocity curve")
-        ax.fill_between(ref.s, np.where(np.isfinite(mvc), mvc, 10 * top), 10 * top, color="0.9", lw=0)
+        fin = np.isfinite(mvc)
+        if np.any(fin[1:] & fin[:-1]):  # a drawable piece
+            ax.plot(ref.s, np.where(fin, mvc, np.nan), "k-", lw=1.2, label="maximum velocity curve")
+        ax.fill_between(ref.s, np.where(fin, mvc, 10 * top), 10 * top, color="0.9", lw=0)
+        # finite points between unbounded neighbours (e.g. the velocity limit of a zero-inertia
+        # end, where the MVC is infinite just inside the path) draw no line: mark them
+        lone = fin & ~np.r_[False, fin[:-1]] & ~np.r_[fin[1:], False]
+        if np.any(lone):
+            ax.plot(ref.s[lone], mvc[lone], "k_", ms=14, mew=2, label="velocity limit (isolated)")
     styles = ["-", "--", ":", "-."]
     for i, sol in enumerate(solutions):
         if sol.sd.size:
