@@ -36,6 +36,9 @@ log = logging.getLogger(__name__)
 _GEOM_TOL = 1e-10  # feasibility slack on normalized half-planes (relative to the data scale)
 _ALPHA_ZERO = 1e-12  # |α| below this: the row bounds b alone (a velocity limit)
 _FLOAT_ROWS = 24  # polygons with at most this many rows answer queries in plain Python floats
+_NO_SPEED = ("no admissible tensions at any speed: no s̈ and ṡ² ≥ 0 give generalized forces "
+             "u s̈ + v₂ ṡ² + v₀ that the tendons can produce within their limits (e.g. a static "
+             "load v₀ such as gravity beyond their capacity)")
 
 
 def facet_normals(gens: np.ndarray) -> np.ndarray:
@@ -286,7 +289,7 @@ def _normalize(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, scale: fl
     if lo <= hi:  # admissible at rest: the common case, no further test needed
         return hp
     if top_of(hp).b_max < 0:
-        return HalfPlanes(al, be, ga, False, "no admissible tensions at any speed")
+        return HalfPlanes(al, be, ga, False, _NO_SPEED)
     return hp
 
 
@@ -476,7 +479,7 @@ def _stack_from_rows(rows: tuple, ok: np.ndarray, scale: np.ndarray, rank_reason
     for k in np.nonzero(stack.feasible & (lo0 > hi0))[0]:  # not at rest: at any speed?
         v = valid[k]
         if top_of(HalfPlanes(al[k, v], be[k, v], ga[k, v])).b_max < 0:
-            stack.feasible[k], reasons[k] = False, "no admissible tensions at any speed"
+            stack.feasible[k], reasons[k] = False, _NO_SPEED
     return stack
 
 
@@ -862,7 +865,7 @@ class AdmissibleRegion:
             st, x = self._support(d, u, v2, v0, G)
             if st == "infeasible":
                 return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
-                                  "no admissible tensions at any speed")
+                                  _NO_SPEED)
             if st != "ok":
                 raise RuntimeError(f"support LP {st} for a bounded polygon")
             verts.append(x)
@@ -922,7 +925,7 @@ class AdmissibleRegion:
                           method="highs")
             if res.status == 2:
                 return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
-                                  "no admissible tensions at any speed")
+                                  _NO_SPEED)
             vals.append(res.x[0] if res.status == 0 else sgn * np.inf)
         pmax, pmin = vals
         alpha, beta, gamma = [], [], []
