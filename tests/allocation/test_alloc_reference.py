@@ -246,3 +246,24 @@ def test_large_sizes_against_highs(n, m):
         assert batch.saturation[i] == pytest.approx(ref.fun, rel=1e-8)
         prev = allocate(G[i], tau[i], FY, warm_start=prev)
         assert prev.saturation == pytest.approx(batch.saturation[i], rel=1e-10)  # two certified optima
+
+
+def test_min_norm_min_force_on_tensions_far_above_yield_against_a_qp():
+    """A random network (found by a black-box test) whose η₂† needs tensions ~60× f_y:
+    the NNLS dual left a duality gap 2.3e-9 relative (> 1e-9) and the allocation raised.
+    The active-set polish meets the KKT check; the tensions equal an independent QP,
+    min ‖t − G⁺τ‖² s.t. G t = τ, t ≥ t_min (cvxpy/Clarabel at 1e-12), to 1e-10 relative
+    (measured 5e-15 here, at most 1.5e-13 on the 9 cases found)."""
+    import cvxpy as cp
+
+    G = np.array([[-1.4357106671446511, 0.007086872011188627, 0.0133763996083999, -0.23312522039633063],
+                  [2.0116995236763278, -0.042696361885869526, 0.13899729401039393, -1.6149331955839672]])
+    tau = np.array([-0.058710406857216874, 0.012403057213202623])
+    fy = np.array([23.067333933995712, 37.39097254279452, 49.392914780358566, 48.17717123880664])
+    tmin = np.array([18.861050235038583, 8.249089309920679, 37.26693062616334, 32.25869664885957])
+    res = allocate(G, tau, fy, method="2-min-force", min_tension=tmin)
+    t = cp.Variable(4)
+    cp.Problem(cp.Minimize(cp.sum_squares(t - np.linalg.pinv(G) @ tau)), [G @ t == tau, t >= tmin]).solve(
+        solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    assert res.tensions.max() > 50 * fy.max()
+    np.testing.assert_allclose(res.tensions, t.value, rtol=0, atol=1e-10 * np.abs(t.value).max())
