@@ -107,6 +107,8 @@ def compare(
     from .mintime import METHODS, solve
     from .resimulate import resimulate
 
+    if isinstance(methods, str):  # one method name, not its letters
+        methods = [methods]
     chosen = list(methods) if methods else list(problem.solver.methods or METHODS)
     unknown = [m for m in chosen if m not in METHODS]
     if unknown:

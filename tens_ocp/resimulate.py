@@ -79,6 +79,8 @@ def resimulate(solution: Solution, *, rtol: float = 1e-10, atol: float = 1e-12) 
     TensOcpError
         If the solution is not ok or does not carry its problem.
     """
+    if not isinstance(solution, Solution):
+        raise TypeError(f"resimulate needs a Solution (from tens_ocp.solve), got {type(solution).__name__}")
     if not solution.ok:
         raise TensOcpError(f"cannot re-simulate a solution with status {solution.status}: {solution.message}")
     prob = solution.source

@@ -67,6 +67,8 @@ RANGE_RTOL = 1e-9
 # argument checks
 # --------------------------------------------------------------------------------------
 def _as_finite(x, name: str) -> np.ndarray:
+    if np.iscomplexobj(x):  # np.asarray(..., float) would drop the imaginary part with a warning
+        raise ValueError(f"{name} must be real, got complex entries")
     try:
         a = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:

@@ -92,7 +92,7 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 
-from .core import RANGE_RTOL, TAUT_RTOL, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
+from .core import RANGE_RTOL, TAUT_RTOL, _as_finite, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
 from .least_squares import KKT_RTOL
 from .minmax import CERT_RTOL, PIV_RTOL
 from .nullspace import clean_null_space
@@ -494,8 +494,8 @@ class RealTimeAllocator:
         ValueError
             Shapes different from the first step's, non-finite entries.
         """
-        G = np.asarray(G, dtype=float)
-        tau = np.asarray(tau, dtype=float)
+        G = _as_finite(G, "G")
+        tau = _as_finite(tau, "tau")
         if self._n is None:
             self._set_shape(G, tau)
         if G.shape != self._shape or tau.shape != self._tau_shape:

@@ -40,9 +40,23 @@ def percent_saturation(tensions: np.ndarray, yield_force: float | np.ndarray) ->
         1 means some tendon is slack (``t_i = 0``) or at yield (``t_i = f_yi``); the
         system is unsaturated when ``S < 1``.
     """
+    t, fy = _checked(tensions, yield_force)
+    return np.abs(2.0 * t / fy - 1.0).max(axis=-1)
+
+
+def _checked(tensions, yield_force) -> tuple[np.ndarray, np.ndarray]:
+    """Tensions (at least one tendon on the last axis) and yield forces (finite, > 0)."""
     t = np.asarray(tensions, float)
     fy = np.asarray(yield_force, float)
-    return np.abs(2.0 * t / fy - 1.0).max(axis=-1)
+    if t.ndim == 0 or t.shape[-1] == 0:
+        raise ValueError(f"tensions must have at least one tendon on the last axis, got shape {t.shape}")
+    if not np.all(np.isfinite(fy) & (fy > 0)):
+        raise ValueError(f"yield_force must be finite and > 0 for every tendon, got {fy}")
+    try:
+        fy = np.broadcast_to(fy, t.shape)
+    except ValueError:
+        raise ValueError(f"yield_force of shape {fy.shape} does not match tensions of shape {t.shape}") from None
+    return t, fy
 
 
 def saturation_margin(tensions: np.ndarray, yield_force: float | np.ndarray) -> np.ndarray:
@@ -59,6 +73,6 @@ def saturation_margin(tensions: np.ndarray, yield_force: float | np.ndarray) -> 
     -------
     ndarray, shape (...)
     """
-    t = np.asarray(tensions, float)
-    half = 0.5 * np.broadcast_to(np.asarray(yield_force, float), t.shape)
+    t, fy = _checked(tensions, yield_force)
+    half = 0.5 * fy
     return (half - np.abs(t - half)).min(axis=-1)

@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import importlib
 import time
+from dataclasses import fields
 from typing import Any
 
-from ..problem import Problem
+import numpy as np
+
+from ..problem import MIN_GRID, Problem
 from ..solution import Solution, Status
 from .common import boundary_diagnosis, rank_loss
 
@@ -22,17 +25,19 @@ METHODS: dict[str, tuple[str, str]] = {
 }
 
 
-def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solution:
+def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -> Solution:
     """Solve the minimum-time problem with ``method``.
 
     Parameters
     ----------
-    problem : Problem
+    problem : Problem or str
+        A problem, or the name or file of one (:func:`tens_ocp.load_problem`).
     method : str
         One of :data:`METHODS`.
     **options
-        Fields of the method's options dataclass (e.g. ``grid=1000``); unknown names raise
-        ``TypeError``.
+        Fields of the method's options dataclass (e.g. ``grid=1000``, an integer >= 3);
+        unknown names raise ``TypeError`` (the limits and the allocation belong to the
+        problem: ``problem.with_limits(allocation="2")``).
 
     Returns
     -------
@@ -47,11 +52,28 @@ def solve(problem: Problem, method: str = "phase-plane", **options: Any) -> Solu
     ValueError
         Unknown method (the message lists the valid ones).
     """
+    if isinstance(problem, str):
+        from ..problem import load_problem
+
+        problem = load_problem(problem)
+    if not isinstance(problem, Problem):
+        raise TypeError(f"problem must be a Problem or a problem name/file, got {type(problem).__name__}")
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; methods: {', '.join(METHODS)}")
+    grid = options.get("grid")
+    if grid is not None and (isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < MIN_GRID):
+        raise ValueError(f"grid must be an integer >= {MIN_GRID}, got {grid!r}")
     mod_name, opt_name = METHODS[method]
     mod = importlib.import_module(mod_name)
-    opts = getattr(mod, opt_name)(**options)
+    opt_cls = getattr(mod, opt_name)
+    try:
+        opts = opt_cls(**options)
+    except TypeError:
+        known = ", ".join(f.name for f in fields(opt_cls))
+        unknown = sorted(set(options) - {f.name for f in fields(opt_cls)})
+        hint = " (limits and allocation are set on the problem: problem.with_limits(...))" if set(unknown) & {
+            "allocation", "delta", "min_tension_n"} else ""
+        raise TypeError(f"unknown option(s) {unknown} for method {method!r}; its options: {known}{hint}") from None
     t0 = time.perf_counter()
     loss = rank_loss(problem)
     found = (loss.s, f"no admissible tensions at s = {loss.s:.6g}: {loss.reason}") if loss is not None else \

@@ -64,7 +64,7 @@ class GeometricPath:
         -------
         q, dq, ddq : ndarray, shape (N, dof) each
         """
-        s = np.atleast_1d(np.asarray(s, float)).ravel()
+        s = _checked_s(s)
         out = self._mapped(s.size)(s[None, :])
         return tuple(np.array(o).T for o in out)  # type: ignore[return-value]
 
@@ -81,3 +81,20 @@ class GeometricPath:
 
     def __repr__(self) -> str:
         return f"GeometricPath(kind={self.kind!r}, dof={self.dof})"
+
+
+# integration round-off beyond the ends that is still evaluated (the path extends smoothly;
+# a re-integrated reference overshoots s = 1 by ~1e-9 at its end event)
+_S_SLACK = 1e-6
+
+
+def _checked_s(s) -> np.ndarray:
+    """Path parameters as a flat float array: finite, within [0, 1] (to 1e-6), at least one."""
+    a = np.atleast_1d(np.asarray(s, float)).ravel()
+    if a.size == 0:
+        raise ValueError("no path parameter given (an empty array)")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("path parameters must be finite (no NaN or inf)")
+    if a.min() < -_S_SLACK or a.max() > 1.0 + _S_SLACK:
+        raise ValueError(f"path parameters must lie in [0, 1], got values in [{a.min():.9g}, {a.max():.9g}]")
+    return a

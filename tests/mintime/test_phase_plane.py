@@ -147,10 +147,14 @@ def test_solve_rejects_unknown_method_and_option():
     prob = load_problem("pulley-link")
     with pytest.raises(ValueError, match="unknown method 'bogus'; methods: phase-plane"):
         solve(prob, method="bogus")
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match=r"unknown option\(s\) \['gird'\] for method 'phase-plane'; its options: grid"):
         solve(prob, gird=10)
-    with pytest.raises(ValueError, match="grid must be >= 2"):
-        solve(prob, grid=1)
+    with pytest.raises(TypeError, match=r"with_limits"):  # the allocation belongs to the problem
+        solve(prob, allocation="2")
+    for bad in (1, 2, 1000.0, "x", True):  # the CLI's and the problem file's minimum, 3
+        with pytest.raises(ValueError, match="grid must be an integer >= 3"):
+            solve(prob, grid=bad)
+    assert solve("pulley-link", grid=50).ok  # a name works wherever a problem does
 
 
 def test_cli_solve_json(capsys):

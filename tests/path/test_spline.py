@@ -52,8 +52,9 @@ def test_passes_through_waypoints_and_matches_scipy(knots, end):
     np.testing.assert_allclose(path.evaluate(path.knots)[0], WAYPOINTS, atol=1e-13, rtol=0)
     # independent reference: scipy's CubicSpline with the same knots and end condition
     ref = CubicSpline(path.knots, WAYPOINTS, bc_type=end)
-    s = np.linspace(-0.05, 1.05, 113)  # also the cubic extrapolation beyond [0, 1]
-    q, dq, ddq = path.evaluate(s)
+    s = np.linspace(-0.05, 1.05, 113)  # also the cubic extrapolation beyond [0, 1]:
+    # through the CasADi Function (evaluate() refuses s outside [0, 1], a user error)
+    q, dq, ddq = (np.array(o).T for o in path.function.map(s.size)(s[None, :]))
     # two round-off-level evaluations of the same cubic: |q″| ≲ 1.3e3, so ~1e-12 each
     for order, val in enumerate((q, dq, ddq)):
         np.testing.assert_allclose(val, ref(s, order), atol=1e-11, rtol=0)
@@ -123,3 +124,13 @@ BAD = [
 def test_bad_input_raises_path_error(waypoints, kw, pattern):
     with pytest.raises(PathError, match=pattern):
         joint_spline(waypoints, **kw)
+
+
+@pytest.mark.parametrize("s, match", [([], "empty"), (1.5, r"lie in \[0, 1\]"), (-0.1, r"lie in \[0, 1\]"),
+                                      (float("nan"), "finite")])
+def test_evaluation_outside_the_path_is_refused(s, match):
+    """s outside [0, 1] (beyond 1e-6 of round-off), NaN or nothing: a clear error, not a
+    silent extrapolation or a CasADi 'degenerate map' message."""
+    path = joint_spline(WAYPOINTS, *CASES[0])
+    with pytest.raises(ValueError, match=match):
+        path(s)
