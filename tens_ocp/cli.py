@@ -429,7 +429,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--methods", nargs="+", choices=list(METHODS), default=None,
                     help="methods to run (default: all)")
     sp.add_argument("--grid", type=_grid_points, default=None, help="grid points for every method, >= 3 (default: the problem's)")
-    sp.add_argument("--json", action="store_true", help="print one JSON object with a 'results' list")
+    sp.add_argument("--json", action="store_true", help="print one JSON object: its 'results' list (one entry per method); with --all, a 'problems' list of those")
     sp.add_argument("--no-resim", action="store_true", help="skip the forward re-simulation")
     sp.add_argument("--update-golden", action="store_true",
                     help="also solve with both allocations and write OUT/mintimes.json (golden min-times)")

@@ -509,6 +509,14 @@ class AdmissibleRegion:
         self.dynamics = dynamics
         self.lower = np.asarray(lower, float)
         self.upper = np.asarray(upper, float)
+        m = dynamics.model.m
+        if self.lower.shape != (m,) or self.upper.shape != (m,):
+            raise ValueError(f"lower and upper must have shape ({m},) (one per tendon), got "
+                             f"{self.lower.shape} and {self.upper.shape}")
+        if not (np.all(np.isfinite(self.lower)) and np.all(np.isfinite(self.upper))
+                and np.all(self.lower < self.upper)):
+            raise ValueError(f"tension limits must be finite with lower < upper for every tendon, got "
+                             f"lower = {self.lower}, upper = {self.upper}")
         self.allocation = allocation
         self.center = (dynamics.model.yield_forces / 2.0 if center is None else np.asarray(center, float))
         self.n, self.m = dynamics.model.n, dynamics.model.m

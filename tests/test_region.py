@@ -168,3 +168,13 @@ def test_candidate_polygons_reusing_earlier_normals_equal_fresh_ones():
             np.testing.assert_array_equal(x, y)
     one = region.candidate_halfplanes(*data[0], previous=single)
     np.testing.assert_array_equal(one.gamma, region.candidate_halfplanes(*data[0]).gamma)
+
+
+def test_region_refuses_inverted_tension_limits():
+    """lower > upper used to give a region whose accel_bounds were (inf, -inf) silently."""
+    from tens_ocp.mintime.common import path_dynamics
+    from tens_ocp.region import AdmissibleRegion
+
+    prob = load_problem("pulley-link")
+    with pytest.raises(ValueError, match="lower < upper"):
+        AdmissibleRegion(path_dynamics(prob), np.array([5.0, 5.0]), np.array([1.0, 1.0]))

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import logging
 import math
+import numbers
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Literal
@@ -87,15 +88,15 @@ class EnergyStudy:
     sdp_method: Literal["separated", "lmi"] = "separated"
 
     def __post_init__(self) -> None:
-        if not self.stages or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in self.stages):
+        if not self.stages or any(isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1 for n in self.stages):
             raise ValueError(f"EnergyStudy.stages must be integers >= 1, got {self.stages!r}")
         if not self.actuator_noise_m2 or any(not (math.isfinite(v) and v > 0) for v in self.actuator_noise_m2):
             raise ValueError(f"EnergyStudy.actuator_noise_m2 must be > 0 m², got {self.actuator_noise_m2!r}")
         for name in ("sensor_noise_m2", "tip_force_intensity_n2", "tip_std_bound_m"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
                 raise ValueError(f"EnergyStudy.{name} must be > 0, got {v!r}")
-        if not (isinstance(self.sdp_max_stages, int) and self.sdp_max_stages >= 0):
+        if not (isinstance(self.sdp_max_stages, numbers.Integral) and self.sdp_max_stages >= 0):
             raise ValueError(f"EnergyStudy.sdp_max_stages must be an integer >= 0, got {self.sdp_max_stages!r}")
         if self.sdp_method not in ("separated", "lmi"):
             raise ValueError(f"EnergyStudy.sdp_method must be 'separated' or 'lmi', got {self.sdp_method!r}")

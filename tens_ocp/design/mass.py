@@ -63,6 +63,7 @@ from __future__ import annotations
 
 import logging
 import math
+import numbers
 from dataclasses import dataclass, field
 
 __all__ = [
@@ -104,7 +105,7 @@ class Material:
     def __post_init__(self) -> None:
         for name in ("youngs_modulus_pa", "density_kg_per_m3"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
                 raise ValueError(f"Material.{name} must be a finite number > 0, got {v!r}")
         if self.yield_stress_pa is not None and not (
             math.isfinite(self.yield_stress_pa) and self.yield_stress_pa > 0
@@ -145,9 +146,9 @@ class SelfSimilarBeam:
     def __post_init__(self) -> None:
         for name in ("length_m", "height_m", "pretension_n"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
                 raise ValueError(f"SelfSimilarBeam.{name} must be a finite number > 0, got {v!r}")
-        if not (isinstance(self.beta, (int, float)) and 0.0 <= self.beta < 1.0):
+        if not (isinstance(self.beta, numbers.Real) and 0.0 <= self.beta < 1.0):
             raise ValueError(f"SelfSimilarBeam.beta must lie in [0, 1), got {self.beta!r}")
         if self.tendon.yield_stress_pa is None:
             raise ValueError("SelfSimilarBeam.tendon needs a yield_stress_pa (eq. 9 sizes tendons by it)")
@@ -163,9 +164,9 @@ class SelfSimilarBeam:
 
 
 def _check_stages(n: int) -> int:
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
         raise ValueError(f"number of stages must be an integer >= 1, got {n!r}")
-    return n
+    return int(n)  # numpy integers too
 
 
 #: The seed's example: L = 10 m, H = 1 m, F = 50 N, steel bars, carbon tendons, β = 0.8.

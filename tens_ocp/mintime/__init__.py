@@ -80,8 +80,9 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
         boundary_diagnosis(problem)
     if found is not None:  # the same verdict, path point and reason for every method
         lo, hi = problem.tension_bounds()
+        N = getattr(opts, "grid", None) or problem.solver.grid  # the grid it would have used
         return Solution(problem=problem.name, method=method, status=Status.INFEASIBLE, message=found[1],
-                        infeasible_at=found[0], tension_lower=lo, tension_upper=hi,
+                        infeasible_at=found[0], tension_lower=lo, tension_upper=hi, s=np.linspace(0.0, 1.0, N),
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
     sol = mod.solve(problem, opts)
     if not sol.ok and sol.infeasible_at is None and method != "phase-plane":

@@ -338,9 +338,26 @@ class TendonModel:
         )
 
     def rest_lengths(self, q_bar: np.ndarray, tensions: np.ndarray) -> np.ndarray:
-        """Rest lengths ``ū = ℓ(q̄) − S⁻¹ t`` that give tensions ``t`` at ``q̄`` (Hooke)."""
+        """Rest lengths ``ū = ℓ(q̄) − S⁻¹ t`` that give tensions ``t`` at ``q̄`` (Hooke).
+
+        Raises
+        ------
+        ValueError
+            If ``tensions`` is not m finite values ≥ 0 (a tendon cannot push), or a tension
+            would need a rest length ≤ 0 (it stretches the tendon more than its length).
+        """
+        t = np.asarray(tensions, float).ravel()
+        if t.shape != (self.m,) or not np.all(np.isfinite(t)) or np.any(t < 0):
+            raise ValueError(f"tensions must be {self.m} finite values >= 0 N (tendons pull only), got {tensions!r}")
         ell = np.array(self.lengths(q_bar)).ravel()
-        return ell - np.asarray(tensions, float) / self.stiffness
+        u = ell - t / self.stiffness
+        bad = np.nonzero(u <= 0)[0]
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"tendon {self.tendon_names[i]!r}: a tension of {t[i]:.6g} N stretches it by "
+                             f"{t[i] / self.stiffness[i]:.6g} m, more than its length {ell[i]:.6g} m "
+                             "(rest length <= 0): lower the tension or raise the stiffness")
+        return u
 
     def linearize(self, q_bar: np.ndarray, u_bar: np.ndarray) -> LinearizedModel:
         """Linearize about the operating point ``(q̄, ū)`` (seed eq. 7).

@@ -230,3 +230,23 @@ def test_docstring_examples_run():
     core = importlib.import_module("tens_ocp.allocation.core")
     result = doctest.testmod(core)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_bad_inputs_of_the_public_helpers_are_refused():
+    """Found by a black-box test: these used to return numbers (2.0, −15 N), drop an
+    imaginary part with a warning, or fail inside scipy."""
+    from tens_ocp.allocation import RealTimeAllocator, allocate
+    from tens_ocp.allocation.saturation import percent_saturation, saturation_margin
+
+    with pytest.raises(ValueError, match="yield_force must be finite and > 0"):
+        percent_saturation([5.0, 5.0], -10.0)
+    with pytest.raises(ValueError, match="yield_force must be finite and > 0"):
+        saturation_margin([5.0, 5.0], 0.0)
+    with pytest.raises(ValueError, match="at least one tendon"):
+        percent_saturation([], 10.0)
+    with pytest.raises(ValueError, match="G must be real"):
+        allocate(np.array([[1j, 1.0]]), [0.5], 10.0)
+    rt = RealTimeAllocator(10.0)
+    rt.step(np.array([[0.1, -0.1]]), [0.5])
+    with pytest.raises(ValueError, match="tau must be finite"):
+        rt.step(np.array([[0.1, -0.1]]), [np.nan])

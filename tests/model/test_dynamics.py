@@ -253,3 +253,18 @@ def test_linearize_rejects_wrong_shapes():
     model = TendonModel(tensegrity_link())
     with pytest.raises(ValueError, match="u_bar of length 2"):
         model.linearize([0.5], [1.0])
+
+
+def test_rest_lengths_refuse_pushing_or_overstretching_tensions():
+    """Hooke's law (seed eq. 7) has no rest length for t < 0 or for a stretch beyond the
+    tendon's length; both used to be returned (a rest length of -1e8 m)."""
+    from tens_ocp.problem import load_problem
+
+    prob = load_problem("tensegrity-link")
+    q = prob.path(0.5)
+    ok = prob.model.rest_lengths(q, [5.0, 5.0])
+    assert np.all(ok > 0)
+    with pytest.raises(ValueError, match="tendons pull only"):
+        prob.model.rest_lengths(q, [-1.0, 5.0])
+    with pytest.raises(ValueError, match="rest length <= 0"):
+        prob.model.rest_lengths(q, [1e12, 1e12])
