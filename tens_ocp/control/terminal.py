@@ -735,6 +735,30 @@ def _recover(nd: _Normalized, sol: _Sol, solver: str) -> tuple[np.ndarray, np.nd
     return Ac, Bc, Cc
 
 
+def _not_stabilizable(nd: "_Normalized") -> str | None:
+    """Why no output feedback can stabilize the plant (PBH test), or None.
+
+    An eigenvalue λ of A with Re λ > 0 whose mode the inputs cannot move
+    (rank [A − λI, B_u] < n) or the sensors cannot see (rank [A − λI; C_y] < n) grows
+    under every controller (Hautus); the rank is judged to 1e-9 of the scale. Modes on the
+    imaginary axis are left to the LMI, which handles those the noise does not excite.
+    """
+    A = nd.A
+    n = A.shape[0]
+    scale = max(float(np.abs(A).max(initial=0.0)), 1.0)
+    for lam in np.linalg.eigvals(A):
+        if lam.real <= 1e-9 * scale:
+            continue
+        M = A - lam * np.eye(n)
+        for name, block, stack in (("the inputs cannot move it (not stabilizable)", nd.Bu, np.hstack),
+                                   ("the sensors cannot see it (not detectable)", nd.Cy, np.vstack)):
+            sv = np.linalg.svd(stack([M, block]), compute_uv=False)
+            if sv.size < n or sv[n - 1] <= 1e-9 * scale:
+                return (f"no controller stabilizes the plant: the mode with eigenvalue {lam:.4g} is "
+                        f"unstable and {name}")
+    return None
+
+
 def _infeasible(message: str, stats: SolverStats, Om: np.ndarray) -> TerminalDesign:
     return TerminalDesign(
         status=DesignStatus.INFEASIBLE,
@@ -993,6 +1017,10 @@ def design(
     ):
         raise ValueError(f"energy_scale must be a finite number > 0 or None, got {energy_scale!r}")
     nd = _normalize(plant, Om, T)
+    why = _not_stabilizable(nd)
+    if why is not None:  # the same verdict for both methods (and lqg_design)
+        return _infeasible(why, SolverStats(solver=solver, solve_time_s=0.0, status="infeasible", iterations=0,
+                                            solves=0), Om)
     Q0 = _filter_covariance(nd)
     if Q0 is None and method == "separated":
         raise SolverError(
@@ -1131,6 +1159,10 @@ def lqg_design(
         raise ValueError(f"max_evaluations must be an integer >= 10, got {max_evaluations!r}")
     t0 = time.perf_counter()
     nd = _normalize(plant, Om, T)
+    why = _not_stabilizable(nd)
+    if why is not None:
+        return _infeasible(why, SolverStats(solver="lqg-dual", solve_time_s=time.perf_counter() - t0,
+                                            status="infeasible", iterations=0), Om)
     Q0 = _filter_covariance(nd)
     if Q0 is None:
         raise SolverError("lqg_design: the filter Riccati equation has no stabilizing solution")
@@ -1500,11 +1532,16 @@ def modal_state_transform(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.
     Raises
     ------
     ModelError
-        If ``K`` is not positive definite (the structure is not stable at the prestress).
+        If ``K`` is not positive definite (the structure is not stable at the prestress),
+        or ``M`` is not (a coordinate without inertia).
     """
     Ms = 0.5 * (np.asarray(M, float) + np.asarray(M, float).T)
     Ks = 0.5 * (np.asarray(K, float) + np.asarray(K, float).T)
-    lam, Phi = sla.eigh(Ks, Ms)
+    try:
+        lam, Phi = sla.eigh(Ks, Ms)
+    except np.linalg.LinAlgError:
+        raise ModelError(f"mass matrix is not positive definite (eigenvalues {np.linalg.eigvalsh(Ms)}): "
+                         "every coordinate needs inertia") from None
     if lam[0] <= 0:
         raise ModelError(
             f"stiffness matrix is not positive definite at the operating point (smallest ω² = {lam[0]:.3g}); "

@@ -115,3 +115,24 @@ def test_plant_from_model_rejects_non_equilibrium(link: TendonModel) -> None:
     with pytest.raises(ModelError, match="not a static equilibrium"):
         plant_from_model(link, [THETA], [1.0, 1.0], actuators=["t1"], sensors=["bar.tip"],
                          outputs=["bar.tip"], sensor_noise_m2=1e-6, actuator_noise_m2=1e-6)
+
+
+@pytest.mark.parametrize("which", ["undetectable", "unstabilizable"])
+def test_unstable_mode_no_controller_can_reach_is_infeasible_for_every_method(which):
+    """An unstable mode (λ = 1) that the sensors cannot see, or the inputs cannot move,
+    grows under every controller (Hautus). The LMI used to fail in its solver, the
+    separated method raised and pointed to the LMI, lqg_design raised: now all three
+    answer 'infeasible' with the reason (a black-box test found the three answers)."""
+    from tens_ocp.control import terminal as T
+
+    I2 = np.eye(2)
+    if which == "undetectable":
+        plant = T.Plant(A=np.diag([1.0, -1.0]), Bu=I2, Bw=I2, Cy=np.array([[0.0, 1.0]]),
+                        Cz=np.array([[0.0, 1.0]]), W=I2, V=np.eye(1))
+    else:
+        plant = T.Plant(A=np.diag([1.0, -1.0]), Bu=np.array([[0.0], [1.0]]), Bw=I2, Cy=I2,
+                        Cz=np.array([[0.0, 1.0]]), W=I2, V=I2)
+    runs = [T.design(plant, 10.0), T.design(plant, 10.0, method="separated"), T.lqg_design(plant, 10.0)]
+    for d in runs:
+        assert d.status.value == "infeasible", d.message
+        assert f"not {'detectable' if which == 'undetectable' else 'stabilizable'}" in d.message
