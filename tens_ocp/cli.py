@@ -242,7 +242,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _cmd_figure(args: argparse.Namespace) -> int:
     from .figures import make_figure
 
-    out = make_figure(args.name, args.out, progress=not args.json and not args.no_progress)
+    out = make_figure(args.name, args.out, progress=not args.json and not args.no_progress,
+                      max_stages=args.max_stages)
     if args.json:
         _print_json(out.data)
     else:
@@ -476,6 +477,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default="results", help="output folder (default: results)")
     sp.add_argument("--json", action="store_true", help="print the figure's data as one JSON object")
     sp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sp.add_argument("--max-stages", type=int, default=None, metavar="N",
+                    help="fig7b only: sweep n = 1..N stages (a quick look; the full sweep to 20 takes ~30 min)")
     sp.set_defaults(func=_cmd_figure)
     return p
 

@@ -45,16 +45,30 @@ FIGURES: dict[str, tuple[str, str]] = {
 }
 
 
-def make_figure(name: str, out_dir: Path | str = "results", *, progress: bool = True) -> FigureOutput:
+def make_figure(name: str, out_dir: Path | str = "results", *, progress: bool = True,
+                max_stages: int | None = None) -> FigureOutput:
     """Make figure ``name`` into ``out_dir``.
+
+    ``max_stages`` (fig7b only) limits the stage sweep to n = 1 … max_stages (and the SDP
+    cross-check to the same range): the full sweep to 20 stages takes about half an hour.
 
     Raises
     ------
     ValueError
-        If ``name`` is not a known figure (the message lists them).
+        If ``name`` is not a known figure (the message lists them), or ``max_stages`` is
+        given for another figure or is not an integer >= 1.
     """
     if name not in FIGURES:
         raise ValueError(f"unknown figure {name!r}; figures: {', '.join(sorted(FIGURES))}")
     module = importlib.import_module(FIGURES[name][0])
     maker = getattr(module, "make_" + name, None) or getattr(module, "make")
-    return maker(Path(out_dir), progress=progress)
+    if max_stages is None:
+        return maker(Path(out_dir), progress=progress)
+    if name != "fig7b":
+        raise ValueError(f"max_stages applies to fig7b only, not {name}")
+    if isinstance(max_stages, bool) or not isinstance(max_stages, int) or max_stages < 1:
+        raise ValueError(f"max_stages must be an integer >= 1, got {max_stages!r}")
+    from ..design.energy import EnergyStudy
+
+    study = EnergyStudy(stages=tuple(range(1, max_stages + 1)), sdp_max_stages=min(max_stages, 20))
+    return maker(Path(out_dir), progress=progress, study=study)

@@ -33,3 +33,17 @@ def test_fig7b_small_sweep(tmp_path: Path, capsys) -> None:
     assert data["sdp_statuses"] == ["optimal"]
     assert len(data["points"]) == 4 and any("remark (ii)" in line for line in out.summary)
     assert "fig7b" in capsys.readouterr().err  # progress shown (tqdm or plain lines)
+
+
+def test_fig7b_max_stages_is_a_short_sweep(tmp_path: Path) -> None:
+    """`tens-ocp figure fig7b --max-stages N`: the same study on n = 1..N only (the full
+    sweep takes ~30 min); refused for the other figures."""
+    import pytest
+
+    from tens_ocp.figures import make_figure
+
+    out = make_figure("fig7b", tmp_path, progress=False, max_stages=2)
+    data = json.loads((tmp_path / "fig7b.json").read_text())
+    assert all(c["n"] == [1, 2] for c in data["curves"].values()) and out.files
+    with pytest.raises(ValueError, match="fig7b only"):
+        make_figure("fig7a", tmp_path, max_stages=2)
