@@ -71,11 +71,7 @@ def plot_phase_plane(solutions: Sequence[Solution], path: Path, title: str = "")
     ax.set_ylabel("path speed ṡ (1/s)")
     ax.set_title(title or f"{ref.problem}: phase plane")
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_tensions(sol: Solution, path: Path, tendon_names: Sequence[str] | None = None) -> Path:
@@ -93,11 +89,7 @@ def plot_tensions(sol: Solution, path: Path, tendon_names: Sequence[str] | None 
     ax.set_ylabel("tendon tension (N)")
     ax.set_title(f"{sol.problem}: tensions, {sol.method}, allocation '{sol.allocation}'")
     ax.legend(loc="best", fontsize=7, ncol=2)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_solution(sol: Solution, out_dir: Path, tendon_names: Sequence[str] | None = None) -> list[Path]:
@@ -150,10 +142,9 @@ def plot_tracking(res: "TrackingResult", out_dir: Path) -> list[Path]:
     m = res.tensions_cmd.shape[1]
     for i in range(m):
         ax.plot(res.t, res.tensions_cmd[:, i], lw=1.0, label=res.tendon_names[i] if m <= 12 else None)
-    from .control.tracking import SATURATION_RTOL
+    from .control.tracking import saturated
 
-    tol = SATURATION_RTOL * float(res.yield_forces.max())
-    sat = np.any((res.tensions_cmd < -tol) | (res.tensions_cmd > res.yield_forces + tol), axis=1)
+    sat = saturated(res.tensions_cmd, res.yield_forces)
     if sat.any():
         ax.fill_between(res.t, 0, 1, where=sat, transform=ax.get_xaxis_transform(), color="C3",
                         alpha=0.15, lw=0, label="saturated (clipped)")

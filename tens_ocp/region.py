@@ -147,6 +147,15 @@ class HalfPlanes:
             object.__setattr__(self, "_floats", rows)
         return rows
 
+    def speed_band(self) -> tuple[float, float]:
+        """``(b_lo, b_hi)`` set by the rows with α = 0 (velocity limits ``β b ≤ γ``, with
+        b ≥ 0); ``(0, inf)`` when there are none."""
+        bz, gz = self._rows_by_sign()[6:]
+        up, dn = bz > 0, bz < 0
+        hi = float(np.min(gz[up] / bz[up], initial=np.inf))
+        lo = max(0.0, float(np.max(gz[dn] / bz[dn], initial=0.0)))
+        return lo, hi
+
     def accel_bounds(self, b: float) -> tuple[float, float]:
         """Smallest and largest admissible ``a`` at speed² ``b`` (``lo > hi``: none)."""
         rows = self._rows_as_floats()

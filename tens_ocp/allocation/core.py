@@ -37,7 +37,7 @@ from .least_squares import least_squares_eta, min_norm_tension_batch
 from .minmax import INFEASIBLE, OPTIMAL, chebyshev_batch, min_max_tension_batch
 from .nullspace import batch_range_and_null_space, clean_null_space
 from .result import AllocationResult, AllocationStatus, BatchAllocationResult, _message
-from .saturation import percent_saturation, saturation_margin
+from .saturation import _margin, _saturation
 
 __all__ = ["ALLOCATION_METHODS", "allocate", "allocate_batch"]
 
@@ -56,6 +56,11 @@ _MIN_FORCE = ("inf-min-force", "2-min-force")
 #: (``t = G⁻¹τ`` is then the only allocation): the solve is exact to round-off,
 #: ~1e-15 · cond(G) of the forces, so 1e-9 separates that from a real violation.
 TAUT_RTOL = 1e-9
+
+
+def _slack(t: np.ndarray, t_min: np.ndarray, fy_max: float) -> np.ndarray:
+    """Over the last axis: is some tension below ``t_min − TAUT_RTOL · max f_y``?"""
+    return np.any(t < t_min - TAUT_RTOL * fy_max, axis=-1)
 
 #: Default relative tolerance of the range test ``‖(I − GG⁺)τ‖₂ ≤ rtol (‖τ‖₂ + ‖G‖_F max f_y)``.
 #: For τ in the range the residual is round-off, ~eps · cond(G) · ‖τ‖ (≲ 1e-12 for
@@ -196,7 +201,7 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
         idx = np.flatnonzero(rank_b == r) if not shared else np.arange(N)
         if rho == 0:
             if method in _MIN_FORCE:  # the unique allocation must itself be taut
-                infeasible[idx] = np.any(t_part[idx] < t_min - TAUT_RTOL * fy.max(), axis=1)
+                infeasible[idx] = _slack(t_part[idx], t_min, fy.max())
             continue
         Gq = G_perp_b[idx, :, :rho]
         if r == 0:
@@ -226,8 +231,8 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
             basis[idx, : rho + 1] = bas
 
     tensions = t_part + np.einsum("nmp,np->nm", G_perp_b, eta)
-    saturation = percent_saturation(tensions, fy)
-    margin = saturation_margin(tensions, fy)
+    saturation = _saturation(tensions, fy)  # fy checked by _check_forces
+    margin = _margin(tensions, fy)
     status = np.full(N, AllocationStatus.OK.value, dtype="<U12")
     status[saturation > 1.0] = AllocationStatus.SATURATED.value
     status[infeasible] = AllocationStatus.INFEASIBLE.value
@@ -263,7 +268,7 @@ def _core_single(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rt
     if rho == 0:
         eta = np.zeros(0)
         # the unique allocation t = G⁻¹τ must itself be taut for the min-force methods
-        infeasible = method in _MIN_FORCE and bool(np.any(t_part < t_min - TAUT_RTOL * fy.max()))
+        infeasible = method in _MIN_FORCE and bool(_slack(t_part, t_min, fy.max()))
     elif rank == 0:
         eta = G_perp.T @ (0.5 * fy if method in ("inf", "2") else t_min)
     else:
@@ -278,8 +283,8 @@ def _core_single(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rt
         if bas is not None and bas[0, 0] >= 0:
             basis = tuple(int(j) for j in bas[0])
     tensions = t_part + G_perp @ eta
-    saturation = float(percent_saturation(tensions, fy))
-    margin = float(saturation_margin(tensions, fy))
+    saturation = float(_saturation(tensions, fy))
+    margin = float(_margin(tensions, fy))
     if out_of_range:
         status = AllocationStatus.OUT_OF_RANGE
     elif infeasible:

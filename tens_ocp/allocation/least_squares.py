@@ -77,27 +77,36 @@ class MinNormSolution:
     kkt_residual: np.ndarray
 
 
-def _polished(Gp: np.ndarray, h: np.ndarray, mu: np.ndarray, scale: float, current: tuple) -> tuple:
+def _kkt(Gp: np.ndarray, h: np.ndarray, e: np.ndarray, mu: np.ndarray, scale: float) -> tuple[float, float]:
+    """``(gap, residual)`` of a candidate KKT point of min ‖η‖² s.t. G⊥η ≥ h.
+
+    Feasibility (and μ ≥ 0) relative to the size of the terms of G⊥η − h; the duality gap
+    ``μᵀ(G⊥η − h) = ‖η‖² − μᵀh`` relative to the objective ‖η‖².
+    """
+    slack = Gp @ e - h
+    viol = max(0.0, float(-slack.min()), float(-mu.min()) * (1.0 + float(np.abs(e).max()))) \
+        / (scale + float(np.abs(slack + h).max()))
+    gap = abs(float(mu @ slack))
+    return gap, max(viol, gap / (1.0 + float(e @ e)))
+
+
+def _polished(Gp: np.ndarray, h: np.ndarray, mu: np.ndarray, scale: float, resid: float):
     """The KKT point of min ‖η‖² s.t. G⊥η ≥ h on the active set of an NNLS answer.
 
     With A the constraints whose multiplier is positive, η = A⁺h_A (the least-norm point
     of A η = h_A) and μ_A from ``A ᵀμ_A = η``. Measured on random networks needing tensions
     ~100× f_y: the NNLS dual left gaps of 2e-9 relative; the polished point meets 1e-9.
-    Returns ``(η, μ, gap, residual)``, or ``current`` if the polish is no better.
+    Returns ``(η, μ, gap, residual)``, or None if the polish is no better than ``resid``.
     """
     act = mu > 0.0
     if not np.any(act):
-        return current
+        return None
     A = Gp[act]
     e = np.linalg.lstsq(A, h[act], rcond=None)[0]
     mu_new = np.zeros_like(mu)
     mu_new[act] = np.linalg.lstsq(A.T, e, rcond=None)[0]
-    slack = Gp @ e - h
-    viol = max(0.0, float(-slack.min()), float(-mu_new.min()) * (1.0 + float(np.abs(e).max()))) \
-        / (scale + float(np.abs(slack + h).max()))
-    gap = abs(float(mu_new @ slack))
-    resid = max(viol, gap / (1.0 + float(e @ e)))
-    return (e, mu_new, gap, resid) if resid < current[3] else current
+    gap, res = _kkt(Gp, h, e, mu_new, scale)
+    return (e, mu_new, gap, res) if res < resid else None
 
 
 def min_norm_tension_batch(G_perp: np.ndarray, t_part: np.ndarray, t_min: np.ndarray) -> MinNormSolution:
@@ -141,15 +150,12 @@ def min_norm_tension_batch(G_perp: np.ndarray, t_part: np.ndarray, t_min: np.nda
                 raise SolverError(f"NNLS returned neither a solution nor a certificate (problem {i})")
             continue
         e = -r[:p] / r[p]
-        mu = u / (-r[p])
-        slack = G_perp[i] @ e - h[i]
-        # feasibility relative to the size of the terms of G⊥η − h; the duality gap
-        # μᵀ(G⊥η − h) = ‖η‖² − μᵀh relative to the objective ‖η‖²
-        viol = max(0.0, float(-slack.min())) / (scale + float(np.abs(slack + h[i]).max()))
-        gap[i] = abs(float(mu @ slack))
-        resid[i] = max(viol, gap[i] / (1.0 + float(e @ e)))
+        mu = u / (-r[p])  # ≥ 0 (NNLS)
+        gap[i], resid[i] = _kkt(G_perp[i], h[i], e, mu, scale)
         if resid[i] > KKT_RTOL:  # NNLS round-off on large tensions: polish on its active set
-            e, mu, gap[i], resid[i] = _polished(G_perp[i], h[i], mu, scale, (e, mu, gap[i], resid[i]))
+            better = _polished(G_perp[i], h[i], mu, scale, resid[i])
+            if better is not None:
+                e, mu, gap[i], resid[i] = better
         if resid[i] > KKT_RTOL:
             raise SolverError(f"η₂† KKT check failed (residual {resid[i]:.2e}) for problem {i}")
         eta[i] = e

@@ -80,7 +80,7 @@ minimizers) and the optimal values ``S`` of ``"inf"`` and ``max t`` of ``"inf-mi
 agree to the certificate tolerances (1e-9 relative; the minimizing tensions of the two LPs
 need not be unique). For ``"2-min-force"`` the active-set solution is the more accurate of
 the two: :func:`allocate`'s NNLS accepts its KKT conditions at 1e-9 relative, and its
-tensions were measured up to ~1e-9 relative away from the exact minimizer.
+tensions were measured up to 7.5e-11 relative away from the exact minimizer.
 ``η`` is expressed in the allocator's own basis ``RealTimeAllocation.G_perp``, not in
 :func:`allocate`'s SVD basis; the statuses are those of :func:`allocate`.
 """
@@ -92,7 +92,7 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 
-from .core import RANGE_RTOL, TAUT_RTOL, _as_finite, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
+from .core import RANGE_RTOL, _as_finite, _slack, _check_forces, _check_method, _check_range_rtol, _core_single, allocate
 from .least_squares import KKT_RTOL
 from .minmax import CERT_RTOL, PIV_RTOL
 from .nullspace import clean_null_space
@@ -376,9 +376,9 @@ class RealTimeAllocator:
 
     Notes
     -----
-    Arguments are validated here and at the first step; later steps only check shapes
-    (non-finite entries make the fast path's tests fail and reach :func:`allocate`, which
-    raises). See :mod:`tens_ocp.allocation.realtime` for the algorithm and tolerances.
+    Arguments are validated here; every step checks that G and τ are finite real arrays
+    of the first step's shapes. See :mod:`tens_ocp.allocation.realtime` for the algorithm
+    and tolerances.
 
     Examples
     --------
@@ -551,7 +551,7 @@ class RealTimeAllocator:
     def _finish(self, G, tau, t, N, S, gap, route: str = "fast", margin: float | None = None,
                 infeasible: bool = False) -> RealTimeAllocation:
         """Range test and status (as :func:`allocate`) and the result object of a fast step."""
-        if not S < math.inf:  # NaN or inf from non-finite input: allocate raises
+        if not S < math.inf:  # a fast solve broke down (the inputs are finite): the exact path
             return self._exact(G, tau)
         r = tau - G @ t
         residual = math.sqrt(r @ r)
@@ -577,7 +577,7 @@ class RealTimeAllocator:
         y, _ = lapack.dpotrs(R, tau)
         t = G.T @ y
         S = float(np.abs(self._D * t - 1.0).max())
-        slack = self.min_tension is not None and bool(np.any(t < self.min_tension - TAUT_RTOL * self._fy_max))
+        slack = self.min_tension is not None and bool(_slack(t, self.min_tension, self._fy_max))
         return self._finish(G, tau, t, N, S, 0.0, infeasible=slack)
 
     def _fast_2(self, G, tau, R, N) -> RealTimeAllocation:

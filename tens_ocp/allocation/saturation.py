@@ -40,8 +40,18 @@ def percent_saturation(tensions: np.ndarray, yield_force: float | np.ndarray) ->
         1 means some tendon is slack (``t_i = 0``) or at yield (``t_i = f_yi``); the
         system is unsaturated when ``S < 1``.
     """
-    t, fy = _checked(tensions, yield_force)
+    return _saturation(*_checked(tensions, yield_force))
+
+
+def _saturation(t: np.ndarray, fy: np.ndarray) -> np.ndarray:
+    """:func:`percent_saturation` of checked arrays (the allocation's per-step path)."""
     return np.abs(2.0 * t / fy - 1.0).max(axis=-1)
+
+
+def _margin(t: np.ndarray, fy: np.ndarray) -> np.ndarray:
+    """:func:`saturation_margin` of checked arrays (the allocation's per-step path)."""
+    half = 0.5 * fy
+    return (half - np.abs(t - half)).min(axis=-1)
 
 
 def _checked(tensions, yield_force) -> tuple[np.ndarray, np.ndarray]:
@@ -73,6 +83,4 @@ def saturation_margin(tensions: np.ndarray, yield_force: float | np.ndarray) -> 
     -------
     ndarray, shape (...)
     """
-    t, fy = _checked(tensions, yield_force)
-    half = 0.5 * fy
-    return (half - np.abs(t - half)).min(axis=-1)
+    return _margin(*_checked(tensions, yield_force))

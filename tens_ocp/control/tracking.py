@@ -640,13 +640,19 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
 SATURATION_RTOL = 1e-3
 
 
+def saturated(t_cmd: np.ndarray, fy: np.ndarray) -> np.ndarray:
+    """Per sample (rows of ``t_cmd``, N): is some commanded tension outside ``[0, f_y]`` by
+    more than :data:`SATURATION_RTOL` of the largest f_y (the metrics and the plots)."""
+    tol = SATURATION_RTOL * float(np.max(fy))
+    return np.any((t_cmd < -tol) | (t_cmd > fy + tol), axis=1)
+
+
 def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMetrics:
     t, z = rec.t, rec.z
     duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
     absz = np.abs(z)
     i_max = np.unravel_index(int(np.argmax(absz)), absz.shape) if absz.size else (0, 0)
-    tol = SATURATION_RTOL * float(fy.max())
-    sat = np.any((rec.t_cmd < -tol) | (rec.t_cmd > fy + tol), axis=1)
+    sat = saturated(rec.t_cmd, fy)
     dt = np.diff(t)
     # a sample's saturation flag stands for the interval that follows it
     sat_s = float(np.sum(dt[sat[:-1]])) if t.size > 1 else 0.0

@@ -95,14 +95,14 @@ from ..dynamics import PathDynamics, PathDynamicsGrid
 from ..gridmap import map_eval
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import allocate_profile, end_speed_band, finish_solution, free_ends, path_dynamics, violation_tolerance
+from .common import (allocate_profile, end_speed_band, finish_solution, free_ends, grid_rank_loss, path_dynamics,
+                     violation_tolerance)
 from .ocp_common import (
     TensionBox,
     bare_region,
     decision_check,
     ipopt_options,
     not_solved,
-    rank_loss,
     run_ipopt,
     tension_box,
 )
@@ -495,9 +495,9 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     stats: dict[str, Any] = {"intervals": N, "degree": d, "scheme": opts.scheme}
 
     check = dyn.evaluate(np.linspace(0.0, 1.0, max(101, 2 * N + 1)))
-    lost = rank_loss(check)
-    if lost is not None:
-        k, why = lost
+    lost = grid_rank_loss(check)
+    if lost:
+        k, why = lost[0][0], lost[0][1].reason
         stats["wall_s"] = time.perf_counter() - t_start
         return not_solved(problem, "collocation", Status.INFEASIBLE,
                           f"no admissible tensions at s = {check.s[k]:.6g}: {why}", box, stats,

@@ -13,7 +13,7 @@ from ..solution import Solution, Status, SwitchingPoint
 
 __all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
            "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "end_speed_band",
-           "boundary_diagnosis", "RANK_RTOL"]
+           "boundary_diagnosis", "grid_rank_loss", "RANK_RTOL"]
 
 RANK_RTOL = 1e-9
 """G has lost rank where its smallest singular value is at most this times the largest
@@ -152,19 +152,8 @@ def end_speed_band(problem: Problem, s: float) -> tuple[float, float]:
     speed is admissible. Used by the grid methods, whose transcriptions have no tendon
     constraint at the end node itself.
     """
-    region = region_of(problem)
-    hp = region.halfplanes_from(*path_dynamics(problem).at(s))
-    if not hp.feasible:
-        return 0.0, -1.0
-    lo, hi = 0.0, np.inf
-    for al, be, ga in zip(hp.alpha, hp.beta, hp.gamma):
-        if abs(al) > 1e-9:  # not a pure speed row (u is ~0 here, up to round-off)
-            continue
-        if be > 0:
-            hi = min(hi, ga / be)
-        elif be < 0:
-            lo = max(lo, ga / be)
-    return float(lo), float(hi)
+    hp = region_of(problem).halfplanes_from(*path_dynamics(problem).at(s))
+    return hp.speed_band() if hp.feasible else (0.0, -1.0)
 
 
 def boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
@@ -254,14 +243,22 @@ def region_on_grid(problem: Problem, grid: np.ndarray) -> tuple[
     dyn = path_dynamics(problem)
     region = region_of(problem)
     g = dyn.evaluate(grid)
-    # Rank loss is judged against the scale of G along the whole path: a G that vanishes
-    # uniformly (tendons aligned with the bars) has full rank relative to itself.
-    sv = _singular_values(g.G)  # (N, n), descending
-    scale = float(sv[:, 0].max())
-    lost = {int(k): HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
-                               RankLoss(float(grid[k]), float(sv[k, -1]), scale).reason)
-            for k in np.nonzero(sv[:, -1] <= RANK_RTOL * scale)[0]}
+    lost = {k: HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False, loss.reason)
+            for k, loss in grid_rank_loss(g)}
     return region, g, lost
+
+
+def grid_rank_loss(g: PathDynamicsGrid) -> list[tuple[int, RankLoss]]:
+    """The grid points where G loses rank (``σ_min ≤ RANK_RTOL ·`` the largest singular
+    value along the grid; every point if G vanishes), with their :class:`RankLoss`.
+
+    The methods' own check on their grid, for direct calls of a method module;
+    :func:`tens_ocp.solve` first applies :func:`rank_loss` on the continuous path.
+    """
+    sv = _singular_values(g.G)  # (N, n), descending
+    scale = float(sv[:, 0].max(initial=0.0))
+    return [(int(k), RankLoss(float(g.s[k]), float(sv[k, -1]), scale))
+            for k in np.nonzero(sv[:, -1] <= RANK_RTOL * scale)[0]]
 
 
 def violation_tolerance(upper: np.ndarray) -> float:

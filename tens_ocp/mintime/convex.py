@@ -94,14 +94,13 @@ import scipy.sparse as sp
 from ..dynamics import PathDynamicsGrid
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import finish_solution, free_ends, path_dynamics
+from .common import finish_solution, free_ends, grid_rank_loss, path_dynamics
 from .ocp_common import (
     TensionBox,
     bare_region,
     decision_check,
     ipopt_options,
     not_solved,
-    rank_loss,
     run_ipopt,
     sparse_dm,
     tension_box,
@@ -269,7 +268,7 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
 
     # tendon rows: E_k w_k − F_k (u_k â_k + v2_k b̂_k) a_ref = F_k (v0_k − G_k t_c)
     if problem.limits.allocation == "2":
-        Fs = np.linalg.pinv(g.G)  # G⁺, (N, m, n); full row rank was checked (rank_loss)
+        Fs = np.linalg.pinv(g.G)  # G⁺, (N, m, n); full row rank was checked (grid_rank_loss)
         E = np.broadcast_to(np.diag(r), (N, m, m))
         p = m
     else:
@@ -342,7 +341,7 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
     and the boundary speeds for every B; the tendon rows ``E_k w_k = r_k(B)`` (before row
     scaling) are affine in B, ``r_k = rhs_k + Fu_k â_k + Fv_k b̂_k = r⁰_k + B r¹_k``. The
     start is the minimum-norm solution ``w_k = E_kᵀ(E_k E_kᵀ)⁻¹ r_k = w⁰_k + B w¹_k``
-    (E_k has full row rank, checked by :func:`.ocp_common.rank_loss`; for allocation "2"
+    (E_k has full row rank, checked by :func:`.common.grid_rank_loss`; for allocation "2"
     it is the only solution), and B the largest value that keeps every ``|w|`` below
     ``θ = (1 + ‖w⁰‖∞)/2``, halfway between the rest tensions and the limits. None if
     ``‖w⁰‖∞ ≥`` :data:`START_MAX_REST` or no B > 0 exists; then :func:`_initial_guess`
@@ -517,9 +516,9 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     box = tension_box(problem)
     g = path_dynamics(problem).evaluate(grid)
     stats: dict = {}
-    lost = rank_loss(g)
-    if lost is not None:
-        k, why = lost
+    lost = grid_rank_loss(g)
+    if lost:
+        k, why = lost[0][0], lost[0][1].reason
         stats["wall_s"] = time.perf_counter() - t0
         return not_solved(problem, "convex", Status.INFEASIBLE, f"no admissible tensions at s = {grid[k]:.6g}: {why}",
                           box, stats, s=grid, infeasible_at=float(grid[k]))

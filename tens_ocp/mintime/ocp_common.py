@@ -30,7 +30,6 @@ __all__ = [
     "TensionBox",
     "tension_box",
     "bare_region",
-    "rank_loss",
     "ipopt_options",
     "IpoptOutcome",
     "run_ipopt",
@@ -40,10 +39,6 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
-
-#: Relative singular-value threshold below which G counts as rank deficient, against the
-#: largest singular value along the whole path (the rule of :func:`.common.make_region`).
-RANK_RTOL = 1e-9
 
 #: Ipopt return statuses that mean "the constraints cannot be satisfied".
 IPOPT_INFEASIBLE = ("Infeasible_Problem_Detected",)
@@ -84,23 +79,6 @@ def bare_region(problem: Problem, box: TensionBox) -> AdmissibleRegion:
     """
     return AdmissibleRegion(path_dynamics(problem), box.lower, box.upper, problem.limits.allocation,
                             center=box.centre)
-
-
-def rank_loss(g: PathDynamicsGrid) -> tuple[int, str] | None:
-    """First grid point where G loses rank, with the reason; None if G has full row rank.
-
-    Rank loss is judged against the largest singular value of G along the whole grid
-    (``σ_min(G_k) ≤ 1e-9 σ_max``), the rule of :func:`.common.make_region`: there the
-    admissible set is empty (allocation ``"2"``) or degenerate, so the phase-plane
-    solver, toppra and these transcriptions all call the problem infeasible.
-    """
-    sv = np.linalg.svd(g.G, compute_uv=False)  # (N, n), descending
-    scale = float(sv[:, 0].max(initial=0.0))
-    bad = np.nonzero(sv[:, -1] <= RANK_RTOL * scale)[0]
-    if bad.size == 0 and scale > 0:
-        return None
-    k = int(bad[0]) if bad.size else 0
-    return k, (f"G loses rank (smallest singular value {sv[k, -1]:.3g} vs {scale:.3g} along the path)")
 
 
 def ipopt_options(tol: float, max_iter: int, *, linear: bool = False, exact_bounds: bool = False,

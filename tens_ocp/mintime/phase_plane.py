@@ -27,14 +27,14 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
-import casadi as ca
 import numpy as np
 from scipy.integrate import DOP853, solve_ivp
 
 from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
-from .common import boundary_diagnosis, finish_solution, free_ends, make_region_stack, region_on_grid
+from .common import (boundary_diagnosis, end_speed_band, finish_solution, free_ends, make_region_stack,
+                     region_on_grid)
 
 __all__ = ["PhasePlaneOptions", "solve"]
 
@@ -95,8 +95,6 @@ class _Oracle:
         self._pending: list[tuple[tuple, np.ndarray]] = []
         self.recomputed_arcs = 0
         self._near = _NO_POINTS
-        self._flat: ca.Function | None = None
-        self._flat_maps: dict[int, ca.Function] = {}
 
     def hp(self, s: float) -> HalfPlanes:
         s = float(min(max(s, 0.0), 1.0))
@@ -125,19 +123,9 @@ class _Oracle:
         return None if x is None else self._cache.get(x)
 
     def _dynamics_many(self, s: np.ndarray) -> tuple[np.ndarray, ...]:
-        """``(u, v2, v0, G)`` at the points ``s`` from one mapped call of a CasADi function
-        with a single flat output (one conversion to numpy; mapped functions kept per size)."""
-        n, m = self.region.n, self.region.m
-        k = s.size
-        fn = self._flat_maps.get(k)
-        if fn is None:
-            if self._flat is None:
-                x = ca.MX.sym("s")
-                _q, _dq, _ddq, u, v2, v0, G = self.region.dynamics.function(x)
-                self._flat = ca.Function("path_dynamics_flat", [x], [ca.vertcat(u, v2, v0, ca.vec(G))])
-            fn = self._flat_maps[k] = self._flat.map(k)
-        X = np.asarray(fn(s[None, :])).T  # (k, 3n + n m)
-        return X[:, :n], X[:, n:2 * n], X[:, 2 * n:3 * n], X[:, 3 * n:].reshape(k, m, n).transpose(0, 2, 1)
+        """``(u, v2, v0, G)`` at the points ``s`` (one mapped evaluation, :func:`map_eval`)."""
+        g = self.region.dynamics.evaluate(s)
+        return g.u, g.v2, g.v0, g.G
 
     def cached(self, s: float) -> bool:
         """Is the polygon at ``s`` already built?"""
@@ -370,9 +358,10 @@ def _bounds_query(b: float):
 _EPS_END = 1e-6
 
 
-def _end_speed2(oracle: "_Oracle", s: float) -> float:
-    """Largest admissible speed² at a zero-inertia end (the tendons bound ṡ² alone)."""
-    top = oracle.mvc(s)
+def _end_speed2(problem: Problem, s: float) -> float:
+    """Largest admissible speed² at a zero-inertia end (the tendons bound ṡ² alone; the
+    same :func:`.common.end_speed_band` as the grid methods)."""
+    top = end_speed_band(problem, s)[1]
     if not np.isfinite(top):
         raise _Infeasible(s, f"the path is at rest in the coordinates at s = {s:g} (q′ = 0) and nothing "
                           "bounds the path speed there: the minimum time is not attained (give a path "
@@ -819,12 +808,12 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             raise _Infeasible(*bad_end)
         s_end, s_start = 1.0, 0.0
         if free1:  # start the backward pass next to the end, at its velocity limit
-            b1, s_end = _end_speed2(oracle, 1.0), 1.0 - _EPS_END
+            b1, s_end = _end_speed2(problem, 1.0), 1.0 - _EPS_END
         B = _backward(oracle, b1, grid, mvc_grid, opts, s_end=s_end)
         if free1:
             B.append(_Piece(s_end, 1.0, "decel", lambda s, c=b1: np.full(np.shape(s), c)))
         if free0:
-            b0, s_start = min(_end_speed2(oracle, 0.0), _piece_at(B, _EPS_END).b(_EPS_END)), _EPS_END
+            b0, s_start = min(_end_speed2(problem, 0.0), _piece_at(B, _EPS_END).b(_EPS_END)), _EPS_END
         pieces, switches = _forward(oracle, b0, B, grid, opts, s_start=s_start, s_stop=s_end)
         if free0:
             pieces.insert(0, _Piece(0.0, s_start, "accel", lambda s, c=b0: np.full(np.shape(s), c)))

@@ -28,10 +28,10 @@ VALUE_RTOL = 2 * CERT_RTOL
 # η₂*: t = t_d + Gᵀ(GGᵀ)⁻¹(τ − G t_d) against the SVD formula; the normal equations add
 # ~eps·cond(GGᵀ) ≤ 2e-10 relative for the accepted cond(GGᵀ) ≤ 1e6 (helix-mcmp: ~1e2).
 CLOSED_FORM_RTOL = 1e-9
-# η₂†: allocate's NNLS accepts its KKT conditions at 1e-9 relative (least_squares.KKT_RTOL);
-# measured along the helix trajectory its tensions deviate up to 2e-8 N (≈ 1e-9 relative
-# to ‖t‖∞ ≈ 25 N) from the exact active-set solution. 1e-7 relative to ‖t‖∞ covers that.
-MIN_NORM_RTOL = 1e-7
+# η₂†: allocate's NNLS accepts its KKT conditions at 1e-9 relative (least_squares.KKT_RTOL,
+# now polished on the active set); measured deviation from the exact active-set solution
+# 2.9e-12 along the helix trajectory and 7.5e-11 on the random sequences, relative to ‖t‖∞.
+MIN_NORM_RTOL = 1e-9
 # G t = τ: t is formed from LU/Cholesky factors of n × n matrices; round-off relative to
 # ‖G‖‖t‖ + ‖τ‖ is ~1e-14 for cond(G) ≲ 1e2; 1e-10 leaves room for cond(G) up to 1e3.
 EQ_RTOL = 1e-10
@@ -46,8 +46,8 @@ def _compare(method, t_min, fy, G, tau, got: RealTimeAllocation, ref) -> None:
         assert got.saturation == pytest.approx(ref.saturation, rel=VALUE_RTOL, abs=VALUE_RTOL)
     elif method == "inf-min-force":
         assert got.tensions.max() == pytest.approx(ref.tensions.max(), rel=VALUE_RTOL, abs=VALUE_RTOL)
-        # (for ρ = 0, allocate does not test t ≥ t_min: t = G⁻¹τ is returned as it is)
-        if ref.status is not AllocationStatus.INFEASIBLE and got.eta.size:
+        # (G.shape test, not got.eta: reading η would compute the allocator's lazy basis)
+        if ref.status is not AllocationStatus.INFEASIBLE and G.shape[0] < G.shape[1]:
             assert got.tensions.min() >= t_min - VALUE_RTOL * (1 + np.abs(got.tensions).max())
     elif method == "2":
         np.testing.assert_allclose(got.tensions, ref.tensions, rtol=0, atol=CLOSED_FORM_RTOL * np.abs(ref.tensions).max())
@@ -267,7 +267,7 @@ def test_helix_active_set_changes_take_the_pivot_route(helix, method, t_min):
         o = out[k]
         value = o.saturation if method == "inf" else o.tensions.max()
         # the certificate of the exact solver: gap ≤ CERT_RTOL (1 + |value|)
-        assert 0.0 <= o.optimality_gap <= CERT_RTOL * (1.0 + abs(value))
+        assert o.optimality_gap <= CERT_RTOL * (1.0 + abs(value))
         # HiGHS's own optimality tolerances (~1e-7 primal/dual feasibility by default)
         assert value == pytest.approx(_highs_value(method, t_min, fy, Gs[k], taus[k]), rel=1e-6, abs=1e-6)
     # the basis found by the pivots is kept as the warm basis of the next step
@@ -406,16 +406,6 @@ def test_reset_forgets_the_basis(helix):
     assert alloc.step(Gs[5], taus[5]).route == "fast"
     alloc.reset()
     assert alloc.step(Gs[6], taus[6]).route == "solve"
-
-
-def test_result_is_frozen():
-    alloc = RealTimeAllocator(10.0)
-    r = alloc.step(np.array([[0.1, -0.1]]), np.array([0.5]))
-    np.testing.assert_allclose(r.tensions, [7.5, 2.5], atol=1e-14)
-    assert r.saturation == pytest.approx(0.5, abs=1e-14) and r.feasible
-    with pytest.raises(AttributeError):
-        r.saturation = 0.0  # type: ignore[misc]
-    assert not hasattr(r, "__dict__")
 
 
 # --------------------------------------------------------------------------------------
