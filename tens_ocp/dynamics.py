@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import PathError
-from .gridmap import map_eval
+from .gridmap import map_eval, point_eval
 from .model.tendon_model import TendonModel
 from .path.base import GeometricPath
 
@@ -93,8 +93,8 @@ class PathDynamics:
             "path_dynamics", [s], [q, dq, ddq, u, v2, v0, G],
             ["s"], ["q", "dq", "ddq", "u", "v2", "v0", "G"],
         )
-        # one flat output for single-point queries (one DM -> numpy conversion per call)
-        self._flat = ca.Function("path_dynamics_flat", [s], [ca.vertcat(u, v2, v0, ca.vec(G))])
+        # one flat output for single-point queries (through the buffer interface, point_eval)
+        self._flat = point_eval(ca.Function("path_dynamics_flat", [s], [ca.vertcat(u, v2, v0, ca.vec(G))]))
         self._n, self._m = model.n, model.m
 
     def evaluate(self, s: np.ndarray) -> PathDynamicsGrid:
@@ -106,6 +106,6 @@ class PathDynamics:
 
     def at(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(u, v2, v0, G)`` at one path point (shapes (n,), (n,), (n,), (n, m))."""
-        x = self._flat(float(s)).full().ravel()
+        x = self._flat(float(s))[0]
         n, m = self._n, self._m
         return x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:].reshape(m, n).T

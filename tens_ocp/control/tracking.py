@@ -34,7 +34,7 @@ import numpy as np
 from scipy.integrate import solve_ivp, trapezoid
 
 from ..allocation import RealTimeAllocator, allocate_batch
-from ..gridmap import map_eval
+from ..gridmap import map_eval, point_eval
 from ..errors import TensOcpError
 from ..model import TendonModel
 from ..problem import Problem, load_problem
@@ -249,14 +249,14 @@ class _Fused:
         q, v, s = ca.MX.sym("q", n), ca.MX.sym("v", n), ca.MX.sym("s")
         M, V, g, G = model.control_parts(q, v)
         pq, pdq, pddq = path.function(s)
-        self.fn = ca.Function("tracking_step", [q, v, s],
-                              [ca.vertcat(ca.vec(M), ca.vec(V), g, ca.vec(G), pq, pdq, pddq)]).expand()
+        self.fn = point_eval(ca.Function("tracking_step", [q, v, s],
+                                         [ca.vertcat(ca.vec(M), ca.vec(V), g, ca.vec(G), pq, pdq, pddq)]).expand())
         self.n, self.m = n, m
         cuts = np.cumsum([n * n, n * n, n, n * m, n, n, n])
         self.cuts = [0, *cuts.tolist()]
 
     def __call__(self, q: np.ndarray, v: np.ndarray, s: float):
-        out = np.asarray(self.fn(q, v, s)).ravel()
+        out = self.fn(q, v, s)[0]
         c, n, m = self.cuts, self.n, self.m
         M = out[c[0]:c[1]].reshape(n, n, order="F")
         V = out[c[1]:c[2]].reshape(n, n, order="F")
@@ -272,11 +272,11 @@ class _Plant:
         n = model.n
         q, v, t = ca.MX.sym("q", n), ca.MX.sym("v", n), ca.MX.sym("t", model.m)
         M, rhs = model.dynamics_parts(q, v, t)
-        self.fn = ca.Function("plant", [q, v, t], [ca.vertcat(ca.vec(M), rhs)])
+        self.fn = point_eval(ca.Function("plant", [q, v, t], [ca.vertcat(ca.vec(M), rhs)]))
         self.n, self.d_w = n, d_w
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray, tensions: np.ndarray) -> np.ndarray:
-        out = np.asarray(self.fn(q, v, tensions)).ravel()
+        out = self.fn(q, v, tensions)[0]
         n = self.n
         rhs = out[n * n:] if self.d_w.zero else out[n * n:] - self.d_w(t)
         return np.linalg.solve(out[: n * n].reshape(n, n, order="F"), rhs)
