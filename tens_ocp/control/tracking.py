@@ -552,7 +552,7 @@ def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substep
     h = 1.0 / rate
     K = int(math.ceil(t_end * rate - 1e-9))
     q, v, nu = x0[:n].copy(), x0[n:2 * n].copy(), x0[2 * n:].copy()
-    times, states = [], []
+    times, states, controls = [], [], []
     steps = show_progress(range(K + 1), "track", progress)
     hs = h / substeps
     status, message = "ok", "reached the end of the run"
@@ -562,7 +562,8 @@ def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substep
         states.append(np.concatenate([q, v, nu]))
         if k == K:
             break
-        t_cmd, t_app, z, *_ = loop.control(tk, q, v, nu)
+        controls.append(loop.control(tk, q, v, nu))
+        t_cmd, t_app, z, *_ = controls[-1]
         nu_rate = loop.nu_rate(z, t_cmd, t_app)
         ts = tk
         for _ in range(substeps):  # classical RK4 with the held tensions
@@ -580,7 +581,7 @@ def _run_digital(loop: _Loop, x0: np.ndarray, t_end: float, rate: float, substep
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
             status, message = "failed", f"the state became non-finite at t = {tk:.6g} s"
             break
-    return _record(loop, np.array(times), np.array(states)), status, message
+    return _record(loop, np.array(times), np.array(states), controls), status, message
 
 
 @dataclass
@@ -598,8 +599,14 @@ class _Record:
     g_bar: np.ndarray
 
 
-def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
-    """Re-evaluate the law at the recorded states (tensions, r, V₁, the gain condition)."""
+def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None = None) -> _Record:
+    """The law's outputs at the recorded states (tensions, r, V₁, the gain condition).
+
+    ``controls[k]`` is what the loop applied at sample k (digital runs: the very tensions
+    the plant received, and no second pass through the stateful real-time allocator);
+    samples without one (continuous runs, a digital run's final sample) are evaluated here.
+    """
+    controls = controls or []
     n = loop.true.n
     robust = isinstance(loop.law, _BoundRobust)
     cols: dict[str, list] = {k: [] for k in ("q_ref", "z", "t_cmd", "t_app", "r", "V", "req", "gbar")}
@@ -608,7 +615,8 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray) -> _Record:
         Mh_all = map_eval(loop.est.M, X[:, :n])[0]
     for k, (tk, x) in enumerate(zip(times, X)):
         q, v, nu = x[:n], x[n:2 * n], x[2 * n:]
-        t_cmd, t_app, z, zd, (q_ref, v_ref, a_ref), out, Gh = loop.control(float(tk), q, v, nu)
+        step = controls[k] if k < len(controls) else loop.control(float(tk), q, v, nu)
+        t_cmd, t_app, z, zd, (q_ref, v_ref, a_ref), out, Gh = step
         cols["q_ref"].append(q_ref)
         cols["z"].append(z)
         cols["t_cmd"].append(t_cmd)
