@@ -376,3 +376,27 @@ def test_warning_when_the_error_exceeds_the_motion():
     (w,) = _warnings(m, rec, 1.0)
     assert "exceeds the whole motion of the reference (1.4)" in w
     assert _warnings(SimpleNamespace(**{**vars(m), "max_error": 1.3}), rec, 1.0) == ()
+
+
+def test_digital_run_records_the_tensions_the_plant_received(plans, monkeypatch):
+    """The plant's inputs, logged where it receives them (its right-hand side; each step
+    holds one tension vector over its 4 RK4 stages), equal the recorded applied tensions.
+    Before, the record re-evaluated the law after the run and the stateful allocator
+    returned other minimizers of the non-unique min-max LP (same G t and saturation, up to
+    80 N apart at 72 of 2698 samples here): a physical replay cannot see that, since only
+    G t acts on the plant."""
+    from tens_ocp.control import tracking
+
+    received = []
+    plant_call = tracking._Plant.__call__
+
+    def logging_call(self, t, q, v, tensions):
+        received.append(np.array(tensions))
+        return plant_call(self, t, q, v, tensions)
+
+    monkeypatch.setattr(tracking._Plant, "__call__", logging_call)
+    prob, sol = plans["two-link-pulley-arm"]
+    res = track(prob, "computed-torque", reference=sol, rate_hz=2000.0)
+    held = np.array(received[::4])  # substeps = 1: four stages per control period
+    assert held.shape == res.tensions_applied[:-1].shape
+    np.testing.assert_array_equal(held, res.tensions_applied[:-1])
