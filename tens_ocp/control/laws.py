@@ -108,7 +108,6 @@ class _BoundComputedTorque:
     kv: float
     ki: float
     anti_windup: bool = False
-    uses_integral: bool = True
 
     def __call__(self, z, zd, nu, q_ref, v_ref, a_ref, v, M, V, g) -> LawOutput:
         a_cmd = a_ref - self.kv * zd - self.kp * z - self.ki * nu
@@ -175,7 +174,6 @@ class _BoundRobust:
     k_d: float
     sign: bool
     phi: float
-    uses_integral: bool = False
 
     def switching(self, r: np.ndarray) -> np.ndarray:
         return np.sign(r) if self.sign else np.clip(r / self.phi, -1.0, 1.0)

@@ -224,13 +224,11 @@ class _Allocator:
         self.method, self.min_tension = method, min_tension
         self.rt = RealTimeAllocator(fy, method, min_tension)
         self.wall = 0.0
-        self.calls = 0
 
     def __call__(self, G: np.ndarray, tau: np.ndarray):
         c0 = time.perf_counter()
         res = self.rt.step(G, tau)
         self.wall += time.perf_counter() - c0
-        self.calls += 1
         return res
 
 

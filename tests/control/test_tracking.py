@@ -56,14 +56,14 @@ def test_reference_reintegrates_the_profile(plans):
     assert len(ref.switch_times) == len(sol.switching_points)
     # along the reference, ṡ² = b(s) is the solution's profile; compared with the linear
     # interpolant of the grid values b_k = ṡ_k², whose own error h² max|b″|/8 is ~1e-6 of
-    # max b here (h = 1e-3)
+    # max b here (h = 1e-3; measured 5.7e-6 with the MVC arcs' curvature): 2e-5 bounds it
     times = np.linspace(0.0, ref.T, 301)
     st = np.array([ref.path_state(t) for t in times])
     b_grid = np.interp(st[:, 0], sol.s, sol.sd**2)
     h = float(np.diff(sol.s).max())
     smooth = np.all([np.abs(st[:, 0] - p.s) > 2 * h for p in sol.switching_points], axis=0)
     assert smooth.sum() > 250  # the kinks of b at the switches are left out
-    assert np.abs(st[smooth, 1] ** 2 - b_grid[smooth]).max() < 1e-4 * (sol.sd**2).max()
+    assert np.abs(st[smooth, 1] ** 2 - b_grid[smooth]).max() < 2e-5 * (sol.sd**2).max()
     # q̇_d and q̈_d are the time derivatives of q_d (central differences, h = 1e-6 s:
     # truncation ~h² q⁗ and round-off ~1e-16/h, both below 1e-7 here)
     h = 1e-6  # s
@@ -100,8 +100,9 @@ def test_exact_model_tracks_to_integrator_tolerance(plans, name, controller):
     assert np.all(res.tensions_cmd >= lo - 1e-3 * fy)
     assert np.all(res.tensions_cmd <= hi + 1e-3 * fy)
     if controller == "robust":
-        # exact model, no disturbance: (5) asks for k_d = 0 and holds everywhere
-        assert res.gain.k_d == 0.0 and res.gain.holds
+        # exact model, no disturbance: the total disturbance d_t of (5) is round-off
+        # (measured 9e-16 and 3e-15 N m on torques of order 1-100 N m), so k_d = 0 suffices
+        assert res.gain.run_required_max < 1e-12 and res.gain.k_d == 0.0 and res.gain.holds
 
 
 @pytest.mark.parametrize("name, z0", [("tensegrity-link", 0.01), ("two-link-pulley-arm", 0.004)])
@@ -116,7 +117,7 @@ def test_computed_torque_error_obeys_linear_dynamics(plans, name, z0):
     z_lin = np.array([(expm(A * t) @ x0)[1] for t in res.t])
     # the loop runs at rtol 1e-10 on states of size ~1: measured deviation 2e-11..1e-8
     for i in range(prob.model.n):
-        assert np.abs(res.error[:, i] - z_lin).max() < 1e-7 * max(1.0, z0 / 1e-2)
+        assert np.abs(res.error[:, i] - z_lin).max() < 1e-7
 
 
 # --------------------------------------------------------------------------------------
@@ -154,7 +155,7 @@ def test_lyapunov_function_decreases_where_gain_condition_holds(plans):
     outside = np.all(np.abs(r) > phi, axis=1)
     first_in = int(np.argmin(outside)) if not outside.all() else outside.size
     assert first_in > 50  # the run starts well outside the layer
-    holds = np.abs(res.gain.k_d) >= res.required_gain
+    holds = res.gain_holds
     V = res.lyapunov
     seg = slice(0, first_in)
     assert holds[seg].all()
@@ -207,10 +208,7 @@ def test_total_disturbance_matches_the_seed_terms():
         return np.linalg.pinv(A), Vt[A.shape[0]:].T
 
     Gp, Gn = bases(G)
-    Ghp, Ghn = bases(G_hat)
-    # align the null-space bases (orthogonal Procrustes) so that G̃⊥ = G⊥ − Ĝ⊥ is small
-    U, _, Vt = np.linalg.svd(Gn.T @ Ghn)
-    Gn = Gn @ (U @ Vt)
+    Ghp, Ghn = bases(G_hat)  # G G⊥ = 0 for any basis: no alignment of the two is needed
     seed = d_w + G @ (Gp - Ghp) @ tau + G @ (Gn - Ghn) @ eta + G @ Ghp @ (tau - tau_hat)
     t_nom = Ghp @ tau_hat + Ghn @ eta
     req, g_bar, d_inf = gain_requirement(G, Ghp, tau, t_nom, d_w)
