@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..linalg import pseudo_inverse
+
 __all__ = ["GainCheck", "gain_requirement"]
 
 
@@ -49,7 +51,7 @@ def gain_requirement(G: np.ndarray, G_est_pinv: np.ndarray, tau_ideal: np.ndarra
     required, g_bar, d_t_inf : float
         ``‖d_t‖∞ / (1 − ḡ)`` (``inf`` when ``ḡ ≥ 1``), ``ḡ = ‖G G̃⁺‖∞`` and ``‖d_t‖∞``.
     """
-    E = G @ (np.linalg.pinv(G) - G_est_pinv)  # G G̃⁺ (= I − G Ĝ⁺ when G has full row rank)
+    E = G @ (pseudo_inverse(G) - G_est_pinv)  # G G̃⁺ (= I − G Ĝ⁺ when G has full row rank)
     g_bar = float(np.abs(E).sum(axis=1).max())
     d_t = d_w + tau_ideal - G @ t_nominal
     d_inf = float(np.abs(d_t).max())

@@ -33,9 +33,10 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp, trapezoid
 
-from ..allocation import RealTimeAllocator, allocate_batch
+from ..allocation import RealTimeAllocator, allocate_batch, batch_range_and_null_space
 from ..gridmap import map_eval, point_eval
 from ..errors import TensOcpError
+from ..linalg import pseudo_inverse
 from ..model import TendonModel
 from ..problem import Problem, load_problem
 from ..progress import progress as show_progress
@@ -351,7 +352,7 @@ def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, 
     tau_hat = np.array([probe(zero, zero, zero, q[k], v[k], a[k], v[k], Mh[k], Vh[k], gh[k]).tau
                         for k in range(samples)])
     t_nom = allocate_batch(Gh, tau_hat, loop.fy, loop.alloc.method, loop.alloc.min_tension).tensions
-    Gh_pinv = np.linalg.pinv(Gh)
+    Gh_pinv = batch_range_and_null_space(Gh).G_pinv  # the package's rank rule
     for k, tk in enumerate(times):
         tau_true = probe.ideal(zero, zero, zero, v[k], a[k], v[k], M[k], V[k], g[k], Mh[k])
         _, g_bar, d_inf = gain_requirement(G[k], Gh_pinv[k], tau_true, t_nom[k], zero)
@@ -622,7 +623,7 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None
         if robust:
             M, G = M_all[k], G_all[k]
             tau_true = loop.law.ideal(z, zd, nu, v_ref, a_ref, v, M, V_all[k], g_all[k], Mh_all[k])
-            Gh_pinv = np.linalg.pinv(Gh)
+            Gh_pinv = pseudo_inverse(Gh)
             # what the plant receives beyond the robust part: the nominal tensions and the
             # clipping, G(t_app − t_cmd), which adds to the total disturbance d_t
             t_nom = t_app - Gh_pinv @ out.tau_robust
