@@ -35,6 +35,12 @@ __all__ = ["ComputedTorque", "RobustLyapunov", "LawOutput", "CONTROLLERS"]
 CONTROLLERS = ("computed-torque", "robust")
 
 
+
+
+def _bandwidth(value: float | None, T: float) -> float:
+    """The laws' bandwidth, rad/s: the given one, or 20/T (errors settle within the maneuver)."""
+    return value if value is not None else 20.0 / T
+
 @dataclass(frozen=True)
 class LawOutput:
     """One evaluation of a control law.
@@ -92,7 +98,7 @@ class ComputedTorque:
 
     def gains(self, T: float) -> tuple[float, float, float]:
         """``(k_p, k_v, k_i)`` for a maneuver of duration ``T``."""
-        w = self.bandwidth_rad_s if self.bandwidth_rad_s is not None else 20.0 / T
+        w = _bandwidth(self.bandwidth_rad_s, T)
         kp = 3.0 * w * w if self.kp is None else self.kp
         kv = 3.0 * w if self.kv is None else self.kv
         ki = w**3 if self.ki is None else self.ki
@@ -160,7 +166,7 @@ class RobustLyapunov:
             raise ValueError(f"gain_margin must be >= 1, got {self.gain_margin}")
 
     def bind(self, T: float, k_d: float, peak_speed: float) -> "_BoundRobust":
-        w = self.bandwidth_rad_s if self.bandwidth_rad_s is not None else 20.0 / T
+        w = _bandwidth(self.bandwidth_rad_s, T)
         lam = self.lambda_rad_s if self.lambda_rad_s is not None else w
         kap = self.kappa_per_s if self.kappa_per_s is not None else w
         phi = self.boundary_layer if self.boundary_layer is not None else max(1e-2 * peak_speed, 1e-12)

@@ -88,8 +88,7 @@ class Uncertainty:
                 d /= np.linalg.norm(d)
                 moved.append(replace(a, position_m=tuple(np.asarray(a.position_m) + self.anchor * L * d)))
             anchors = tuple(moved)
-        return ModelSpec(dimension=spec.dimension, gravity_m_per_s2=spec.gravity_m_per_s2,
-                         anchors=anchors, bars=bars, tendons=tendons)
+        return replace(spec, anchors=anchors, bars=bars, tendons=tendons)  # any other field kept
 
     def describe(self) -> str:
         """One line for reports."""
