@@ -25,21 +25,22 @@ import numpy as np
 
 import tens_ocp
 from tens_ocp.allocation import RealTimeAllocator, allocate
+from tens_ocp.gridmap import map_eval
 
 
-def replay(G_seq, tau_seq, fy, method):
+def replay(G_seq, tau_seq, fy, method, min_tension=None):
     """Steps/s of three allocators on one recorded sequence."""
     out = {}
     t0 = time.perf_counter()
     for G, tau in zip(G_seq, tau_seq):
-        allocate(G, tau, fy, method)
+        allocate(G, tau, fy, method, min_tension=min_tension)
     out["allocate cold"] = len(G_seq) / (time.perf_counter() - t0)
     prev = None
     t0 = time.perf_counter()
     for G, tau in zip(G_seq, tau_seq):
-        prev = allocate(G, tau, fy, method, warm_start=prev)
+        prev = allocate(G, tau, fy, method, min_tension=min_tension, warm_start=prev)
     out["allocate warm"] = len(G_seq) / (time.perf_counter() - t0)
-    rt = RealTimeAllocator(fy, method)
+    rt = RealTimeAllocator(fy, method, min_tension)
     t0 = time.perf_counter()
     for G, tau in zip(G_seq, tau_seq):
         rt.step(G, tau)
@@ -73,9 +74,11 @@ def main() -> None:
     for label, rate in rows:
         print(f"  {label:<52} {rate:>9.0f} steps/s")
     # baseline on the same (G, τ) sequence: with the exact model Ĝ = G and τ = G t_cmd
-    G_seq = [np.array(prob.model.G(q)) for q in res.q]
-    tau_seq = [G @ t for G, t in zip(G_seq, res.tensions_cmd)]
-    rates = replay(G_seq, tau_seq, prob.model.yield_forces, res.allocation)
+    G_stack = map_eval(prob.model.G, res.q)[0]  # one mapped call for the whole run
+    G_seq = list(G_stack)
+    tau_seq = list(np.einsum("kij,kj->ki", G_stack, res.tensions_cmd))
+    tmin = prob.limits.min_tension_n if res.allocation.endswith("min-force") else None
+    rates = replay(G_seq, tau_seq, prob.model.yield_forces, res.allocation, tmin)
     base = rates["allocate warm"]
     print(f"replay of the loop's {len(G_seq)} (G, tau) pairs, allocation '{res.allocation}':")
     for k, v in rates.items():
