@@ -730,7 +730,6 @@ class RealTimeAllocator:
         """η₂† from the previous active set, accepted when its KKT conditions hold."""
         A = self._active
         tmin = self.min_tension
-        n, m = self._shape
         if A.any():
             F = ~A
             GF, GA = G[:, F], G[:, A]
@@ -738,7 +737,7 @@ class RealTimeAllocator:
             RF, info = lapack.dpotrf(CF)
             if info != 0:
                 return None
-            rc, info = lapack.dpocon(RF, np.abs(CF).sum(axis=0).max())
+            rc, info = lapack.dpocon(RF, _dlange("1", CF))
             if not rc >= self._rcond_min:
                 return None
             nu, _ = lapack.dpotrs(RF, tau - GA @ tmin[A])
