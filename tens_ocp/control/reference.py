@@ -101,14 +101,19 @@ class Reference:
         """``q_d, q̇_d, q̈_d`` at time ``t`` (coordinate units: rad or m, per s, per s²)."""
         s, sd, sdd = self.path_state(t)
         q, dq, ddq = (np.asarray(o, float).ravel() for o in self.path.function(s))
-        return q, dq * sd, dq * sdd + ddq * (sd * sd)
+        return (q, *joint_rates(dq, ddq, sd, sdd))
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`at` on an array of times; arrays of shape ``(K, n)``."""
         st = np.array([self.path_state(float(t)) for t in np.asarray(times, float)])
         q, dq, ddq = self.path.evaluate(st[:, 0])
-        sd, sdd = st[:, 1:2], st[:, 2:3]
-        return q, dq * sd, dq * sdd + ddq * sd * sd
+        return (q, *joint_rates(dq, ddq, st[:, 1:2], st[:, 2:3]))
+
+
+def joint_rates(dq, ddq, sd, sdd):
+    """``q̇ = q′ṡ`` and ``q̈ = q′s̈ + q″ṡ²`` from the path derivatives and the path state
+    (arrays broadcast: one point or a stack)."""
+    return dq * sd, dq * sdd + ddq * (sd * sd)
 
 
 def reference_from_solution(solution: Solution) -> Reference:

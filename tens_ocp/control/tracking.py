@@ -43,7 +43,7 @@ from ..progress import progress as show_progress
 from ..solution import Solution
 from .gain import GainCheck, gain_requirement
 from .laws import CONTROLLERS, ComputedTorque, RobustLyapunov, _BoundRobust
-from .reference import Reference, reference_from_solution
+from .reference import Reference, joint_rates, reference_from_solution
 from .uncertainty import Disturbance, DisturbanceSignal, Uncertainty
 
 __all__ = ["TrackingMetrics", "TrackingResult", "track"]
@@ -311,7 +311,7 @@ class _Loop:
         c0 = time.perf_counter()
         s, sd, sdd = self.ref.path_state(t)
         M, V, g, G, q_ref, dq, ddq = self.fused(q, v, s)
-        v_ref, a_ref = dq * sd, dq * sdd + ddq * (sd * sd)
+        v_ref, a_ref = joint_rates(dq, ddq, sd, sdd)
         z, zd = q - q_ref, v - v_ref
         out = self.law(z, zd, nu, q_ref, v_ref, a_ref, v, M, V, g)
         res = self.alloc(G, out.tau)
