@@ -481,10 +481,12 @@ def track(
     alloc = _Allocator(fy, method, min_tension)
     loop = _Loop(true, est, ref, None, alloc, d_w, fy)
     if isinstance(law_spec, RobustLyapunov):
-        skip = (unc.exact and d_w.zero) or law_spec.gain is not None  # nothing to design
-        design = float("nan") if law_spec.gain is not None else (
-            0.0 if skip else _design_gain(loop, law_spec, T, peak_speed))
-        k_d = law_spec.gain if law_spec.gain is not None else -law_spec.gain_margin * design
+        if law_spec.gain is not None:  # given: nothing to design
+            design, k_d = float("nan"), law_spec.gain
+        else:
+            # exact model, no disturbance: d_t of (5) is zero (round-off), so is k_d (a shortcut)
+            design = 0.0 if unc.exact and d_w.zero else _design_gain(loop, law_spec, T, peak_speed)
+            k_d = -law_spec.gain_margin * design
         loop.law = law_spec.bind(T, k_d, peak_speed)
     else:
         design, k_d = 0.0, 0.0
