@@ -29,10 +29,16 @@ from typing import Callable
 
 import numpy as np
 from scipy.integrate import DOP853, solve_ivp
+# DOP853's dense output and step size control, for the compiled steps (scipy internals)
+from scipy.integrate._ivp.rk import MAX_FACTOR as _MAX_FACTOR
+from scipy.integrate._ivp.rk import MIN_FACTOR as _MIN_FACTOR
+from scipy.integrate._ivp.rk import SAFETY as _SAFETY
+from scipy.integrate._ivp.rk import Dop853DenseOutput
 
 from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
+from .compiled_bounds import CompiledBounds
 from .common import (boundary_diagnosis, end_speed_band, finish_solution, free_ends, make_region_stack,
                      region_on_grid)
 
@@ -95,6 +101,14 @@ class _Oracle:
         self._pending: list[tuple[tuple, np.ndarray]] = []
         self.recomputed_arcs = 0
         self._near = _NO_POINTS
+        self._fast: CompiledBounds | None | bool = False  # built on first use
+
+    @property
+    def fast(self) -> CompiledBounds | None:
+        """The region's compiled bounds and steps (allocation "inf", n ≤ 2), else None."""
+        if self._fast is False:
+            self._fast = CompiledBounds.for_region(self.region)
+        return self._fast
 
     def hp(self, s: float) -> HalfPlanes:
         s = float(min(max(s, 0.0), 1.0))
@@ -302,6 +316,9 @@ class _Oracle:
 
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
+        fast = self.fast and self.fast.point(s, b)
+        if fast:  # finite, ordered bounds, and b ≥ 0 the only velocity row (see CompiledBounds)
+            return min(fast[1] - fast[0], b)
         lo, hi = self.bounds(s, b)
         if self.region.point_certified:
             hp = self._candidate(s)[0] or self.hp(s)
@@ -317,6 +334,10 @@ class _Oracle:
         return float(min(width, vel))
 
     def accel(self, s: float, b: float, which: str) -> float:
+        fast = self.fast and self.fast.point(s, b)
+        if fast:  # finite bounds: the rule below
+            lo, hi = fast
+            return 0.5 * (lo + hi) if lo > hi else hi if which == "max" else lo
         lo, hi = self.bounds(s, b)
         if lo > hi:  # slightly outside (RK stage points): continue smoothly through the MVC
             if np.isfinite(lo) and np.isfinite(hi):
@@ -406,6 +427,8 @@ class _PredictingDOP853(DOP853):
     """
 
     oracle: "_Oracle | None" = None
+    which: str = "max"  # the curve: maximum ("max") or minimum ("min") acceleration
+    _compiled = False  # was the last step compiled (its dense-output stages are in K_extended)
 
     def __init__(self, fun, t0, y0, t_bound, **options) -> None:
         super().__init__(fun, t0, y0, t_bound, **options)
@@ -436,12 +459,64 @@ class _PredictingDOP853(DOP853):
         return t_new - t
 
     def _step_impl(self):
+        self._compiled = False
+        if self.oracle.fast is not None:
+            done = self._compiled_step()
+            if done is not None:
+                return done
         self.oracle.prefetch(self._points(self._first_try()))
         self._calls = 0
         try:
             return super()._step_impl()
         finally:
             self._calls = -1
+
+    def _compiled_step(self):
+        """The step with one compiled call per try (:class:`CompiledBounds`), with the step
+        size control of scipy's Runge–Kutta solvers; None (nothing done) when a try is
+        flagged, for the step to be taken on the exact polygons instead."""
+        t, y, direction = self.t, self.y, self.direction
+        min_step = 10 * np.abs(np.nextafter(t, direction * np.inf) - t)
+        h_abs = min(max(self.h_abs, min_step), self.max_step)
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                return False, self.TOO_SMALL_STEP
+            t_new = t + h_abs * direction
+            if direction * (t_new - self.t_bound) > 0:
+                t_new = self.t_bound
+            h = t_new - t
+            h_abs = abs(h)
+            got = self.oracle.fast.step(t, float(y[0]), float(self.f[0]), h, self.which, self.rtol, self.atol)
+            if got is None:
+                self.h_abs = h_abs  # the exact step retries this try
+                return None
+            K, y_new, err = got
+            if err < 1:
+                factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err ** self.error_exponent)
+                h_abs *= min(1.0, factor) if rejected else factor
+                break
+            h_abs *= max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
+            rejected = True
+        self.h_previous, self.y_old, self.t, self.h_abs = h, y, t_new, h_abs
+        self.y = np.array([y_new])
+        self.K_extended[:] = K
+        self.f = K[self.n_stages].copy()
+        self._compiled = True
+        return True, None
+
+    def _dense_output_impl(self):
+        """DOP853's dense output (Hairer, Nørsett & Wanner II.6) from the compiled stages."""
+        if not self._compiled:
+            return super()._dense_output_impl()
+        K, h, y_old = self.K_extended, self.h_previous, self.y_old
+        dy = self.y - y_old
+        F = np.empty((3 + self.D.shape[0], self.n))
+        F[0] = dy
+        F[1] = h * K[0] - dy
+        F[2] = 2 * dy - h * (self.f + K[0])
+        F[3:] = h * (self.D @ K)
+        return Dop853DenseOutput(self.t_old, self.t, y_old, F)
 
 
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,
@@ -454,7 +529,7 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
     def rhs(s, y):
         return [2.0 * oracle.accel(s, y[0], which)]
 
-    method = type("_DOP853ForOracle", (_PredictingDOP853,), {"oracle": oracle})
+    method = type("_DOP853ForOracle", (_PredictingDOP853,), {"oracle": oracle, "which": which})
 
     def run():
         return solve_ivp(rhs, (s0, s_end), [b0], method=method, rtol=opts.rtol, atol=opts.atol,

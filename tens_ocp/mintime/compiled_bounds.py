@@ -1,0 +1,206 @@
+"""Compiled acceleration bounds and Runge–Kutta steps of the phase-plane solver.
+
+For allocation ``"inf"`` with n ≤ 2 the admissible polygon at a path point has a fixed
+set of rows in closed form (the region module: the interval ``G·box`` for n = 1, the
+zonotope facets normal to the generators for n = 2), so the acceleration bounds
+
+.. math::
+
+    a_{hi}(s, b) = \\min_{\\alpha_k > 0} \\frac{\\gamma_k - \\beta_k b}{\\alpha_k}, \\qquad
+    a_{lo}(s, b) = \\max_{\\alpha_k < 0} \\frac{\\gamma_k - \\beta_k b}{\\alpha_k}
+
+are one CasADi expression of (s, b), path dynamics included. This module builds it once
+per region, and from it one CasADi Function per DOP853 step: the twelve stages, the
+first-same-as-last stage at the step end, the three dense-output stages and the error
+norm, for one call from Python instead of sixteen right-hand-side calls, each with its
+polygon build. The rows depend on s alone, so a step is the rows at its 15 stage
+abscissae (one mapped call) followed by the stage recursion on them, which depends only
+on the number of rows and is built once per process for each (building CasADi graphs
+from Python costs ~20 µs an operation, more than a whole solve's steps on a small model).
+
+The compiled values are used only where they provably equal the exact polygon's: each
+call also returns a flag, raised when any stage point is near a case the exact code treats
+specially (a row with |α| near zero, that is a velocity limit or a zero-inertia point; a
+dropped row or generator; G near rank loss; speed² below zero; unbounded
+bounds). The caller then answers that query, or takes that step, on the exact
+polygons (:mod:`.phase_plane`). The flags' margins are generous, 1e3 or more times the
+exact code's thresholds, so a flag decides only which of two equal computations is made.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+from functools import lru_cache
+
+from scipy.integrate import DOP853
+
+from ..gridmap import point_eval
+from ..region import AdmissibleRegion
+
+__all__ = ["CompiledBounds"]
+
+# margins of the flag, each well outside the exact code's own threshold (region module)
+_ALPHA_FLAG = 1e-9  # normalized |α| below this (exact: 1e-12 makes a row a velocity limit)
+_ROW_FLAG = 1e-10  # |(α, β)| below this times the data scale (exact: 1e-13 drops the row)
+_GEN_FLAG = 1e-9  # a generator shorter than this times the longest (exact: 1e-12 drops it)
+_RANK_FLAG = 1e-18  # det(G Gᵀ)/tr(G Gᵀ)² below this, ≥ (σ_min/σ_max)² (exact: 1e-12 ratio)
+
+
+class CompiledBounds:
+    """Acceleration bounds of an :class:`AdmissibleRegion` as compiled CasADi Functions.
+
+    Build with :meth:`for_region`, which returns None where the polygon has no closed form
+    (allocation ``"2"``, or ``"inf"`` with n ≥ 3).
+
+    Attributes
+    ----------
+    steps, flagged : int
+        Steps taken by :meth:`step` and calls whose flag sent them to the exact code.
+    """
+
+    def __init__(self, region: AdmissibleRegion) -> None:
+        s = ca.SX.sym("s")
+        alpha, beta, gamma, flag = _rows_expr(region, s)
+        R = alpha.numel()
+        rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag])
+        b = ca.SX.sym("b")
+        lo, hi, flag_b = _bounds_from_rows(R)(alpha, beta, gamma, b)
+        self._point = point_eval(ca.Function("accel_bounds", [s, b],
+                                             [ca.vertcat(lo, hi, ca.logic_or(flag, flag_b))]))
+        x = ca.MX.sym("x", 7)
+        stage_s = x[0] + ca.DM(_STAGE_C) * x[3]
+        al, be, ga, fl = rows.map(len(_STAGE_C))(stage_s.T)
+        self._step = point_eval(ca.Function("dop853_try", [x], [_dop853_try(R)(x, al, be, ga, fl)]))
+        self.steps = 0
+        self.flagged = 0
+
+    @classmethod
+    def for_region(cls, region: AdmissibleRegion) -> "CompiledBounds | None":
+        """The compiled bounds of ``region`` (built on first use and kept on it), or None."""
+        if region.allocation != "inf" or region.n > 2:
+            return None
+        got = region.__dict__.get("_compiled_bounds")
+        if got is None:
+            got = region.__dict__["_compiled_bounds"] = cls(region)
+        return got
+
+    def point(self, s: float, b: float) -> tuple[float, float] | None:
+        """``(a_lo, a_hi)`` at ``(s, b)`` (``a_lo > a_hi`` above the MVC), or None where the
+        exact polygon must answer."""
+        lo, hi, flag = self._point(np.array([s]), np.array([b]))[0].tolist()
+        if flag:
+            self.flagged += 1
+            return None
+        return lo, hi
+
+    def step(self, t: float, y: float, f: float, h: float, which: str, rtol: float,
+             atol: float) -> tuple[np.ndarray, float, float] | None:
+        """One DOP853 try from ``(t, y)`` with slope ``f`` over ``h``, on the curve of
+        maximum (``which="max"``) or minimum acceleration.
+
+        Returns ``(K, y_new, error_norm)`` with ``K`` the 16 stage slopes (12 stages, the
+        slope at the step end, 3 dense-output stages; shape (16, 1)) and the error norm of
+        scipy's DOP853 (a try is accepted when it is below 1), or None when a stage point
+        is flagged.
+        """
+        w = 1.0 if which == "max" else -1.0
+        out = self._step(np.array([t, y, f, h, w, rtol, atol]))[0]
+        if out[-1]:
+            self.flagged += 1
+            return None
+        self.steps += 1
+        return out[:16].reshape(16, 1), float(out[16]), float(out[17])
+
+
+def _rows_expr(region: AdmissibleRegion, s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """Rows ``(α, β, γ)`` of the polygon at s (unnormalized, as the region module's
+    ``_rows_stack`` for allocation "inf", n ≤ 2) and the flag of their special cases."""
+    dyn = region.dynamics.function
+    s_in = ca.fmin(ca.fmax(s, 0.0), 1.0)  # as the exact queries clip s
+    _, _, _, u, v2, v0, G = dyn(s_in)
+    n, m = region.n, region.m
+    lo_t, hi_t = region.lower, region.upper
+    t_mid = ca.DM((lo_t + hi_t) / 2.0)
+    r = ca.DM((hi_t - lo_t) / 2.0)
+    tc = G @ t_mid
+    flags = []
+    if n == 1:
+        half = ca.fabs(G) @ r
+        alpha = ca.vertcat(u, -u)
+        beta = ca.vertcat(v2, -v2)
+        gamma = ca.vertcat(tc + half - v0, -(tc - half - v0))
+    else:
+        gx, gy = G[0, :].T, G[1, :].T  # generators (m,)
+        nrm = ca.sqrt(gx**2 + gy**2)
+        flags.append(ca.mmin(nrm) <= _GEN_FLAG * ca.mmax(nrm))
+        # det(G Gᵀ) by Cauchy–Binet, a sum of squares (no cancellation), against tr(G Gᵀ)²
+        det = 0.5 * ca.sumsqr(gx @ gy.T - gy @ gx.T)
+        flags.append(det <= _RANK_FLAG * ca.sumsqr(G) ** 2)
+        safe = ca.fmax(nrm, 1e-300)
+        W = ca.vertcat(ca.horzcat(-gy, gx), ca.horzcat(gy, -gx)) / ca.repmat(safe, 2, 2)  # facet normals (2m, 2)
+        h = W @ tc + ca.fabs(W @ G) @ r
+        alpha, beta, gamma = W @ u, W @ v2, h - W @ v0
+    scale = ca.fmax(ca.fmax(ca.mmax(ca.fabs(u)), ca.mmax(ca.fabs(v2))), 1e-300)
+    rows = ca.sqrt(alpha**2 + beta**2)
+    flags.append(ca.mmin(rows) <= _ROW_FLAG * scale)
+    flags.append(ca.mmin(ca.fabs(alpha) / ca.fmax(rows, 1e-300)) <= _ALPHA_FLAG)
+    flag = flags[0]
+    for f in flags[1:]:
+        flag = ca.logic_or(flag, f)
+    return alpha, beta, gamma, flag
+
+
+@lru_cache(maxsize=None)
+def _bounds_from_rows(R: int) -> ca.Function:
+    """``(α, β, γ, b) -> (a_lo, a_hi, flag)`` for R rows with no |α| near zero (flagged by
+    :func:`_rows_expr`): a_hi the least ``(γ − βb)/α`` over α > 0, a_lo the largest over
+    α < 0. The flag is raised below b = 0 (the row b ≥ 0) and for unbounded or NaN bounds,
+    which the exact polygon answers (it also knows why)."""
+    alpha, beta, gamma = (ca.SX.sym(c, R) for c in "abg")
+    b = ca.SX.sym("b")
+    ratio = (gamma - beta * b) / ca.if_else(alpha == 0, 1.0, alpha)
+    hi = ca.mmin(ca.if_else(alpha > 0, ratio, np.inf))
+    lo = ca.mmax(ca.if_else(alpha < 0, ratio, -np.inf))
+    flag = ca.logic_or(b < 0, ca.logic_not(ca.logic_and(lo > -np.inf, hi < np.inf)))
+    return ca.Function("bounds_from_rows", [alpha, beta, gamma, b], [lo, hi, flag])
+
+
+# stage abscissae of a DOP853 try, as fractions of h: stages 2..12, the end, dense output
+_STAGE_C = np.concatenate([DOP853.C[1:], [1.0], DOP853.C_EXTRA])
+
+
+@lru_cache(maxsize=None)
+def _dop853_try(R: int) -> ca.Function:
+    """One DOP853 try on the rows at its stage abscissae: ``(x, α, β, γ, flags) -> [K (16),
+    y_new, error_norm, flag]`` with ``x = [t, y, f, h, w, rtol, atol]`` and the rows (R, 15)
+    at ``t + _STAGE_C h``; ``w > 0`` follows a_hi, else a_lo (the tableau and error norm of
+    scipy's DOP853)."""
+    x = ca.SX.sym("x", 7)
+    t, y, f, h, w, rtol, atol = ca.vertsplit(x)
+    al, be, ga = (ca.SX.sym(c, R, len(_STAGE_C)) for c in "abg")
+    fl = ca.SX.sym("flags", 1, len(_STAGE_C))
+    bounds = _bounds_from_rows(R)
+    n_st = DOP853.n_stages
+    A = np.vstack([DOP853.A, DOP853.B])  # rows 1..11 give the stages, row 12 y_new
+    coef = [A[i, :i] for i in range(1, n_st + 1)] + [a[:n_st + 1 + e] for e, a in enumerate(DOP853.A_EXTRA)]
+    K = f
+    flag = ca.SX(0)
+    y_new = None
+    for i, a in enumerate(coef):
+        b = y + h * ca.dot(ca.DM(a), K)
+        if i == n_st - 1:
+            y_new = b
+        lo, hi, flag_b = bounds(al[:, i], be[:, i], ga[:, i], b)
+        # above the MVC (lo > hi: stage points of a step that crosses it) the midpoint, as
+        # the exact right-hand side: the curve continues smoothly to the crossing event
+        acc = ca.if_else(lo > hi, 0.5 * (lo + hi), ca.if_else(w > 0, hi, lo))
+        K = ca.vertcat(K, 2.0 * acc)
+        flag = ca.logic_or(flag, ca.logic_or(fl[i], flag_b))
+    # error norm of DOP853 (Hairer, Nørsett & Wanner; scipy's _estimate_error_norm), one state
+    scale = atol + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * rtol
+    err5 = ca.dot(ca.DM(DOP853.E5), K[:n_st + 1]) / scale
+    err3 = ca.dot(ca.DM(DOP853.E3), K[:n_st + 1]) / scale
+    denom = err5**2 + 0.01 * err3**2
+    err = ca.if_else(denom > 0, ca.fabs(h) * err5**2 / ca.sqrt(ca.fmax(denom, 1e-300)), 0.0)
+    return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [ca.vertcat(K, y_new, err, flag)])
