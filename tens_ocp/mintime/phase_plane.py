@@ -59,12 +59,17 @@ class PhasePlaneOptions:
         Tolerances of the DOP853 integration of the switching curves.
     max_arcs : int
         Safety limit on the number of switching curves.
+    compiled : bool
+        Take the integration steps with compiled CasADi Functions where the polygon has a
+        closed form (allocation "inf", n ≤ 2; :mod:`.compiled_bounds`). False takes every
+        step on the exact polygons built by numpy: the same numbers to round-off, slower.
     """
 
     grid: int | None = None
     rtol: float = 1e-10
     atol: float = 1e-12
     max_arcs: int = 200
+    compiled: bool = True
 
     def __post_init__(self) -> None:
         if self.grid is not None and self.grid < 2:
@@ -91,7 +96,7 @@ class _Oracle:
     otherwise the cutting facet is learnt and the query repeated).
     """
 
-    def __init__(self, region: AdmissibleRegion) -> None:
+    def __init__(self, region: AdmissibleRegion, compiled: bool = True) -> None:
         self.region = region
         self._cache: dict[float, HalfPlanes] = {}
         self._cand: dict[float, tuple[int, HalfPlanes | None, tuple]] = {}
@@ -101,7 +106,7 @@ class _Oracle:
         self._pending: list[tuple[tuple, np.ndarray]] = []
         self.recomputed_arcs = 0
         self._near = _NO_POINTS
-        self._fast: CompiledBounds | None | bool = False  # built on first use
+        self._fast: CompiledBounds | None | bool = False if compiled else None  # built on first use
 
     @property
     def fast(self) -> CompiledBounds | None:
@@ -813,7 +818,7 @@ def _profile_accel(oracle: _Oracle, grid_bounds: Callable, grid: np.ndarray, b_g
     return a
 
 
-def _grid_region(problem: Problem, grid: np.ndarray):
+def _grid_region(problem: Problem, grid: np.ndarray, compiled: bool = True):
     """The oracle, the path dynamics on the grid, the MVC there, the reasons of the grid
     points without admissible tensions and the acceleration bounds on the grid (a function
     of the speeds² there).
@@ -843,7 +848,7 @@ def _grid_region(problem: Problem, grid: np.ndarray):
     region, g, polys, stack = make_region_stack(problem, grid)
     mvc = np.array([top_of(hp).b_max for hp in polys])
     reasons = {k: hp.reason for k, hp in enumerate(polys) if not hp.feasible}
-    return _Oracle(region), g, mvc, reasons, stack.accel_bounds
+    return _Oracle(region, compiled), g, mvc, reasons, stack.accel_bounds
 
 
 def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solution:
@@ -864,7 +869,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     t0 = time.perf_counter()
     N = opts.grid or problem.solver.grid
     grid = np.linspace(0.0, 1.0, N)
-    oracle, dyn_grid, mvc_grid, reasons, grid_bounds = _grid_region(problem, grid)
+    oracle, dyn_grid, mvc_grid, reasons, grid_bounds = _grid_region(problem, grid, opts.compiled)
     region = oracle.region
     base = dict(problem=problem.name, method="phase-plane", allocation=problem.limits.allocation)
     lo_t, hi_t = region.lower, region.upper
@@ -930,6 +935,8 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         "lp_count": region.lp_count,
         "arcs": len(pieces),
         "switching_points": len(switches),
+        "compiled_steps": oracle.fast.steps if oracle.fast else 0,
+        "flagged_queries": oracle.fast.flagged if oracle.fast else 0,
     }
     return finish_solution(problem, "phase-plane", grid, dyn_grid, t_grid, np.sqrt(b_grid), a_grid, T,
                            mvc_grid, switches, stats, region)

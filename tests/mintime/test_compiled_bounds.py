@@ -1,0 +1,118 @@
+"""Compiled acceleration bounds and DOP853 tries of the phase-plane solver
+(:mod:`tens_ocp.mintime.compiled_bounds`).
+
+Independent references: the exact polygons of the region module (numpy, a different
+formula path: normalized rows, per-sign splits), scipy's own DOP853 step on a right-hand
+side built from them, and whole solves with the compiled steps switched off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tens_ocp.mintime import solve
+from tens_ocp.mintime.common import region_of
+from tens_ocp.mintime.compiled_bounds import CompiledBounds
+from tens_ocp.problem import load_problem
+from tens_ocp.region import top_of
+
+SMALL = ["pulley-link", "tensegrity-link", "two-link-arm", "two-link-pulley-arm"]
+ARM_CLAMPED = ('kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0, 120.0]',
+               'kind = "joint-spline"\nwaypoints_deg = [[20.0, 40.0], [45.0, 80.0], [70.0, 120.0]]\n'
+               'end_condition = "clamped"')
+
+
+@pytest.fixture(scope="module")
+def arm_clamped(tmp_path_factory):
+    """two-link-arm on a clamped spline: q′ = 0 (u = 0) at both ends, a zero-inertia case."""
+    src = open(load_problem("two-link-arm").source).read()
+    f = tmp_path_factory.mktemp("compiled") / "arm-clamped.toml"
+    f.write_text(src.replace(*ARM_CLAMPED))
+    return load_problem(str(f))
+
+
+def _problems():
+    """The named n ≤ 2 problems and variants with other limits and allocation centre."""
+    out = [(name, load_problem(name)) for name in SMALL]
+    out.append(("two-link-arm delta 0.6", load_problem("two-link-arm").with_limits(delta=0.6)))
+    out.append(("tensegrity-link delta 0.3", load_problem("tensegrity-link").with_limits(delta=0.3)))
+    return out
+
+
+@pytest.mark.parametrize("label, prob", _problems(), ids=[p[0] for p in _problems()])
+def test_point_bounds_equal_the_exact_polygon(label, prob):
+    """At random (s, b) with b up to 1.5× the MVC (above it the bounds cross, lo > hi, and
+    are still compared), the compiled bounds equal the exact polygon's to round-off
+    (measured ≤ 2e-14 relative; 1e-12 allows for the normalization of the exact rows). At
+    least 95 % of the points are answered (measured: all), so the check is not vacuous."""
+    region = region_of(prob)
+    fast = CompiledBounds.for_region(region)
+    assert fast is not None
+    rng = np.random.default_rng(7)
+    answered = 0
+    for _ in range(300):
+        s = float(rng.uniform())
+        hp = region.halfplanes(s)
+        b_max = top_of(hp).b_max
+        b = float(rng.uniform(0.0, 1.5 * b_max if np.isfinite(b_max) else 10.0))
+        got = fast.point(s, b)
+        if got is None:
+            continue
+        answered += 1
+        lo, hi = hp.accel_bounds(b)
+        scale = 1.0 + abs(lo) + abs(hi)
+        assert abs(got[0] - lo) <= 1e-12 * scale and abs(got[1] - hi) <= 1e-12 * scale, (s, b, got, (lo, hi))
+    assert answered >= 285
+
+
+def test_special_cases_are_flagged_to_the_exact_polygon(arm_clamped):
+    """u = 0 at a zero-inertia end (every row a velocity limit), and speed² below zero:
+    the compiled bounds decline, the exact polygon answers (compared in the solve below)."""
+    fast = CompiledBounds.for_region(region_of(arm_clamped))
+    assert fast.point(0.0, 0.1) is None and fast.point(1.0, 0.1) is None
+    assert fast.point(0.5, -1e-3) is None
+    assert fast.point(0.5, 0.1) is not None
+    assert CompiledBounds.for_region(region_of(load_problem("helix-mcmp"))) is None  # n ≥ 3
+    assert CompiledBounds.for_region(region_of(load_problem("two-link-arm").with_limits(allocation="2"))) is None
+
+
+@pytest.mark.parametrize("name, which", [("two-link-arm", "max"), ("two-link-pulley-arm", "min"),
+                                         ("tensegrity-link", "max")])
+def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
+    """One compiled try against scipy's DOP853 taking the same step (first_step = max_step
+    = h, tolerances loose enough to accept it) on a right-hand side from the exact
+    polygons: the same step end to round-off (measured ≤ 6e-15 relative)."""
+    region = region_of(load_problem(name))
+    fast = CompiledBounds.for_region(region)
+    pick = 1 if which == "max" else 0
+
+    def rhs(s, y):
+        return [2.0 * region.halfplanes(s).accel_bounds(y[0])[pick]]
+
+    s0, b0, h = 0.3, min(0.2 * top_of(region.halfplanes(0.3)).b_max, 1.0), 0.02  # the MVC may be inf
+    h = h if which == "max" else -h
+    f0 = rhs(s0, [b0])[0]
+    K, y_new, err = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)
+    ref = solve_ivp(rhs, (s0, s0 + h), [b0], method="DOP853", first_step=abs(h), max_step=abs(h),
+                    rtol=1e-2, atol=1e-2)
+    assert ref.t[1] == pytest.approx(s0 + h, abs=1e-15)
+    assert y_new == pytest.approx(ref.y[0, 1], rel=1e-13)
+    assert K[0, 0] == f0 and err >= 0.0
+
+
+@pytest.mark.parametrize("name", SMALL + ["arm-clamped"])
+def test_compiled_and_exact_steps_give_the_same_solution(name, arm_clamped):
+    """The whole solve with and without compiled steps: the same switching structure and
+    T to 1e-9 relative (both integrate at rtol 1e-10; the step sizes differ by round-off
+    only; measured ≤ 1e-12 on the named problems). The clamped arm's end stages take the exact path (flagged)."""
+    prob = arm_clamped if name == "arm-clamped" else load_problem(name)
+    fast = solve(prob, method="phase-plane", grid=200)
+    exact = solve(prob, method="phase-plane", grid=200, compiled=False)
+    assert fast.ok and exact.ok, (fast.message, exact.message)
+    assert fast.T == pytest.approx(exact.T, rel=1e-9)
+    assert [p.kind for p in fast.switching_points] == [p.kind for p in exact.switching_points]
+    assert fast.stats["compiled_steps"] > 0 and exact.stats["compiled_steps"] == 0
+    if name == "arm-clamped":
+        assert fast.stats["flagged_queries"] > 0
