@@ -1,7 +1,10 @@
 """Phase-plane solver against toppra: wall time and accuracy on the same problem and grid.
 
 Both timings include building the admissible region (path dynamics and polygons) from
-scratch. Accuracy is measured against the phase-plane solution at tight tolerance
+scratch. The phase-plane solver's compiled stage recursion (allocation "inf", n ≤ 2)
+depends only on the number of polygon rows and is built once per process (~5 ms, in the
+first of the repeated timings, which the best-of timing drops); its per-problem part is
+in every timing. Accuracy is measured against the phase-plane solution at tight tolerance
 (rtol 1e-12), which the pulley link's closed form confirms to 1e-15.
 
 Run:  python benchmarks/bench_phase_plane.py [--quick] [--problems NAME ...] [--cells 3 4 5]

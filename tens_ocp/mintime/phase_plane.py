@@ -18,6 +18,10 @@ stage point:
 
 The time is ``T = ∫ ds / √b``, integrated by Gauss–Legendre quadrature on the dense
 outputs, with the substitution ``s = s₀ + w²`` at rest points where ``b = 0``.
+
+Where the polygon has a closed form (allocation "inf", n ≤ 2) each DOP853 try is one
+call of a compiled CasADi Function (:mod:`.compiled_bounds`), and the steps whose stage
+points come near a special case are taken on the exact polygons.
 """
 
 from __future__ import annotations
