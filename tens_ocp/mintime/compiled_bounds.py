@@ -119,7 +119,7 @@ def _rows_expr(region: AdmissibleRegion, s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX,
     dyn = region.dynamics.function
     s_in = ca.fmin(ca.fmax(s, 0.0), 1.0)  # as the exact queries clip s
     _, _, _, u, v2, v0, G = dyn(s_in)
-    n, m = region.n, region.m
+    n = region.n
     lo_t, hi_t = region.lower, region.upper
     t_mid = ca.DM((lo_t + hi_t) / 2.0)
     r = ca.DM((hi_t - lo_t) / 2.0)

@@ -326,7 +326,7 @@ class _Oracle:
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
         fast = self.fast and self.fast.point(s, b)
-        if fast:  # finite, ordered bounds, and b ≥ 0 the only velocity row (see CompiledBounds)
+        if fast:  # finite bounds (crossed above the MVC), b ≥ 0 the only velocity row (CompiledBounds)
             return min(fast[1] - fast[0], b)
         lo, hi = self.bounds(s, b)
         if self.region.point_certified:
