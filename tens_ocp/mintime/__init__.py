@@ -12,7 +12,7 @@ import numpy as np
 
 from ..problem import MIN_GRID, Problem
 from ..solution import Solution, Status
-from .common import boundary_diagnosis, rank_loss
+from .common import boundary_diagnosis, interior_rest, rank_loss
 
 __all__ = ["METHODS", "solve"]
 
@@ -46,6 +46,8 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
         anywhere on the continuous path (:func:`~tens_ocp.mintime.common.rank_loss`: the
         seed's allocation needs G of full row rank) or an end state cannot exist
         (:func:`~tens_ocp.mintime.common.boundary_diagnosis`), with the path point.
+        Failed, likewise, where the path is at rest in the coordinates strictly inside it
+        (``q′ = 0``, :func:`~tens_ocp.mintime.common.interior_rest`), with that point.
 
     Raises
     ------
@@ -78,10 +80,20 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
     loss = rank_loss(problem)
     found = (loss.s, f"no admissible tensions at s = {loss.s:.6g}: {loss.reason}") if loss is not None else \
         boundary_diagnosis(problem)
+    status = Status.INFEASIBLE
+    if found is None:
+        rest = interior_rest(problem)
+        if rest is not None:
+            status, found = Status.FAILED, (rest, (
+                f"the path is at rest in the coordinates at s = {rest:.6g}, inside it (q′ = 0, e.g. where it "
+                "reverses): the structure must stop there whatever the path speed, which no path-speed "
+                "profile imposes between its points (it would pass at a finite speed, an unbounded "
+                f"force, and a time below the minimum). Split the path at s = {rest:.6g} into two problems "
+                "(q′ = 0 at a path end is supported) and add their minimum times"))
     if found is not None:  # the same verdict, path point and reason for every method
         lo, hi = problem.tension_bounds()
         N = getattr(opts, "grid", None) or problem.solver.grid  # the grid it would have used
-        return Solution(problem=problem.name, method=method, status=Status.INFEASIBLE, message=found[1],
+        return Solution(problem=problem.name, method=method, status=status, message=found[1],
                         infeasible_at=found[0], tension_lower=lo, tension_upper=hi, s=np.linspace(0.0, 1.0, N),
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
     sol = mod.solve(problem, opts)

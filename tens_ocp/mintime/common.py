@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from ..solution import Solution, Status, SwitchingPoint
 
 __all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
            "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "end_speed_band",
-           "boundary_diagnosis", "grid_rank_loss", "RANK_RTOL"]
+           "boundary_diagnosis", "grid_rank_loss", "interior_rest", "RANK_RTOL"]
 
 RANK_RTOL = 1e-9
 """G has lost rank where its smallest singular value is at most this times the largest
@@ -74,8 +75,6 @@ def rank_loss(problem: Problem) -> RankLoss | None:
     cache = problem.__dict__.setdefault("_cache", {})
     if "rank_loss" in cache:
         return cache["rank_loss"]
-    from scipy.optimize import minimize_scalar
-
     dyn = path_dynamics(problem)
     if problem.model.m < problem.model.n:
         cache["rank_loss"] = RankLoss(0.0, 0.0, 0.0, (problem.model.m, problem.model.n))
@@ -94,28 +93,72 @@ def rank_loss(problem: Problem) -> RankLoss | None:
         def sigma_min(s: float) -> float:
             return float(_singular_values(dyn.at(s)[3][None])[0, -1])
 
-        left = np.r_[np.inf, smin[:-1]]
-        right = np.r_[smin[1:], np.inf]
-        dips = np.nonzero((smin <= left) & (smin <= right) & (smin < _DIP * scale))[0]
-        for k in dips:
-            best_s, best = float(grid[k]), float(smin[k])
-            if best > RANK_RTOL * scale:
-                a, b = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])
-                try:  # golden section inside the sampled bracket: reaches |s − s*| ~ 1e-16
-                    r = minimize_scalar(sigma_min, bracket=(a, best_s, b), method="golden",
-                                        options={"xtol": 1e-15})
-                    inside = a <= r.x <= b
-                except ValueError:  # not a strict bracket (an end sample, or a flat minimum)
-                    inside = False
-                if not inside:
-                    r = minimize_scalar(sigma_min, bounds=(a, b), method="bounded", options={"xatol": 1e-13})
-                if r.fun < best:
-                    best_s, best = float(r.x), float(r.fun)
-            if best <= RANK_RTOL * scale:
-                found.append(RankLoss(best_s, best, scale))
+        found += [RankLoss(x, v, scale) for x, v in _refined_dips(grid, smin, sigma_min, _DIP * scale,
+                                                                  RANK_RTOL * scale)]
     out = min(found, key=lambda r: r.s) if found else None
     cache["rank_loss"] = out
     return out
+
+
+def _refined_dips(grid: np.ndarray, values: np.ndarray, f: Callable[[float], float], dip: float,
+                  zero: float) -> list[tuple[float, float]]:
+    """The points where a nonnegative function sampled as ``values`` on ``grid`` reaches
+    ``zero`` or less: ``[(s, f(s))]``.
+
+    Each sampled local minimum below ``dip`` is refined by golden-section search in the
+    bracket of its two neighbouring samples (to ~1e-16 in s), so that a zero between samples
+    (a V-shaped dip ``f ∝ |s − s*|``) is found; bounded Brent where the samples are no
+    strict bracket (an end sample, a flat minimum).
+    """
+    from scipy.optimize import minimize_scalar
+
+    left = np.r_[np.inf, values[:-1]]
+    right = np.r_[values[1:], np.inf]
+    out = []
+    for k in np.nonzero((values <= left) & (values <= right) & (values < dip))[0]:
+        best_s, best = float(grid[k]), float(values[k])
+        if best > zero:
+            a, b = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])
+            try:  # golden section inside the sampled bracket: reaches |s − s*| ~ 1e-16
+                r = minimize_scalar(f, bracket=(a, best_s, b), method="golden", options={"xtol": 1e-15})
+                inside = a <= r.x <= b
+            except ValueError:  # not a strict bracket (an end sample, or a flat minimum)
+                inside = False
+            if not inside:
+                r = minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": 1e-13})
+            if r.fun < best:
+                best_s, best = float(r.x), float(r.fun)
+        if best <= zero:
+            out.append((best_s, best))
+    return out
+
+
+def interior_rest(problem: Problem) -> float | None:
+    """The first path point strictly inside the path where it is at rest in the coordinates
+    (``q′ = 0``, e.g. where it reverses), or None.
+
+    There q̇ = q′ṡ = 0 whatever ṡ: the structure must stop, but nothing in the path-speed
+    profile makes it. Between grid points (or integration stages) a profile passes such a
+    point at any speed, and near it ``b ∝ (s − s*)⁻²`` keeps q̈ bounded: the structure
+    arrives with a finite velocity and leaves with the opposite one, a jump that only an
+    unbounded force can make, and T comes out below the true minimum (measured 7 % on a
+    retraced two-link-arm line). |q′| is sampled and refined as in :func:`rank_loss`;
+    ``|q′| ≤ 1e-9 · max |q′|`` counts as zero (as at the ends, :func:`free_ends`), more than
+    1e-9 from either end. Cached on the problem.
+    """
+    cache = problem.__dict__.setdefault("_cache", {})
+    if "interior_rest" not in cache:
+        grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
+        dq = np.linalg.norm(problem.path.evaluate(grid)[1], axis=1)
+        scale = float(dq.max(initial=0.0))
+
+        def speed(s: float) -> float:
+            return float(np.linalg.norm(problem.path.evaluate(np.array([min(max(s, 0.0), 1.0)]))[1]))
+
+        dips = _refined_dips(grid, dq, speed, _DIP * scale, _ZERO_VELOCITY_RTOL * scale)
+        inside = [x for x, _ in dips if 1e-9 < x < 1.0 - 1e-9]
+        cache["interior_rest"] = min(inside) if scale > 0 and inside else None
+    return cache["interior_rest"]
 
 
 def _singular_values(G: np.ndarray) -> np.ndarray:

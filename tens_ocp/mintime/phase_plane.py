@@ -926,7 +926,8 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
         times = _piece_times(p, np.concatenate([grid[inside], [p.s1]]))
         t_grid[inside] = T + times[:-1]
-        b_grid[inside] = np.maximum(np.asarray(p.fn(grid[inside]), float).ravel(), 0.0)
+        if inside.size:  # a short piece may hold no grid point (a dense output refuses no points)
+            b_grid[inside] = np.maximum(np.asarray(p.fn(grid[inside]), float).ravel(), 0.0)
         kind[inside] = p.kind
         T += float(times[-1])
     t_grid[-1] = T

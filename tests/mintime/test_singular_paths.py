@@ -175,3 +175,48 @@ def test_a_method_failure_says_that_a_maneuver_exists():
     sol = solve(load_problem("two-link-arm"), method="collocation", grid=30, max_iter=2)
     assert sol.status is Status.FAILED
     assert "a maneuver exists: the phase-plane method finds T = 0.225" in sol.message
+
+
+ARM_REVERSAL = ('kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0, 120.0]',
+                'kind = "joint-spline"\nwaypoints_deg = [[20.0, 40.0], [60.0, 100.0], [20.0, 40.0]]\n'
+                'end_condition = "natural"')
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_a_path_at_rest_inside_is_refused_by_every_method(tmp_path, method):
+    """two-link-arm out along a joint line and back (q′(0.5) = 0). Every method used to
+    pass s = 0.5 at speed (a velocity jump of the arm): the phase plane returned
+    T = 0.3663 s or failed depending on grid and rtol, while the arm must stop there, so
+    T ≥ 2 × 0.19728 s (the rest-to-rest time of each half, the same straight line).
+    Now: failed before any method runs, at s = 0.5, saying to split the path there."""
+    from tens_ocp.mintime.common import interior_rest
+
+    prob = _variant(tmp_path, "two-link-arm", *ARM_REVERSAL, "arm-reversal.toml")
+    assert interior_rest(prob) == pytest.approx(0.5, abs=1e-12)
+    sol = solve(prob, method=method, grid=100)
+    assert sol.status is Status.FAILED and not sol.ok
+    assert sol.infeasible_at == pytest.approx(0.5, abs=1e-12)
+    assert "at rest in the coordinates at s = 0.5" in sol.message and "Split the path" in sol.message
+
+
+def test_interior_rest_between_samples_is_located_on_the_path(tmp_path):
+    """pulley-link through 30°, 90°, 60°, 150° (natural spline): θ turns back twice, at
+    points on none of the 401 samples. The first is located where q′ changes sign,
+    checked on the path itself: |q′(s*)| ≤ 1e-9 max|q′| and opposite signs 1e-6 either
+    side. Negative controls: the shipped problems and a clamped spline (q′ = 0 at its
+    ends only) have none."""
+    from tens_ocp.mintime.common import interior_rest
+    from tens_ocp.problem import list_problems
+
+    prob = _variant(tmp_path, "pulley-link", *(CLAMPED[0], 'kind = "joint-spline"\nwaypoints_deg = '
+                                                '[[30.0], [90.0], [60.0], [150.0]]\nend_condition = "natural"'),
+                    "wiggle.toml")
+    s = interior_rest(prob)
+    assert s is not None and 0.0 < s < 1.0
+    dq = prob.path.evaluate(np.array([s - 1e-6, s, s + 1e-6]))[1][:, 0]
+    scale = np.abs(prob.path.evaluate(np.linspace(0, 1, 2001))[1]).max()
+    assert abs(dq[1]) <= 1e-9 * scale and dq[0] * dq[2] < 0
+    for name in list_problems():
+        assert interior_rest(load_problem(name)) is None, name
+    clamped = _variant(tmp_path, "pulley-link", *CLAMPED, "clamped.toml")
+    assert interior_rest(clamped) is None
