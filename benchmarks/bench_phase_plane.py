@@ -5,7 +5,7 @@ scratch. The phase-plane solver's compiled stage recursion (allocation "inf", n 
 depends only on the number of polygon rows and is built once per process (~5 ms, in the
 first of the repeated timings, which the best-of timing drops); its per-problem part is
 in every timing. Accuracy is measured against the phase-plane solution at tight tolerance
-(rtol 1e-12), which the pulley link's closed form confirms to 1e-15.
+(rtol 1e-12, exact-polygon steps), which the pulley link's closed form confirms to 1e-15.
 
 Run:  python benchmarks/bench_phase_plane.py [--quick] [--problems NAME ...] [--cells 3 4 5]
                                              [--repeat 3]
@@ -55,7 +55,9 @@ def main() -> None:
     print(f"{'problem':<22}{'N':>7}{'pp wall s':>11}{'toppra s':>10}{'ratio':>8}{'cpu ratio':>11}"
           f"{'pp rel err':>12}{'toppra rel err':>16}")
     for name in args.problems:
-        ref = solve(load_problem(name), grid=200, rtol=1e-12, atol=1e-14).T
+        # the exact-polygon steps: at rtol 1e-12 DOP853's error estimate is at round-off, where
+        # the compiled and numpy formula paths steer different steps (measured 4.5e-9 apart)
+        ref = solve(load_problem(name), grid=200, rtol=1e-12, atol=1e-14, compiled=False).T
         for N in grids:
             pp, t_pp, c_pp = timed(lambda: load_problem(name), "phase-plane", args.repeat, grid=N)
             tp, t_tp, c_tp = timed(lambda: load_problem(name), "toppra", args.repeat, grid=N,
