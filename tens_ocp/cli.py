@@ -8,9 +8,9 @@ solve, 2 bad input (unknown name, malformed problem file, bad option).
 from __future__ import annotations
 
 import argparse
-import math
 import json
 import logging
+import math
 import sys
 from pathlib import Path
 from typing import Any, Sequence

@@ -88,7 +88,6 @@ def resimulate(solution: Solution, *, rtol: float = 1e-10, atol: float = 1e-12) 
         raise TensOcpError("the solution does not carry its problem; solve it with tens_ocp.solve")
     model, path = prob.model, prob.path
     t_grid, tens = solution.t, solution.tensions
-    T = float(solution.T)
     q0 = path(0.0)
     qd0 = path(0.0, 1) * solution.sd[0]
 

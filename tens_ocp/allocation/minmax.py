@@ -214,7 +214,6 @@ def epigraph_simplex(
     k = np.asarray(k, float)
     w = np.asarray(w, float)
     N, L, p = S.shape
-    q = p + 1
     if max_iter is None:
         max_iter = 50 * (L + p)
     if bland_after is None:

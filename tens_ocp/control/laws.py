@@ -35,11 +35,10 @@ __all__ = ["ComputedTorque", "RobustLyapunov", "LawOutput", "CONTROLLERS"]
 CONTROLLERS = ("computed-torque", "robust")
 
 
-
-
 def _bandwidth(value: float | None, T: float) -> float:
     """The laws' bandwidth, rad/s: the given one, or 20/T (errors settle within the maneuver)."""
     return value if value is not None else 20.0 / T
+
 
 @dataclass(frozen=True)
 class LawOutput:

@@ -78,8 +78,7 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
         raise TypeError(f"unknown option(s) {unknown} for method {method!r}; its options: {known}{hint}") from None
     t0 = time.perf_counter()
     loss = rank_loss(problem)
-    found = (loss.s, f"no admissible tensions at s = {loss.s:.6g}: {loss.reason}") if loss is not None else \
-        boundary_diagnosis(problem)
+    found = (loss.s, loss.message) if loss is not None else boundary_diagnosis(problem)
     status = Status.INFEASIBLE
     if found is None:
         rest = interior_rest(problem)

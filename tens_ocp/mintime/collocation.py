@@ -497,11 +497,10 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     check = dyn.evaluate(np.linspace(0.0, 1.0, max(101, 2 * N + 1)))
     lost = grid_rank_loss(check)
     if lost:
-        k, why = lost[0][0], lost[0][1].reason
+        loss = lost[0][1]
         stats["wall_s"] = time.perf_counter() - t_start
-        return not_solved(problem, "collocation", Status.INFEASIBLE,
-                          f"no admissible tensions at s = {check.s[k]:.6g}: {why}", box, stats,
-                          infeasible_at=float(check.s[k]))
+        return not_solved(problem, "collocation", Status.INFEASIBLE, loss.message, box, stats,
+                          infeasible_at=loss.s)
 
     prof, note = _guess(problem, opts, check)
     stats["warm_start"] = note

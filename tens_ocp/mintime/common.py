@@ -52,6 +52,11 @@ class RankLoss:
     """``(m, n)`` when the network has fewer tendons than coordinates (rank lost everywhere)."""
 
     @property
+    def message(self) -> str:
+        """``no admissible tensions at s = …: <reason>``, the verdict every method reports."""
+        return f"no admissible tensions at s = {self.s:.6g}: {self.reason}"
+
+    @property
     def reason(self) -> str:
         if self.too_few_tendons is not None:
             m, n = self.too_few_tendons
@@ -148,8 +153,7 @@ def interior_rest(problem: Problem) -> float | None:
     """
     cache = problem.__dict__.setdefault("_cache", {})
     if "interior_rest" not in cache:
-        grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
-        dq = np.linalg.norm(problem.path.evaluate(grid)[1], axis=1)
+        grid, dq = _path_speeds(problem)
         scale = float(dq.max(initial=0.0))
 
         def speed(s: float) -> float:
@@ -182,10 +186,20 @@ def free_ends(problem: Problem) -> tuple[bool, bool]:
     """
     cache = problem.__dict__.setdefault("_cache", {})
     if "free_ends" not in cache:
-        dq = np.linalg.norm(problem.path.evaluate(np.linspace(0.0, 1.0, _RANK_SAMPLES))[1], axis=1)
+        dq = _path_speeds(problem)[1]
         tol = _ZERO_VELOCITY_RTOL * float(dq.max(initial=0.0))
         cache["free_ends"] = (bool(dq[0] <= tol), bool(dq[-1] <= tol))
     return cache["free_ends"]
+
+
+def _path_speeds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """``|q′(s)|`` on 401 uniform samples, ``(s, |q′|)`` (cached on the problem: the
+    checks of :func:`free_ends` and :func:`interior_rest` share it)."""
+    cache = problem.__dict__.setdefault("_cache", {})
+    if "path_speeds" not in cache:
+        grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
+        cache["path_speeds"] = grid, np.linalg.norm(problem.path.evaluate(grid)[1], axis=1)
+    return cache["path_speeds"]
 
 
 def end_speed_band(problem: Problem, s: float) -> tuple[float, float]:
@@ -205,10 +219,10 @@ def boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
     Checks, on the exact polygons at s = 0 and s = 1: that tensions exist there at all; that
     the given start and end states (s, ṡ) are admissible (skipped at a zero-inertia end,
     where ṡ is free, :func:`free_ends`); that a start from rest can move forward and an end
-    at rest can be held. Returns ``(s, reason)`` for the first failing check. The phase-plane
-    solver runs it first; the grid methods run it when they find no profile, to name the
-    path point and the cause (their NLPs do not). Cached on the problem per limits and
-    boundary speeds (the cache is shared with :meth:`Problem.with_limits` variants).
+    at rest can be held. Returns ``(s, reason)`` for the first failing check.
+    :func:`tens_ocp.solve` runs it before any method, and the phase-plane solver again for
+    direct calls of its module. Cached on the problem per limits and boundary speeds (the
+    cache is shared with :meth:`Problem.with_limits` variants).
     """
     cache = problem.__dict__.setdefault("_cache", {})
     key = ("boundary_diagnosis", problem.limits, problem.boundary)

@@ -24,15 +24,16 @@ specially (a row with |α| near zero, that is a velocity limit or a zero-inertia
 dropped row or generator; G near rank loss; speed² below zero; unbounded
 bounds). The caller then answers that query, or takes that step, on the exact
 polygons (:mod:`.phase_plane`). The flags' margins are generous, 1e3 or more times the
-exact code's thresholds, so a flag decides only which of two equal computations is made.
+exact code's thresholds, so a flag decides only which of two computations, equal to
+round-off, is made.
 """
 
 from __future__ import annotations
 
-import casadi as ca
-import numpy as np
 from functools import lru_cache
 
+import casadi as ca
+import numpy as np
 from scipy.integrate import DOP853
 
 from ..gridmap import point_eval
@@ -77,13 +78,10 @@ class CompiledBounds:
 
     @classmethod
     def for_region(cls, region: AdmissibleRegion) -> "CompiledBounds | None":
-        """The compiled bounds of ``region`` (built on first use and kept on it), or None."""
+        """The compiled bounds of ``region``, or None where its polygon has no closed form."""
         if region.allocation != "inf" or region.n > 2:
             return None
-        got = region.__dict__.get("_compiled_bounds")
-        if got is None:
-            got = region.__dict__["_compiled_bounds"] = cls(region)
-        return got
+        return cls(region)
 
     def point(self, s: float, b: float) -> tuple[float, float] | None:
         """``(a_lo, a_hi)`` at ``(s, b)`` (``a_lo > a_hi`` above the MVC), or None where the

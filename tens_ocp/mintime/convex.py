@@ -204,11 +204,17 @@ class ConvexData:
     def nx(self) -> int:
         return self.nb + self.N + self.N * self.m
 
+    def with_ends(self, free_values, fixed: tuple, join):
+        """The N point values from the ``nb`` of the free speeds² (numpy, CasADi or cvxpy
+        entries alike) with ``fixed[0]``, ``fixed[1]`` at fixed ends, joined by ``join``."""
+        (f0, f1), nb = self.free, self.nb
+        return join([free_values[:1] if f0 else fixed[0], free_values[int(f0): nb - int(f1)],
+                     free_values[nb - 1:] if f1 else fixed[1]])
+
     def full_b(self, bfree: np.ndarray) -> np.ndarray:
         """All N scaled speeds² from the free ones (fixed ends filled in)."""
-        parts = [bfree[:1] if self.free[0] else [self.b_ends[0]], bfree[int(self.free[0]): self.nb - int(self.free[1])],
-                 bfree[self.nb - 1:] if self.free[1] else [self.b_ends[1]]]
-        return np.concatenate([np.asarray(p, float) for p in parts])
+        return self.with_ends(bfree, ([self.b_ends[0]], [self.b_ends[1]]),
+                              lambda parts: np.concatenate([np.asarray(p, float) for p in parts]))
 
     def unpack(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(b, a, t)`` in physical units from a decision vector: shapes (N,), (N,), (N, m)."""
@@ -408,9 +414,9 @@ def _time(data: ConvexData, x: np.ndarray) -> float:
 def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
     N, nb = data.N, data.nb
     x = ca.MX.sym("x", data.nx)
-    f0, f1 = data.free  # a free end's √b̂ is an expression, a fixed one a constant (√0 has no derivative)
-    sq = ca.vertcat(ca.sqrt(x[0]) if f0 else np.sqrt(data.b_ends[0]), ca.sqrt(x[int(f0): nb - int(f1)]),
-                    ca.sqrt(x[nb - 1]) if f1 else np.sqrt(data.b_ends[1]))
+    f1 = data.free[1]
+    # a free end's √b̂ is an expression, a fixed one a constant (√0 has no derivative)
+    sq = data.with_ends(ca.sqrt(x[:nb]), tuple(np.sqrt(data.b_ends)), lambda parts: ca.vertcat(*parts))
     T = ca.sum1(2.0 * data.ds / (sq[:-1] + sq[1:])) / np.sqrt(data.a_ref)
     A = sparse_dm(data.A)
     g = ca.mtimes(A, x)
@@ -451,15 +457,14 @@ def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, 
     import cvxpy as cp
 
     N, m, nb = data.N, data.m, data.nb
-    f0, f1 = data.free
+    f1 = data.free[1]
     bi = cp.Variable(nb)
     ah = cp.Variable(N)
     w = cp.Variable(N * m)
     ci = cp.Variable(nb)  # c_k <= √b_k at the free points; fixed ends are the constants √b̂
     d = cp.Variable(N - 1)
     x = cp.hstack([bi, ah, w])
-    c = cp.hstack([ci[:1] if f0 else np.sqrt([data.b_ends[0]]), ci[int(f0): nb - int(f1)],
-                   ci[nb - 1:] if f1 else np.sqrt([data.b_ends[1]])])
+    c = data.with_ends(ci, (np.sqrt([data.b_ends[0]]), np.sqrt([data.b_ends[1]])), cp.hstack)
     xc = c[:-1] + c[1:]
     cons = [
         data.A @ x == data.rhs,
@@ -518,10 +523,10 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     stats: dict = {}
     lost = grid_rank_loss(g)
     if lost:
-        k, why = lost[0][0], lost[0][1].reason
+        loss = lost[0][1]
         stats["wall_s"] = time.perf_counter() - t0
-        return not_solved(problem, "convex", Status.INFEASIBLE, f"no admissible tensions at s = {grid[k]:.6g}: {why}",
-                          box, stats, s=grid, infeasible_at=float(grid[k]))
+        return not_solved(problem, "convex", Status.INFEASIBLE, loss.message, box, stats, s=grid,
+                          infeasible_at=loss.s)
     data = build_data(problem, g, box)
     stats["build_s"] = time.perf_counter() - t0
     run = _solve_ipopt if opts.solver == "ipopt" else _solve_clarabel

@@ -343,11 +343,8 @@ class _Oracle:
         return float(min(width, vel))
 
     def accel(self, s: float, b: float, which: str) -> float:
-        fast = self.fast and self.fast.point(s, b)
-        if fast:  # finite bounds: the rule below
-            lo, hi = fast
-            return 0.5 * (lo + hi) if lo > hi else hi if which == "max" else lo
-        lo, hi = self.bounds(s, b)
+        # the compiled bounds where they answer (finite), else the exact ones; one rule for both
+        lo, hi = (self.fast and self.fast.point(s, b)) or self.bounds(s, b)
         if lo > hi:  # slightly outside (RK stage points): continue smoothly through the MVC
             if np.isfinite(lo) and np.isfinite(hi):
                 return 0.5 * (lo + hi)
@@ -423,6 +420,11 @@ class _Piece:
 
     def b(self, s: float) -> float:
         return max(float(np.asarray(self.fn(s)).ravel()[0]), 0.0)
+
+
+def _constant_piece(s0: float, s1: float, kind: str, b: float) -> _Piece:
+    """A piece of constant speed² ``b`` (the ε-wide end piece at a zero-inertia end)."""
+    return _Piece(s0, s1, kind, lambda s: np.full(np.shape(s), b))
 
 
 class _PredictingDOP853(DOP853):
@@ -895,12 +897,12 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             b1, s_end = _end_speed2(problem, 1.0), 1.0 - _EPS_END
         B = _backward(oracle, b1, grid, mvc_grid, opts, s_end=s_end)
         if free1:
-            B.append(_Piece(s_end, 1.0, "decel", lambda s, c=b1: np.full(np.shape(s), c)))
+            B.append(_constant_piece(s_end, 1.0, "decel", b1))
         if free0:
             b0, s_start = min(_end_speed2(problem, 0.0), _piece_at(B, _EPS_END).b(_EPS_END)), _EPS_END
         pieces, switches = _forward(oracle, b0, B, grid, opts, s_start=s_start, s_stop=s_end)
         if free0:
-            pieces.insert(0, _Piece(0.0, s_start, "accel", lambda s, c=b0: np.full(np.shape(s), c)))
+            pieces.insert(0, _constant_piece(0.0, s_start, "accel", b0))
         if free1 and pieces[-1].s1 < 1.0:
             pieces.append(B[-1])
         b_arrive = pieces[-1].b(1.0)
