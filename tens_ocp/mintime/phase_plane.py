@@ -310,8 +310,9 @@ class _Oracle:
     def mvc(self, s: float) -> float:
         return self.top(s).b_max
 
-    def tops_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """MVC and ``a_lo`` at the top at many points: ``(b_max, a_lo)``, shape (len(s),).
+    def tops_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """MVC and the a-range at the top at many points: ``(b_max, a_lo, a_hi)``, each
+        shape (len(s),).
 
         One mapped evaluation of the path dynamics and one stacked polygon build, except
         for certified queries (allocation "inf", n ≥ 3), which are made point by point.
@@ -319,9 +320,8 @@ class _Oracle:
         s = np.clip(np.asarray(s, float), 0.0, 1.0)
         if self.region.point_certified:
             tops = [self.top(float(x)) for x in s]
-            return np.array([t.b_max for t in tops]), np.array([t.a_lo for t in tops])
-        st = self.region.polygons_from(*self._dynamics_many(s))
-        return st.b_max, st.a_lo
+            return tuple(np.array([getattr(t, k) for t in tops]) for k in ("b_max", "a_lo", "a_hi"))
+        return self.region.polygons_from(*self._dynamics_many(s)).tops()
 
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
@@ -576,9 +576,9 @@ def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.nd
     k = s.size
     with np.errstate(invalid="ignore"):  # inf − inf where the MVC is unbounded (tested by the caller)
         if np.array_equal(sc, s):  # one query less per point
-            b, a_lo = oracle.tops_many(np.concatenate([s, s - h]))
+            b, a_lo, _ = oracle.tops_many(np.concatenate([s, s - h]))
             return (b[:k] - b[k:]) / h, b[:k], a_lo[:k]
-        b, a_lo = oracle.tops_many(np.concatenate([s, sc, sc - h]))
+        b, a_lo, _ = oracle.tops_many(np.concatenate([s, sc, sc - h]))
         return (b[k:2 * k] - b[2 * k:]) / h, b[:k], a_lo[:k]
 
 
@@ -615,23 +615,63 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
 
 def _last_uncontrollable(oracle: _Oracle, lo: float, hi: float, tol: float = 1e-13) -> float:
     """Shrink ``[lo, hi]`` (test true at lo, false at hi) to the largest s where it holds."""
-    if oracle.region.point_certified:  # one query at a time: bisection
+    return _boundary(oracle, lambda x: _uncontrollable(oracle, x), lo, hi, tol)
+
+
+def _boundary(oracle: _Oracle, test: Callable[[np.ndarray], np.ndarray], lo: float, hi: float,
+              tol: float = 1e-13) -> float:
+    """The point where ``test`` (vectorized, true at ``lo``, false at ``hi``) last holds, to
+    ``tol``: bisection with certified queries (one point at a time), else 16-section with
+    batched queries. Returns the right end of the final bracket (where the test fails)."""
+    if oracle.region.point_certified:
         while hi - lo >= tol:
             mid = 0.5 * (lo + hi)
-            if _uncontrollable(oracle, np.array([mid]))[0]:
+            if test(np.array([mid]))[0]:
                 lo = mid
             else:
                 hi = mid
         return hi
     while hi - lo >= tol:
         x = lo + (hi - lo) * np.arange(1, 16) / 16.0
-        hit = np.nonzero(_uncontrollable(oracle, x))[0]
+        hit = np.nonzero(test(x))[0]
         if hit.size:
             j = int(hit[-1])
             lo, hi = float(x[j]), (float(x[j + 1]) if j + 1 < x.size else hi)
         else:
             hi = float(x[0])
     return hi
+
+
+def _followable(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> np.ndarray:
+    """Can the profile ride the MVC rightwards at ``s``: is ``MVC′/2`` (one-sided, right)
+    at most ``a_hi`` at the top?
+
+    On a ridden piece of the boundary B the MVC falls away from the deceleration curves
+    (``2 a_lo ≤ MVC′``, :func:`_ride_left`); it is a trajectory only where the top's
+    a-range also reaches ``MVC′/2`` (a horizontal top edge: singular arcs, velocity
+    limits). Elsewhere the profile leaves it accelerating. The relative tolerance 1e-6
+    covers the forward difference (error ~ h·MVC″ + ε·MVC/h ≈ 1e-7 relative).
+    """
+    s = np.minimum(np.asarray(s, float), 1.0 - h)
+    k = s.size
+    b, _, a_hi = oracle.tops_many(np.concatenate([s, s + h]))
+    slope = (b[k:] - b[:k]) / h
+    with np.errstate(invalid="ignore"):  # unbounded MVC: nothing to ride
+        return np.isfinite(b[:k]) & (0.5 * slope <= a_hi[:k] + 1e-6 * (1.0 + np.abs(a_hi[:k]) + np.abs(slope)))
+
+
+def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
+    """Where a profile riding the MVC from ``s0`` must leave it (``s1`` if it can ride to
+    the end of the piece): the first s in ``[s0, s1]`` where :func:`_followable` fails,
+    bracketed on the grid points inside and located to 1e-13 by :func:`_boundary`."""
+    pts = np.concatenate([[s0], grid[(grid > s0) & (grid < s1)], [s1]])
+    ok = _followable(oracle, pts)
+    if ok.all():
+        return s1
+    j = int(np.argmin(ok))
+    if j == 0:
+        return s0
+    return _boundary(oracle, lambda x: _followable(oracle, x), float(pts[j - 1]), float(pts[j]))
 
 
 def _classify(oracle: _Oracle, s: float) -> str:
@@ -721,20 +761,19 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
             pieces.append(_Piece(s_cur, s_m, "accel", lambda s, d=sol.sol: d(s)[0]))
         if s_m >= s_stop or not sol.t_events[0].size:
             break
-        # follow B from s_m to the right end of its piece, then through MVC rides
+        # follow B from s_m: deceleration curves to their ends, MVC rides while the MVC
+        # is a trajectory (:func:`_mvc_exit`); leave B accelerating where it is not
         p = _piece_at(B, s_m)
         switches.append(SwitchingPoint(s_m, Bfun(s_m), "accel-to-decel" if p.kind == "decel" else "mvc-arc"))
         s_follow = s_m
         idx = B.index(p)
         while True:
             p = B[idx]
-            pieces.append(_Piece(s_follow, p.s1, p.kind, p.fn))
-            s_follow = p.s1
-            if s_follow >= s_stop or idx + 1 >= len(B):
-                break
-            nxt = B[idx + 1]
-            if p.kind == "decel" and nxt.kind == "mvc":
-                # a deceleration curve that started on the MVC: leave it accelerating
+            end = _mvc_exit(oracle, s_follow, p.s1, grid) if p.kind == "mvc" else p.s1
+            if end > s_follow:
+                pieces.append(_Piece(s_follow, end, p.kind, p.fn))
+            s_follow = end
+            if end < p.s1 or s_follow >= s_stop or idx + 1 >= len(B):
                 break
             idx += 1
         if s_follow >= s_stop:
@@ -818,7 +857,7 @@ def _profile_accel(oracle: _Oracle, grid_bounds: Callable, grid: np.ndarray, b_g
         right_base = np.minimum(s, 1.0 - h)
         upper = np.where(left, np.maximum(s, h), right_base + h)
         lower = np.where(left, np.maximum(s, h) - h, right_base)
-        b, _ = oracle.tops_many(np.concatenate([lower, upper]))
+        b = oracle.tops_many(np.concatenate([lower, upper]))[0]
         k = on_mvc.size
         a[on_mvc] = 0.5 * (b[k:] - b[:k]) / h
     return a

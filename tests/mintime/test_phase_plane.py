@@ -180,3 +180,33 @@ def test_certified_grid_mvc_equals_exact_polygon_tops():
     _, _, polys = make_region(prob, grid)
     # both certified by the min-max allocation to S ≤ 1 + 1e-9 (and LPs to HiGHS' 1e-9)
     np.testing.assert_allclose(sol.mvc, [top_of(hp).b_max for hp in polys], rtol=1e-7)
+
+
+SPLINE_ARM = ('kind = "joint-line"\nstart_deg = [0.0, 0.0]\nend_deg = [90.0, 450.0]',
+              'kind = "joint-spline"\nwaypoints_deg = [[0, 0], [60, 100], [30, 250], [90, 450]]\n'
+              'end_condition = "natural"')
+
+
+def test_mvc_boundary_that_is_no_trajectory_is_left_accelerating(tmp_path):
+    """The pulley arm along a spline: at s ≈ 0.681 the MVC has a V-shaped minimum (its top
+    switches vertex, a singular switching point) and right of it the MVC is the boundary of
+    the controllable states (2 a_lo < MVC′) but no trajectory (MVC′/2 ≈ 3.4 > a_hi ≈ −9).
+    The profile must leave it accelerating; riding it violated the tendon limits by 142 N.
+
+    Checked against the convex transcription, which converges at first order here
+    (T(N) − T(2N) measured 3.9e-4, 1.9e-4, 9.2e-5, 4.6e-5 s for N = 500 … 4000): its
+    Richardson extrapolation from N = 1000 and 2000 agrees with the (2000, 4000) one to 1e-7 s
+    and with the phase plane to 1.0e-6 s (6.5e-7 relative); 5e-6 leaves room for Ipopt's
+    tolerance, while the grid error of N = 1000 alone is 1.2e-4.
+    """
+    src = open(load_problem("two-link-pulley-arm").source).read()
+    assert SPLINE_ARM[0] in src
+    f = tmp_path / "spline-arm.toml"
+    f.write_text(src.replace(*SPLINE_ARM))
+    prob = load_problem(str(f))
+    sol = solve(prob, method="phase-plane", grid=1000)
+    assert sol.status is Status.OK, sol.message
+    assert sol.max_violation <= 1e-5
+    T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
+    assert sol.T == pytest.approx(2.0 * T2 - T1, rel=5e-6)
+    assert sol.T > T2 > T1  # the convex transcription approaches from below
