@@ -597,7 +597,8 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
     (0.0 if the MVC is controllable all the way to the start). The grid is scanned
     leftwards in growing blocks of points evaluated together; the switching point is then
     located between the first grid point where the test holds and its right neighbour,
-    to 1e-13, by bisection (certified queries) or by 16-section with batched queries.
+    to 1e-13, by bisection (certified queries) or by 16-section with batched queries, and
+    moved onto a kink of the MVC just left of it if there is one (:func:`_kink_left`).
     """
     ks = np.nonzero(grid < s_hit)[0][::-1]
     block, start = 32, 0
@@ -607,7 +608,7 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
         if hit.any():
             j = start + int(np.argmax(hit))
             lo, hi = float(grid[ks[j]]), (float(grid[ks[j - 1]]) if j > 0 else s_hit)
-            return _last_uncontrollable(oracle, lo, hi)
+            return _kink_left(oracle, _last_uncontrollable(oracle, lo, hi))
         start += block
         block *= 2
     return 0.0
@@ -672,6 +673,38 @@ def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
     if j == 0:
         return s0
     return _boundary(oracle, lambda x: _followable(oracle, x), float(pts[j - 1]), float(pts[j]))
+
+
+_KINK_SPAN = 4e-7  # a few times the slopes' difference step (1e-7)
+
+
+def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float = 1e-14) -> float:
+    """The switching point at a kink of the MVC up to ``span`` left of ``s``, else ``s``.
+
+    Where the top of the polygon changes vertex the MVC has a kink and ``a_lo`` at the top
+    jumps. A switching point located with finite-difference slopes (step 1e-7) lies up to
+    that step right of such a kink, on the MVC a deceleration curve cannot leave (it
+    would meet the MVC again at once). The jump is located by 16-section, to ``tol``, and
+    the point left of it returned. A jump is a change of ``a_lo`` over ``span`` above 1e-6
+    relative with ``a_lo`` at the middle of the span near one end's value, not halfway as
+    a smooth ``a_lo`` (changing by ``span · a_lo′``) would be.
+    """
+    lo, hi = max(s - span, 0.0), s
+    a_left, a_mid, a_right = oracle.tops_many(np.array([lo, 0.5 * (lo + hi), hi]))[1]
+    jump = abs(a_left - a_right)
+    if not (jump > 1e-6 * (1.0 + abs(a_left) + abs(a_right))
+            and min(abs(a_mid - a_left), abs(a_mid - a_right)) < 0.25 * jump):
+        return s  # no change, or a smooth one (a_lo halfway at the middle)
+    while hi - lo > tol:
+        x = lo + (hi - lo) * np.arange(1, 16) / 16.0
+        a = oracle.tops_many(x)[1]
+        right = np.nonzero(np.abs(a - a_right) < np.abs(a - a_left))[0]  # already past the jump
+        if right.size:
+            k = int(right[0])
+            lo, hi = (float(x[k - 1]) if k > 0 else lo), float(x[k])
+        else:
+            lo = float(x[-1])
+    return lo
 
 
 def _classify(oracle: _Oracle, s: float) -> str:

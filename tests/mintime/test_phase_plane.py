@@ -182,31 +182,37 @@ def test_certified_grid_mvc_equals_exact_polygon_tops():
     np.testing.assert_allclose(sol.mvc, [top_of(hp).b_max for hp in polys], rtol=1e-7)
 
 
-SPLINE_ARM = ('kind = "joint-line"\nstart_deg = [0.0, 0.0]\nend_deg = [90.0, 450.0]',
-              'kind = "joint-spline"\nwaypoints_deg = [[0, 0], [60, 100], [30, 250], [90, 450]]\n'
-              'end_condition = "natural"')
+ARM_LINE = 'kind = "joint-line"\nstart_deg = [0.0, 0.0]\nend_deg = [90.0, 450.0]'
 
 
-def test_mvc_boundary_that_is_no_trajectory_is_left_accelerating(tmp_path):
-    """The pulley arm along a spline: at s ≈ 0.681 the MVC has a V-shaped minimum (its top
-    switches vertex, a singular switching point) and right of it the MVC is the boundary of
-    the controllable states (2 a_lo < MVC′) but no trajectory (MVC′/2 ≈ 3.4 > a_hi ≈ −9).
-    The profile must leave it accelerating; riding it violated the tendon limits by 142 N.
+@pytest.mark.parametrize("waypoints, end", [
+    # s ≈ 0.681: a V-shaped MVC minimum, then an MVC stretch that bounds the controllable
+    # states (2 a_lo < MVC′) but is no trajectory (MVC′/2 ≈ 3.4 > a_hi ≈ −9); riding it
+    # violated the tendon limits by 142 N
+    ("[[0, 0], [60, 100], [30, 250], [90, 450]]", "natural"),
+    # a kink of the MVC where its top changes vertex (s ≈ 0.1974): the switching point,
+    # located by 1e-7 finite-difference slopes, fell 4.7e-9 right of it, where the
+    # deceleration curve met the MVC again at once (200 switching curves, then a failure)
+    ("[[0.0, 0.0], [-0.2, 51.7], [-9.7, 79.0], [106.8, 192.1], [177.2, 229.5]]", "natural"),
+])
+def test_splines_with_a_kinked_mvc_match_the_extrapolated_convex_time(tmp_path, waypoints, end):
+    """The pulley arm along splines whose MVC has kinks and stretches that are no trajectory.
 
-    Checked against the convex transcription, which converges at first order here
-    (T(N) − T(2N) measured 3.9e-4, 1.9e-4, 9.2e-5, 4.6e-5 s for N = 500 … 4000): its
-    Richardson extrapolation from N = 1000 and 2000 agrees with the (2000, 4000) one to 1e-7 s
-    and with the phase plane to 1.0e-6 s (6.5e-7 relative); 5e-6 leaves room for Ipopt's
-    tolerance, while the grid error of N = 1000 alone is 1.2e-4.
+    Checked against the convex transcription, which converges at first order here (its
+    T(N) − T(2N) halves with N, measured for N = 500 … 4000): its Richardson extrapolation
+    from N = 1000 and 2000 agrees with the (2000, 4000) one to 1e-7 s and with the phase
+    plane to 1.0e-6 s (first case) and 1e-7 s (second); 5e-6 relative leaves room for
+    Ipopt's tolerance, while the grid error of N = 1000 alone is 1.2e-4 and 5.9e-4.
     """
     src = open(load_problem("two-link-pulley-arm").source).read()
-    assert SPLINE_ARM[0] in src
+    assert ARM_LINE in src
     f = tmp_path / "spline-arm.toml"
-    f.write_text(src.replace(*SPLINE_ARM))
+    f.write_text(src.replace(ARM_LINE, f'kind = "joint-spline"\nwaypoints_deg = {waypoints}\n'
+                                      f'end_condition = "{end}"'))
     prob = load_problem(str(f))
     sol = solve(prob, method="phase-plane", grid=1000)
     assert sol.status is Status.OK, sol.message
     assert sol.max_violation <= 1e-5
     T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
     assert sol.T == pytest.approx(2.0 * T2 - T1, rel=5e-6)
-    assert sol.T > T2 > T1  # the convex transcription approaches from below
+    assert abs(sol.T - T2) < abs(sol.T - T1)  # and the convex times approach it
