@@ -36,7 +36,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import DOP853
 
-from ..gridmap import point_eval
+from ..gridmap import map_eval, point_eval
 from ..region import AdmissibleRegion
 
 __all__ = ["CompiledBounds"]
@@ -73,6 +73,7 @@ class CompiledBounds:
         stage_s = x[0] + ca.DM(_STAGE_C) * x[3]
         al, be, ga, fl = rows.map(len(_STAGE_C))(stage_s.T)
         self._step = point_eval(ca.Function("dop853_try", [x], [_dop853_try(R)(x, al, be, ga, fl)]))
+        self._tops = ca.Function("tops", [s], [ca.vertcat(*_tops_from_rows(R)(alpha, beta, gamma), flag)])
         self.steps = 0
         self.flagged = 0
 
@@ -91,6 +92,15 @@ class CompiledBounds:
             self.flagged += 1
             return None
         return lo, hi
+
+    def tops(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The MVC and the a-range at the top at the points ``s`` (one mapped call):
+        ``(b_max, a_lo, a_hi, flagged)``, each (len(s),); the flagged points' values are to
+        be taken from the exact polygons instead (:func:`~tens_ocp.region.top_of`)."""
+        out = map_eval(self._tops, np.asarray(s, float))[0][:, :, 0]
+        flagged = out[:, 3] != 0
+        self.flagged += int(flagged.sum())
+        return out[:, 0], out[:, 1], out[:, 2], flagged
 
     def step(self, t: float, y: float, f: float, h: float, which: str, rtol: float,
              atol: float) -> tuple[np.ndarray, float, float] | None:
@@ -162,6 +172,58 @@ def _bounds_from_rows(R: int) -> ca.Function:
     lo = ca.mmax(ca.if_else(alpha < 0, ratio, -np.inf))
     flag = ca.logic_or(b < 0, ca.logic_not(ca.logic_and(lo > -np.inf, hi < np.inf)))
     return ca.Function("bounds_from_rows", [alpha, beta, gamma, b], [lo, hi, flag])
+
+
+_TOP_FLAG = 1e3  # margins of the top's tests, in units of the exact code's tolerances
+
+
+@lru_cache(maxsize=None)
+def _tops_from_rows(R: int) -> ca.Function:
+    """``(α, β, γ) -> (b_max, a_lo, a_hi, flag)``: the region module's ``_tops_rows`` for R
+    rows with no |α| near zero (flagged by :func:`_rows_expr`).
+
+    Every pair of a row with α > 0 and one with α < 0 bounds b by ``C + D b ≥ 0`` (on the
+    rows' boundaries ``a = c + d b``, ``c = γ/α``, ``d = −β/α``); the MVC is the least upper
+    bound ``C/(−D)`` of the pairs with ``D < 0``. The flag is raised where the exact code
+    could decide otherwise, within ``_TOP_FLAG`` times its tolerances: a pair with ``D``
+    near the flatness tolerance, a flat pair with ``C`` near or below zero (empty), a lower
+    bound of b near the MVC (empty), an MVC near or below zero, and the top's bounds not
+    finite. Without any pair bounding b the MVC is infinite (a-range NaN, as exact).
+    """
+    alpha, beta, gamma = (ca.SX.sym(c, R) for c in "abg")
+    pos, neg = alpha > 0, alpha < 0
+    safe = ca.if_else(alpha == 0, 1.0, alpha)
+    c, d = gamma / safe, -beta / safe
+    # each unordered pair once, ordered (α > 0 first) by the sign σ
+    j, k = (list(x) for x in np.triu_indices(R, 1))
+    sigma = ca.if_else(ca.logic_and(pos[j], neg[k]), 1.0, ca.if_else(ca.logic_and(neg[j], pos[k]), -1.0, 0.0))
+    pair = sigma != 0
+    C = sigma * (c[j] - c[k])
+    D = sigma * (d[j] - d[k])
+    tol = 1e-13 * (1.0 + ca.fabs(D))
+    dec = ca.logic_and(pair, D < -tol)
+    inc = ca.logic_and(pair, D > tol)
+    safe_d = ca.if_else(ca.logic_or(dec, inc), D, 1.0)
+    b_hi = ca.mmin(ca.if_else(dec, C / -safe_d, np.inf))
+    b_lo = ca.mmax(ca.if_else(inc, -C / safe_d, -np.inf))
+    geom = 1e-10 * _TOP_FLAG  # the region module's _GEOM_TOL, with the margin
+    # a pair whose class (flat or not) could differ, or flat with C near or below zero
+    unsure = ca.logic_and(pair, ca.logic_and(ca.fabs(D) <= _TOP_FLAG * tol, ca.fabs(D) >= tol / _TOP_FLAG))
+    flat_tight = ca.logic_and(ca.logic_and(pair, ca.fabs(D) <= _TOP_FLAG * tol), C <= geom * (1.0 + ca.fabs(C)))
+    bounded = b_hi < np.inf
+    b = ca.if_else(bounded, ca.fmax(b_hi, 0.0), 0.0)
+    ratio = (gamma - beta * b) / safe
+    hi = ca.mmin(ca.if_else(pos, ratio, np.inf))
+    lo = ca.mmax(ca.if_else(neg, ratio, -np.inf))
+    mid = 0.5 * (lo + hi)
+    lo, hi = ca.if_else(lo > hi, mid, lo), ca.if_else(lo > hi, mid, hi)
+    flag = ca.logic_or(ca.mmax(unsure), ca.mmax(flat_tight))
+    flag = ca.logic_or(flag, ca.logic_and(bounded, b_hi <= b_lo + geom * (1.0 + ca.fabs(b_lo))))
+    flag = ca.logic_or(flag, ca.logic_and(bounded, b_hi <= geom))
+    flag = ca.logic_or(flag, ca.logic_and(bounded, ca.logic_not(ca.logic_and(lo > -np.inf, hi < np.inf))))
+    # no upper bound: the MVC is infinite and the a-range there undefined (NaN), as exact
+    lo, hi = ca.if_else(bounded, lo, np.nan), ca.if_else(bounded, hi, np.nan)
+    return ca.Function("tops_from_rows", [alpha, beta, gamma], [b_hi, lo, hi, flag])
 
 
 # stage abscissae of a DOP853 try, as fractions of h: stages 2..12, the end, dense output

@@ -33,6 +33,7 @@ from typing import Callable
 
 import numpy as np
 from scipy.integrate import DOP853, solve_ivp
+from scipy.optimize import brentq
 # DOP853's dense output and step size control, for the compiled steps (scipy internals)
 from scipy.integrate._ivp.rk import MAX_FACTOR as _MAX_FACTOR
 from scipy.integrate._ivp.rk import MIN_FACTOR as _MIN_FACTOR
@@ -257,7 +258,12 @@ class _Oracle:
         return float(np.min(gz - bz * b)) if bz.size else np.inf
 
     def top(self, s: float) -> Top:
-        return self._certified(s, _top_query) if self.region.point_certified else top_of(self.hp(s))
+        if self.region.point_certified:
+            return self._certified(s, _top_query)
+        if self.fast is not None:
+            b, lo, hi = self.tops_many(np.array([s]))
+            return Top(float(b[0]), float(lo[0]), float(hi[0]))
+        return top_of(self.hp(s))
 
     def certified_on_grid(self, g, queries: list[Callable], exact: dict[int, HalfPlanes]) -> list:
         """Answer ``queries[k]`` at every grid point k of ``g`` with certified candidates.
@@ -314,13 +320,21 @@ class _Oracle:
         """MVC and the a-range at the top at many points: ``(b_max, a_lo, a_hi)``, each
         shape (len(s),).
 
-        One mapped evaluation of the path dynamics and one stacked polygon build, except
-        for certified queries (allocation "inf", n ≥ 3), which are made point by point.
+        One compiled call where the polygon has a closed form (:meth:`CompiledBounds.tops`,
+        its flagged points on the exact polygons), else one mapped evaluation of the path
+        dynamics and one stacked polygon build, except for certified queries (allocation
+        "inf", n ≥ 3), which are made point by point.
         """
         s = np.clip(np.asarray(s, float), 0.0, 1.0)
         if self.region.point_certified:
             tops = [self.top(float(x)) for x in s]
             return tuple(np.array([getattr(t, k) for t in tops]) for k in ("b_max", "a_lo", "a_hi"))
+        if self.fast is not None:
+            b, lo, hi, flagged = self.fast.tops(s)
+            if flagged.any():
+                b[flagged], lo[flagged], hi[flagged] = self.region.polygons_from(
+                    *self._dynamics_many(s[flagged])).tops()
+            return b, lo, hi
         return self.region.polygons_from(*self._dynamics_many(s)).tops()
 
     def margin(self, s: float, b: float) -> float:
@@ -582,12 +596,23 @@ def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.nd
         return (b[k:2 * k] - b[2 * k:]) / h, b[:k], a_lo[:k]
 
 
-def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
-    """Where the MVC cannot be followed leftwards: ``2 a_lo − MVC′ > 0`` or the MVC unbounded."""
+def _uncontrollability(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
+    """``2 a_lo − MVC′`` (left slopes, :func:`_slopes_left`) at the points, positive where
+    the MVC cannot be followed leftwards; ``+_BIG`` where the MVC is unbounded, ``−_BIG``
+    where the test is undefined (NaN: the MVC is then followed, as ``NaN > 0`` is false)."""
     slope, b, a_lo = _slopes_left(oracle, s)
     mvc = b if mvc is None else mvc
     with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
-        return ~np.isfinite(mvc) | (2.0 * a_lo - slope > 0)
+        val = np.nan_to_num(2.0 * a_lo - slope, nan=-_BIG, posinf=_BIG, neginf=-_BIG)
+    return np.where(np.isfinite(mvc), val, _BIG)
+
+
+def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
+    """Where the MVC cannot be followed leftwards: ``2 a_lo − MVC′ > 0`` or the MVC unbounded."""
+    return _uncontrollability(oracle, s, mvc) > 0
+
+
+_BIG = 1e300  # a test value standing for ±inf in the root searches
 
 
 def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.ndarray) -> float:
@@ -597,8 +622,7 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
     (0.0 if the MVC is controllable all the way to the start). The grid is scanned
     leftwards in growing blocks of points evaluated together; the switching point is then
     located between the first grid point where the test holds and its right neighbour,
-    to 1e-13, by bisection (certified queries) or by 16-section with batched queries, and
-    moved onto a kink of the MVC just left of it if there is one (:func:`_kink_left`).
+    to 1e-13, by Brent's method (:func:`_boundary`), and moved onto a kink of the MVC just left of it if there is one (:func:`_kink_left`).
     """
     ks = np.nonzero(grid < s_hit)[0][::-1]
     block, start = 32, 0
@@ -615,37 +639,28 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
 
 
 def _last_uncontrollable(oracle: _Oracle, lo: float, hi: float, tol: float = 1e-13) -> float:
-    """Shrink ``[lo, hi]`` (test true at lo, false at hi) to the largest s where it holds."""
-    return _boundary(oracle, lambda x: _uncontrollable(oracle, x), lo, hi, tol)
+    """Shrink ``[lo, hi]`` (test true at lo, false at hi) to where it stops holding."""
+    return _boundary(lambda x: _uncontrollability(oracle, x), lo, hi, tol)
 
 
-def _boundary(oracle: _Oracle, test: Callable[[np.ndarray], np.ndarray], lo: float, hi: float,
-              tol: float = 1e-13) -> float:
-    """The point where ``test`` (vectorized, true at ``lo``, false at ``hi``) last holds, to
-    ``tol``: bisection with certified queries (one point at a time), else 16-section with
-    batched queries. Returns the right end of the final bracket (where the test fails)."""
-    if oracle.region.point_certified:
-        while hi - lo >= tol:
-            mid = 0.5 * (lo + hi)
-            if test(np.array([mid]))[0]:
-                lo = mid
-            else:
-                hi = mid
+def _boundary(value: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, tol: float = 1e-13) -> float:
+    """Where the test ``value > 0`` changes between ``lo`` and ``hi``, to ``tol``: Brent's
+    method on ``value`` (vectorized, finite), continuous but at kinks of the MVC, where
+    Brent keeps a bracket of the sign change and converges to the kink. Returns ``hi`` if
+    the ends do not differ in sign (the bracket came from the same test, so only a value
+    exactly at zero can do that)."""
+    def f(x: float) -> float:
+        return float(value(np.array([x]))[0])
+
+    f_lo, f_hi = f(lo), f(hi)
+    if (f_lo > 0) == (f_hi > 0) or f_lo == 0.0 or f_hi == 0.0:
         return hi
-    while hi - lo >= tol:
-        x = lo + (hi - lo) * np.arange(1, 16) / 16.0
-        hit = np.nonzero(test(x))[0]
-        if hit.size:
-            j = int(hit[-1])
-            lo, hi = float(x[j]), (float(x[j + 1]) if j + 1 < x.size else hi)
-        else:
-            hi = float(x[0])
-    return hi
+    return float(brentq(f, lo, hi, xtol=tol, rtol=4 * np.finfo(float).eps))
 
 
-def _followable(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> np.ndarray:
-    """Can the profile ride the MVC rightwards at ``s``: is ``MVC′/2`` (one-sided, right)
-    at most ``a_hi`` at the top?
+def _exit_value(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> np.ndarray:
+    """Positive where the profile cannot ride the MVC rightwards at ``s``: ``MVC′/2``
+    (one-sided, right) above ``a_hi`` at the top; ``+_BIG`` where the MVC is unbounded.
 
     On a ridden piece of the boundary B the MVC falls away from the deceleration curves
     (``2 a_lo ≤ MVC′``, :func:`_ride_left`); it is a trajectory only where the top's
@@ -658,21 +673,27 @@ def _followable(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> np.ndarray:
     b, _, a_hi = oracle.tops_many(np.concatenate([s, s + h]))
     slope = (b[k:] - b[:k]) / h
     with np.errstate(invalid="ignore"):  # unbounded MVC: nothing to ride
-        return np.isfinite(b[:k]) & (0.5 * slope <= a_hi[:k] + 1e-6 * (1.0 + np.abs(a_hi[:k]) + np.abs(slope)))
+        val = 0.5 * slope - a_hi[:k] - 1e-6 * (1.0 + np.abs(a_hi[:k]) + np.abs(slope))
+        val = np.nan_to_num(val, nan=_BIG, posinf=_BIG, neginf=-_BIG)
+    return np.where(np.isfinite(b[:k]), val, _BIG)
 
 
 def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
     """Where a profile riding the MVC from ``s0`` must leave it (``s1`` if it can ride to
-    the end of the piece): the first s in ``[s0, s1]`` where :func:`_followable` fails,
-    bracketed on the grid points inside and located to 1e-13 by :func:`_boundary`."""
+    the end of the piece): the first s in ``[s0, s1]`` where :func:`_exit_value` turns
+    positive, bracketed on the grid points inside and located to 1e-13 by :func:`_boundary`
+    (``s0`` for a ride shorter than ``_KINK_SPAN``)."""
     pts = np.concatenate([[s0], grid[(grid > s0) & (grid < s1)], [s1]])
-    ok = _followable(oracle, pts)
-    if ok.all():
+    leave = _exit_value(oracle, pts) > 0
+    if not leave.any():
         return s1
-    j = int(np.argmin(ok))
+    j = int(np.argmax(leave))
     if j == 0:
         return s0
-    return _boundary(oracle, lambda x: _followable(oracle, x), float(pts[j - 1]), float(pts[j]))
+    end = _boundary(lambda x: _exit_value(oracle, x), float(pts[j - 1]), float(pts[j]))
+    # a ride shorter than the slopes' resolution is the test's tolerance at a tangent
+    # point, not an arc: leave at once (an accelerating curve meets a real one again)
+    return s0 if end - s0 < _KINK_SPAN else end
 
 
 _KINK_SPAN = 4e-7  # a few times the slopes' difference step (1e-7)
@@ -744,7 +765,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
             break
         s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
         if s_sw < s_stop:
-            pieces.append(_Piece(s_sw, s_stop, "mvc", np.vectorize(oracle.mvc, otypes=[float])))
+            pieces.append(_Piece(s_sw, s_stop, "mvc", lambda x: oracle.tops_many(np.atleast_1d(x))[0]))
         if s_sw <= 0.0:
             break
         s_cur, b_cur = s_sw, oracle.mvc(s_sw) * (1 - 1e-12)
@@ -775,7 +796,9 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
                           f"end can still be reached ({Bfun(s_start):.6g})")
     for _ in range(opts.max_arcs):
         def meet(s, y):
-            return y[0] - Bfun(s)
+            # not within 1e-12 of the start: an arc that leaves the MVC at a kink starts
+            # with the slope of the vertex left of it, which would cross B at once
+            return y[0] - Bfun(s) if s > s_cur + 1e-12 else -1.0
 
         meet.terminal, meet.direction = True, 1
 
@@ -797,18 +820,23 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
         # follow B from s_m: deceleration curves to their ends, MVC rides while the MVC
         # is a trajectory (:func:`_mvc_exit`); leave B accelerating where it is not
         p = _piece_at(B, s_m)
-        switches.append(SwitchingPoint(s_m, Bfun(s_m), "accel-to-decel" if p.kind == "decel" else "mvc-arc"))
+        if p.kind == "decel":
+            switches.append(SwitchingPoint(s_m, Bfun(s_m), "accel-to-decel"))
         s_follow = s_m
         idx = B.index(p)
         while True:
             p = B[idx]
             end = _mvc_exit(oracle, s_follow, p.s1, grid) if p.kind == "mvc" else p.s1
             if end > s_follow:
+                if p.kind == "mvc":
+                    switches.append(SwitchingPoint(s_follow, Bfun(s_follow), "mvc-arc"))
                 pieces.append(_Piece(s_follow, end, p.kind, p.fn))
             s_follow = end
             if end < p.s1 or s_follow >= s_stop or idx + 1 >= len(B):
                 break
             idx += 1
+            if p.kind == "decel" and B[idx].kind == "mvc":  # where a deceleration curve starts
+                switches.append(SwitchingPoint(s_follow, Bfun(s_follow), _classify(oracle, s_follow)))
         if s_follow >= s_stop:
             break
         s_cur = s_follow
@@ -816,7 +844,12 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
         switches.append(SwitchingPoint(s_cur, b_cur, _classify(oracle, s_cur)))
     else:
         raise _Infeasible(s_cur, f"more than {opts.max_arcs} switching curves")
-    return pieces, switches
+    # once each: an arc that leaves B at a kink may meet it again within 1e-12
+    kept = switches[:1]
+    for sw in switches[1:]:
+        if sw.kind != kept[-1].kind or sw.s > kept[-1].s + 1e-9:
+            kept.append(sw)
+    return pieces, kept
 
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
