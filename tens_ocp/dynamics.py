@@ -89,12 +89,15 @@ class PathDynamics:
         v2 = M @ ddq + model.V(q, dq) @ dq
         v0 = model.g(q)
         G = model.G(q)
+        # common subexpressions merged at build: the chain rule repeats many (measured on the
+        # helix-mcmp path: 11662 -> 4963 instructions, 47 -> 16 ms per 1000 points, 28 ms once)
+        cse = {"cse": True}
         self.function = ca.Function(
             "path_dynamics", [s], [q, dq, ddq, u, v2, v0, G],
-            ["s"], ["q", "dq", "ddq", "u", "v2", "v0", "G"],
+            ["s"], ["q", "dq", "ddq", "u", "v2", "v0", "G"], cse,
         )
         # one flat output for single-point queries (through the buffer interface, point_eval)
-        self._flat = point_eval(ca.Function("path_dynamics_flat", [s], [ca.vertcat(u, v2, v0, ca.vec(G))]))
+        self._flat = point_eval(ca.Function("path_dynamics_flat", [s], [ca.vertcat(u, v2, v0, ca.vec(G))], cse))
         self._n, self._m = model.n, model.m
 
     def evaluate(self, s: np.ndarray) -> PathDynamicsGrid:

@@ -47,7 +47,8 @@ would otherwise bias T at the 1e-6 level.
 
 **Path model** (option ``path_model``). ``"exact"`` puts the path-dynamics Function itself
 into the NLP graph. For a large model its derivatives dominate the cost (helix-mcmp:
-11 500 nodes, q(s) from a Frenet tube and inverse kinematics; with the exact Function the
+11 500 nodes, 4 800 since the path dynamics merge common subexpressions; q(s) from a Frenet
+tube and inverse kinematics; with the exact Function the
 constraint Jacobian took 80 % of a 6 s solve at N = 100 even with an L-BFGS Hessian).
 ``"spline"`` replaces ``(u, v₂, v₀, vec G)(s)`` inside the NLP by one vector-valued
 B-spline of degree :data:`SPLINE_DEGREE` (``casadi.interpolant``, ``"bspline"``) that
@@ -117,8 +118,9 @@ HESSIANS = ("auto", "exact", "limited-memory")
 PATH_MODELS = ("auto", "exact", "spline")
 DEFAULT_INTERVALS = 100
 #: Path-dynamics graph size above which ``path_model="auto"`` interpolates the path
-#: dynamics and ``hessian="auto"`` with the exact Function uses L-BFGS.
-LARGE_PATH_NODES = 5000
+#: dynamics and ``hessian="auto"`` with the exact Function uses L-BFGS (helix-mcmp: 4 800
+#: nodes; the planar models have at most a few hundred).
+LARGE_PATH_NODES = 2000
 LBFGS_NODES = LARGE_PATH_NODES
 #: Degree of the path-dynamics B-spline (``path_model="spline"``).
 SPLINE_DEGREE = 5
@@ -152,7 +154,7 @@ class CollocationOptions:
     hessian : {"auto", "exact", "limited-memory"}
         Ipopt's Hessian of the Lagrangian: exact second derivatives (CasADi AD through the
         path model) or L-BFGS. ``"auto"`` takes L-BFGS only for an exact path Function of
-        more than :data:`LARGE_PATH_NODES` nodes: measured on helix-mcmp (11 500 nodes,
+        more than :data:`LARGE_PATH_NODES` nodes: measured on helix-mcmp (11 500 nodes then,
         N = 100) 11 s instead of 30 s for the same T, while on the small models (≤ 300
         nodes) and with the spline path model the exact Hessian is faster.
     path_model : {"auto", "exact", "spline"}

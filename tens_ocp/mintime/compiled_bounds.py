@@ -41,6 +41,9 @@ from ..region import AdmissibleRegion
 
 __all__ = ["CompiledBounds"]
 
+# common subexpressions merged once at build (the dynamics and the facet rows repeat many:
+# measured 877 -> 645 instructions for the two-link arm's rows, 306 -> 185 for the pulley arm's)
+_CSE = {"cse": True}
 # margins of the flag, each well outside the exact code's own threshold (region module)
 _ALPHA_FLAG = 1e-9  # normalized |α| below this (exact: 1e-12 makes a row a velocity limit)
 _ROW_FLAG = 1e-10  # |(α, β)| below this times the data scale (exact: 1e-13 drops the row)
@@ -64,16 +67,16 @@ class CompiledBounds:
         s = ca.SX.sym("s")
         alpha, beta, gamma, flag = _rows_expr(region, s)
         R = alpha.numel()
-        rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag])
+        rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag], _CSE)
         b = ca.SX.sym("b")
         lo, hi, flag_b = _bounds_from_rows(R)(alpha, beta, gamma, b)
         self._point = point_eval(ca.Function("accel_bounds", [s, b],
-                                             [ca.vertcat(lo, hi, ca.logic_or(flag, flag_b))]))
+                                             [ca.vertcat(lo, hi, ca.logic_or(flag, flag_b))], _CSE))
         x = ca.MX.sym("x", 7)
         stage_s = x[0] + ca.DM(_STAGE_C) * x[3]
         al, be, ga, fl = rows.map(len(_STAGE_C))(stage_s.T)
         self._step = point_eval(ca.Function("dop853_try", [x], [_dop853_try(R)(x, al, be, ga, fl)]))
-        self._tops = ca.Function("tops", [s], [ca.vertcat(*_tops_from_rows(R)(alpha, beta, gamma), flag)])
+        self._tops = ca.Function("tops", [s], [ca.vertcat(*_tops_from_rows(R)(alpha, beta, gamma), flag)], _CSE)
         self.steps = 0
         self.flagged = 0
 
@@ -171,7 +174,7 @@ def _bounds_from_rows(R: int) -> ca.Function:
     hi = ca.mmin(ca.if_else(alpha > 0, ratio, np.inf))
     lo = ca.mmax(ca.if_else(alpha < 0, ratio, -np.inf))
     flag = ca.logic_or(b < 0, ca.logic_not(ca.logic_and(lo > -np.inf, hi < np.inf)))
-    return ca.Function("bounds_from_rows", [alpha, beta, gamma, b], [lo, hi, flag])
+    return ca.Function("bounds_from_rows", [alpha, beta, gamma, b], [lo, hi, flag], _CSE)
 
 
 _TOP_FLAG = 1e3  # margins of the top's tests, in units of the exact code's tolerances
@@ -223,7 +226,7 @@ def _tops_from_rows(R: int) -> ca.Function:
     flag = ca.logic_or(flag, ca.logic_and(bounded, ca.logic_not(ca.logic_and(lo > -np.inf, hi < np.inf))))
     # no upper bound: the MVC is infinite and the a-range there undefined (NaN), as exact
     lo, hi = ca.if_else(bounded, lo, np.nan), ca.if_else(bounded, hi, np.nan)
-    return ca.Function("tops_from_rows", [alpha, beta, gamma], [b_hi, lo, hi, flag])
+    return ca.Function("tops_from_rows", [alpha, beta, gamma], [b_hi, lo, hi, flag], _CSE)
 
 
 # stage abscissae of a DOP853 try, as fractions of h: stages 2..12, the end, dense output
@@ -263,4 +266,4 @@ def _dop853_try(R: int) -> ca.Function:
     err3 = ca.dot(ca.DM(DOP853.E3), K[:n_st + 1]) / scale
     denom = err5**2 + 0.01 * err3**2
     err = ca.if_else(denom > 0, ca.fabs(h) * err5**2 / ca.sqrt(ca.fmax(denom, 1e-300)), 0.0)
-    return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [ca.vertcat(K, y_new, err, flag)])
+    return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [ca.vertcat(K, y_new, err, flag)], _CSE)

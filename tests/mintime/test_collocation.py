@@ -81,7 +81,7 @@ def test_time_matches_phase_plane_at_N_100(name, reference_T, check_decision_ten
     assert sol.stats["return_status"] == "Solve_Succeeded" and sol.stats["iterations"] > 0
     check_collocation_tensions(check_decision_tensions, prob, sol)
     assert sol.max_violation <= 1e-6  # the project's allocation along the profile agrees
-    # path_model="auto": only the helix's path dynamics (11 500 nodes) are interpolated
+    # path_model="auto": only the helix's path dynamics (4 800 nodes) are interpolated
     assert sol.stats["path_model"].startswith("spline" if name == HELIX else "exact")
 
 
