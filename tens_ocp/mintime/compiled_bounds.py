@@ -41,8 +41,8 @@ from ..region import AdmissibleRegion
 
 __all__ = ["CompiledBounds"]
 
-# common subexpressions merged once at build (the dynamics and the facet rows repeat many:
-# measured 877 -> 645 instructions for the two-link arm's rows, 306 -> 185 for the pulley arm's)
+# common subexpressions merged in the Functions built once per process and row count (per
+# problem, the merge costs more than it saves: the path dynamics come merged already)
 _CSE = {"cse": True}
 # margins of the flag, each well outside the exact code's own threshold (region module)
 _ALPHA_FLAG = 1e-9  # normalized |α| below this (exact: 1e-12 makes a row a velocity limit)
@@ -67,16 +67,17 @@ class CompiledBounds:
         s = ca.SX.sym("s")
         alpha, beta, gamma, flag = _rows_expr(region, s)
         R = alpha.numel()
-        rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag], _CSE)
+        rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag])
         b = ca.SX.sym("b")
         lo, hi, flag_b = _bounds_from_rows(R)(alpha, beta, gamma, b)
         self._point = point_eval(ca.Function("accel_bounds", [s, b],
-                                             [ca.vertcat(lo, hi, ca.logic_or(flag, flag_b))], _CSE))
+                                             [ca.vertcat(lo, hi, ca.logic_or(flag, flag_b))]))
         x = ca.MX.sym("x", 7)
         stage_s = x[0] + ca.DM(_STAGE_C) * x[3]
         al, be, ga, fl = rows.map(len(_STAGE_C))(stage_s.T)
         self._step = point_eval(ca.Function("dop853_try", [x], [_dop853_try(R)(x, al, be, ga, fl)]))
-        self._tops = ca.Function("tops", [s], [ca.vertcat(*_tops_from_rows(R)(alpha, beta, gamma), flag)], _CSE)
+        b_top, lo_top, hi_top, flag_top = _tops_from_rows(R)(alpha, beta, gamma)
+        self._tops = ca.Function("tops", [s], [ca.vertcat(b_top, lo_top, hi_top, ca.logic_or(flag, flag_top))])
         self.steps = 0
         self.flagged = 0
 

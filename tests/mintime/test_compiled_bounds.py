@@ -67,6 +67,28 @@ def test_point_bounds_equal_the_exact_polygon(label, prob):
     assert answered >= 285
 
 
+@pytest.mark.parametrize("label, prob", _problems(), ids=[p[0] for p in _problems()])
+def test_tops_equal_the_exact_polygon(label, prob):
+    """The compiled MVC and a-range at the top against :func:`top_of` on the exact polygon
+    at 400 random points: measured ≤ 1.5e-13 relative for b_max and ≤ 3.3e-12 for the
+    a-range (the two-link arm: the top's a moves with b by β/α, which amplifies b_max's
+    round-off); 1e-11 allows for that. An infinite MVC (no pair bounds b: the 1-DOF links
+    with v₂ = 0) must be infinite in both, with NaN a-ranges. At least 95 % answered."""
+    fast = CompiledBounds.for_region(region_of(prob))
+    s = np.random.default_rng(11).uniform(0.0, 1.0, 400)
+    b, lo, hi, flagged = fast.tops(s)
+    assert (~flagged).sum() >= 380
+    region = region_of(prob)
+    for k in np.nonzero(~flagged)[0]:
+        top = top_of(region.halfplanes(float(s[k])))
+        if not np.isfinite(top.b_max):
+            assert b[k] == top.b_max and np.isnan(lo[k]) and np.isnan(hi[k])
+            continue
+        assert b[k] == pytest.approx(top.b_max, rel=1e-11)
+        scale = 1.0 + abs(top.a_lo) + abs(top.a_hi)
+        assert abs(lo[k] - top.a_lo) <= 1e-11 * scale and abs(hi[k] - top.a_hi) <= 1e-11 * scale
+
+
 def test_special_cases_are_flagged_to_the_exact_polygon(arm_clamped):
     """u = 0 at a zero-inertia end (every row a velocity limit), and speed² below zero:
     the compiled bounds decline, the exact polygon answers (compared in the solve below)."""
@@ -74,6 +96,7 @@ def test_special_cases_are_flagged_to_the_exact_polygon(arm_clamped):
     assert fast.point(0.0, 0.1) is None and fast.point(1.0, 0.1) is None
     assert fast.point(0.5, -1e-3) is None
     assert fast.point(0.5, 0.1) is not None
+    assert fast.tops(np.array([0.0, 1.0]))[3].all() and not fast.tops(np.array([0.5]))[3].any()
     assert CompiledBounds.for_region(region_of(load_problem("helix-mcmp"))) is None  # n ≥ 3
     assert CompiledBounds.for_region(region_of(load_problem("two-link-arm").with_limits(allocation="2"))) is None
 
