@@ -96,8 +96,10 @@ class PathDynamics:
             "path_dynamics", [s], [q, dq, ddq, u, v2, v0, G],
             ["s"], ["q", "dq", "ddq", "u", "v2", "v0", "G"], cse,
         )
-        # one flat output for single-point queries (through the buffer interface, point_eval)
-        self._flat = point_eval(ca.Function("path_dynamics_flat", [s], [ca.vertcat(u, v2, v0, ca.vec(G))], cse))
+        # one flat output for single-point queries (through the buffer interface, point_eval),
+        # from the merged graph (a call of it on the symbol keeps its shared nodes)
+        _q, _dq, _ddq, u_, v2_, v0_, G_ = self.function(s)
+        self._flat = point_eval(ca.Function("path_dynamics_flat", [s], [ca.vertcat(u_, v2_, v0_, ca.vec(G_))]))
         self._n, self._m = model.n, model.m
 
     def evaluate(self, s: np.ndarray) -> PathDynamicsGrid:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Hashable
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -189,6 +189,14 @@ class Problem:
         new.__dict__["path"] = self.path
         new.__dict__["_cache"] = self.__dict__.setdefault("_cache", {})
         return new
+
+    def cached(self, key: Hashable, compute: Callable[[], Any]) -> Any:
+        """``compute()``, made once per ``key`` and kept on the problem (and shared with its
+        :meth:`with_limits` variants: a key that depends on the limits must contain them)."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if key not in cache:
+            cache[key] = compute()
+        return cache[key]
 
     def tension_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper tension limits (N), shape (m,) each.

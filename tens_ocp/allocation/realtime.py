@@ -97,6 +97,7 @@ from .least_squares import KKT_RTOL
 from .minmax import CERT_RTOL, PIV_RTOL
 from .nullspace import clean_null_space
 from .result import AllocationResult, AllocationStatus
+from .saturation import _margin
 
 __all__ = ["RealTimeAllocator", "RealTimeAllocation", "COND_MAX", "BASIS_REFRESH"]
 
@@ -566,7 +567,7 @@ class RealTimeAllocator:
         else:
             status = _OK
         if margin is None:
-            margin = float(np.minimum(t, self.yield_force - t).min())
+            margin = float(_margin(t, self.yield_force))
         if N is None:
             lazy = _LazyNullSpace(G.copy(), self._R, self._anchor, self._k)
             return RealTimeAllocation(t, None, S, margin, status, residual, gap, route, None, lazy)

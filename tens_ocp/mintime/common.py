@@ -77,13 +77,13 @@ def rank_loss(problem: Problem) -> RankLoss | None:
     between samples (σ_min ∝ |s − s*|, a V-shaped dip) is found. Rank is lost where
     ``σ_min ≤ RANK_RTOL · scale``. Cached on the problem.
     """
-    cache = problem.__dict__.setdefault("_cache", {})
-    if "rank_loss" in cache:
-        return cache["rank_loss"]
+    return problem.cached("rank_loss", lambda: _rank_loss(problem))
+
+
+def _rank_loss(problem: Problem) -> RankLoss | None:
     dyn = path_dynamics(problem)
     if problem.model.m < problem.model.n:
-        cache["rank_loss"] = RankLoss(0.0, 0.0, 0.0, (problem.model.m, problem.model.n))
-        return cache["rank_loss"]
+        return RankLoss(0.0, 0.0, 0.0, (problem.model.m, problem.model.n))
     grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
     G = dyn.evaluate(grid).G
     sv = _singular_values(G)  # (K, n), descending, zeros when m < n
@@ -100,9 +100,7 @@ def rank_loss(problem: Problem) -> RankLoss | None:
 
         found += [RankLoss(x, v, scale) for x, v in _refined_dips(grid, smin, sigma_min, _DIP * scale,
                                                                   RANK_RTOL * scale)]
-    out = min(found, key=lambda r: r.s) if found else None
-    cache["rank_loss"] = out
-    return out
+    return min(found, key=lambda r: r.s) if found else None
 
 
 def _refined_dips(grid: np.ndarray, values: np.ndarray, f: Callable[[float], float], dip: float,
@@ -151,18 +149,19 @@ def interior_rest(problem: Problem) -> float | None:
     ``|q′| ≤ 1e-9 · max |q′|`` counts as zero (as at the ends, :func:`free_ends`), more than
     1e-9 from either end. Cached on the problem.
     """
-    cache = problem.__dict__.setdefault("_cache", {})
-    if "interior_rest" not in cache:
-        grid, dq = _path_speeds(problem)
-        scale = float(dq.max(initial=0.0))
+    return problem.cached("interior_rest", lambda: _interior_rest(problem))
 
-        def speed(s: float) -> float:
-            return float(np.linalg.norm(problem.path.evaluate(np.array([min(max(s, 0.0), 1.0)]))[1]))
 
-        dips = _refined_dips(grid, dq, speed, _DIP * scale, _ZERO_VELOCITY_RTOL * scale)
-        inside = [x for x, _ in dips if 1e-9 < x < 1.0 - 1e-9]
-        cache["interior_rest"] = min(inside) if scale > 0 and inside else None
-    return cache["interior_rest"]
+def _interior_rest(problem: Problem) -> float | None:
+    grid, dq = _path_speeds(problem)
+    scale = float(dq.max(initial=0.0))
+
+    def speed(s: float) -> float:
+        return float(np.linalg.norm(problem.path.evaluate(np.array([min(max(s, 0.0), 1.0)]))[1]))
+
+    dips = _refined_dips(grid, dq, speed, _DIP * scale, _ZERO_VELOCITY_RTOL * scale)
+    inside = [x for x, _ in dips if 1e-9 < x < 1.0 - 1e-9]
+    return min(inside) if scale > 0 and inside else None
 
 
 def _singular_values(G: np.ndarray) -> np.ndarray:
@@ -184,22 +183,19 @@ def free_ends(problem: Problem) -> tuple[bool, bool]:
     speed there is no condition on the motion, so the methods leave it free (up to the
     velocity limit). ``|q′| ≤ 1e-9 · max |q′|`` on 401 samples counts as zero.
     """
-    cache = problem.__dict__.setdefault("_cache", {})
-    if "free_ends" not in cache:
-        dq = _path_speeds(problem)[1]
-        tol = _ZERO_VELOCITY_RTOL * float(dq.max(initial=0.0))
-        cache["free_ends"] = (bool(dq[0] <= tol), bool(dq[-1] <= tol))
-    return cache["free_ends"]
+    dq = _path_speeds(problem)[1]
+    tol = _ZERO_VELOCITY_RTOL * float(dq.max(initial=0.0))
+    return bool(dq[0] <= tol), bool(dq[-1] <= tol)
 
 
 def _path_speeds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """``|q′(s)|`` on 401 uniform samples, ``(s, |q′|)`` (cached on the problem: the
     checks of :func:`free_ends` and :func:`interior_rest` share it)."""
-    cache = problem.__dict__.setdefault("_cache", {})
-    if "path_speeds" not in cache:
+    def sample() -> tuple[np.ndarray, np.ndarray]:
         grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
-        cache["path_speeds"] = grid, np.linalg.norm(problem.path.evaluate(grid)[1], axis=1)
-    return cache["path_speeds"]
+        return grid, np.linalg.norm(problem.path.evaluate(grid)[1], axis=1)
+
+    return problem.cached("path_speeds", sample)
 
 
 def end_speed_band(problem: Problem, s: float) -> tuple[float, float]:
@@ -224,11 +220,8 @@ def boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
     direct calls of its module. Cached on the problem per limits and boundary speeds (the
     cache is shared with :meth:`Problem.with_limits` variants).
     """
-    cache = problem.__dict__.setdefault("_cache", {})
-    key = ("boundary_diagnosis", problem.limits, problem.boundary)
-    if key not in cache:
-        cache[key] = _boundary_diagnosis(problem)
-    return cache[key]
+    return problem.cached(("boundary_diagnosis", problem.limits, problem.boundary),
+                          lambda: _boundary_diagnosis(problem))
 
 
 def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
@@ -268,10 +261,7 @@ def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
 
 def path_dynamics(problem: Problem) -> PathDynamics:
     """The problem's :class:`PathDynamics`, built once and cached on the problem."""
-    cache = problem.__dict__.setdefault("_cache", {})
-    if "dynamics" not in cache:
-        cache["dynamics"] = PathDynamics(problem.model, problem.path)
-    return cache["dynamics"]
+    return problem.cached("dynamics", lambda: PathDynamics(problem.model, problem.path))
 
 
 def make_region(problem: Problem, grid: np.ndarray) -> tuple[AdmissibleRegion, PathDynamicsGrid, list[HalfPlanes]]:

@@ -101,7 +101,11 @@ class CompiledBounds:
         """The MVC and the a-range at the top at the points ``s`` (one mapped call):
         ``(b_max, a_lo, a_hi, flagged)``, each (len(s),); the flagged points' values are to
         be taken from the exact polygons instead (:func:`~tens_ocp.region.top_of`)."""
-        out = map_eval(self._tops, np.asarray(s, float))[0][:, :, 0]
+        s = np.asarray(s, float)
+        k = s.size
+        # padded to a power of two: the searches ask for many sizes, each a new mapped Function
+        pad = 1 << max(k - 1, 0).bit_length()
+        out = map_eval(self._tops, np.concatenate([s, np.full(pad - k, s[-1])]))[0][:k, :, 0]
         flagged = out[:, 3] != 0
         self.flagged += int(flagged.sum())
         return out[:, 0], out[:, 1], out[:, 2], flagged

@@ -622,7 +622,8 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
     (0.0 if the MVC is controllable all the way to the start). The grid is scanned
     leftwards in growing blocks of points evaluated together; the switching point is then
     located between the first grid point where the test holds and its right neighbour,
-    to 1e-13, by Brent's method (:func:`_boundary`), and moved onto a kink of the MVC just left of it if there is one (:func:`_kink_left`).
+    to 1e-13, by Brent's method (:func:`_boundary`), and moved onto a kink of the MVC just
+    left of it if there is one (:func:`_kink_left`).
     """
     ks = np.nonzero(grid < s_hit)[0][::-1]
     block, start = 32, 0
@@ -668,14 +669,21 @@ def _exit_value(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> np.ndarray:
     limits). Elsewhere the profile leaves it accelerating. The relative tolerance 1e-6
     covers the forward difference (error ~ h·MVC″ + ε·MVC/h ≈ 1e-7 relative).
     """
-    s = np.minimum(np.asarray(s, float), 1.0 - h)
-    k = s.size
-    b, _, a_hi = oracle.tops_many(np.concatenate([s, s + h]))
-    slope = (b[k:] - b[:k]) / h
+    slope, b, a_hi = _slopes_right(oracle, s, h)
     with np.errstate(invalid="ignore"):  # unbounded MVC: nothing to ride
-        val = 0.5 * slope - a_hi[:k] - 1e-6 * (1.0 + np.abs(a_hi[:k]) + np.abs(slope))
+        val = 0.5 * slope - a_hi - 1e-6 * (1.0 + np.abs(a_hi) + np.abs(slope))
         val = np.nan_to_num(val, nan=_BIG, posinf=_BIG, neginf=-_BIG)
-    return np.where(np.isfinite(b[:k]), val, _BIG)
+    return np.where(np.isfinite(b), val, _BIG)
+
+
+def _slopes_right(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, ...]:
+    """The MVC's forward-difference slope over ``[s, s + h]`` (over ``[1 − h, 1]`` within h
+    of the end), and the MVC and ``a_hi`` at its left point: ``(slope, b_max, a_hi)``."""
+    x = np.minimum(np.asarray(s, float), 1.0 - h)
+    k = x.size
+    b, _, a_hi = oracle.tops_many(np.concatenate([x, x + h]))
+    with np.errstate(invalid="ignore"):  # inf − inf where the MVC is unbounded (tested by the caller)
+        return (b[k:] - b[:k]) / h, b[:k], a_hi[:k]
 
 
 def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
@@ -705,10 +713,11 @@ def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float =
     Where the top of the polygon changes vertex the MVC has a kink and ``a_lo`` at the top
     jumps. A switching point located with finite-difference slopes (step 1e-7) lies up to
     that step right of such a kink, on the MVC a deceleration curve cannot leave (it
-    would meet the MVC again at once). The jump is located by 16-section, to ``tol``, and
-    the point left of it returned. A jump is a change of ``a_lo`` over ``span`` above 1e-6
-    relative with ``a_lo`` at the middle of the span near one end's value, not halfway as
-    a smooth ``a_lo`` (changing by ``span · a_lo′``) would be.
+    would meet the MVC again at once). The jump is bracketed by 16-section (batched tops;
+    Brent's answer could fall on either side of it) to ``tol``, and the bracket's left end
+    returned. A jump is a change of ``a_lo`` over ``span`` above 1e-6 relative with
+    ``a_lo`` at the middle of the span near one end's value, not halfway as a smooth
+    ``a_lo`` (changing by ``span · a_lo′``) would be.
     """
     lo, hi = max(s - span, 0.0), s
     a_left, a_mid, a_right = oracle.tops_many(np.array([lo, 0.5 * (lo + hi), hi]))[1]
@@ -906,7 +915,7 @@ def _piece_times(p: _Piece, nodes: np.ndarray) -> np.ndarray:
 def _profile_accel(oracle: _Oracle, grid_bounds: Callable, grid: np.ndarray, b_grid: np.ndarray,
                    kind: np.ndarray, h: float = 1e-7) -> np.ndarray:
     """s̈ on the grid: the bound of the polygon at each point on the switching curves and
-    half the MVC slope (one-sided, :func:`_slope_right`, left at s = 1) on MVC arcs."""
+    half the MVC slope (one-sided, :func:`_slopes_right`, left at s = 1) on MVC arcs."""
     lo, hi = grid_bounds(b_grid)
     swap = lo > hi  # on the MVC up to round-off
     with np.errstate(invalid="ignore"):  # inf − inf at zero-inertia points, replaced below
@@ -918,14 +927,7 @@ def _profile_accel(oracle: _Oracle, grid_bounds: Callable, grid: np.ndarray, b_g
         a[bad] = 0.5 * np.gradient(b_grid, grid)[bad]
     on_mvc = np.nonzero(kind == "mvc")[0]
     if on_mvc.size:
-        s = grid[on_mvc]
-        left = s >= 1.0
-        right_base = np.minimum(s, 1.0 - h)
-        upper = np.where(left, np.maximum(s, h), right_base + h)
-        lower = np.where(left, np.maximum(s, h) - h, right_base)
-        b = oracle.tops_many(np.concatenate([lower, upper]))[0]
-        k = on_mvc.size
-        a[on_mvc] = 0.5 * (b[k:] - b[:k]) / h
+        a[on_mvc] = 0.5 * _slopes_right(oracle, grid[on_mvc], h)[0]
     return a
 
 
