@@ -66,11 +66,14 @@ def summary(name: str, convex_runs: dict[int, tuple], colloc: tuple | None, exac
     big = sorted(N for N in convex_runs if N >= 500)
     if len(big) >= 2:
         wall = np.array([convex_runs[N][1] for N in big])
-        iters = np.array([convex_runs[N][0].stats.get("iterations", 1) for N in big], float)
         slope = np.polyfit(np.log(big), np.log(wall), 1)[0]
-        per_it = np.polyfit(np.log(big), np.log(wall / iters), 1)[0]
-        lines.append(f"  convex wall ~ N^{slope:.2f} over N = {big[0]}..{big[-1]} (goal <= 1); per Ipopt "
-                     f"iteration ~ N^{per_it:.2f}, iterations {int(iters[0])}..{int(iters[-1])}")
+        line = f"  convex wall ~ N^{slope:.2f} over N = {big[0]}..{big[-1]} (goal <= 1)"
+        counts = [convex_runs[N][0].stats.get("iterations") for N in big]
+        if all(c is not None and c > 0 for c in counts):  # else no per-iteration figure
+            iters = np.array(counts, float)
+            per_it = np.polyfit(np.log(big), np.log(wall / iters), 1)[0]
+            line += f"; per Ipopt iteration ~ N^{per_it:.2f}, iterations {int(iters[0])}..{int(iters[-1])}"
+        lines.append(line)
     if colloc is not None:
         _, wall, cpu = colloc
         lines.append(f"  collocation N = 100: wall {wall:.3f} s, cpu {cpu:.3f} s (goal < 2 s)"

@@ -27,13 +27,9 @@ def test_show_json_reports_rank_and_self_stress(capsys, name, dof, m):
     assert all(v["exists"] for v in data["positive_self_stress"].values())
 
 
-def test_show_detects_rank_loss(tmp_path, capsys):
+def test_show_detects_rank_loss(problem_file, capsys):
     """tensegrity-link through θ = 0: both tendons align with the bar, so G = 0 there."""
-    from pathlib import Path
-
-    text = (Path(__file__).resolve().parents[1] / "problems" / "tensegrity-link.toml").read_text()
-    f = tmp_path / "through-zero.toml"
-    f.write_text(text.replace("start_deg = [30.0]", "start_deg = [-150.0]"))  # s = 0.5 is θ = 0
+    f = problem_file("tensegrity-link", ("start_deg = [30.0]", "start_deg = [-150.0]"))  # s = 0.5 is θ = 0
     assert main(["show", str(f), "--json", "--samples", "3"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["full_row_rank_along_path"] is False
@@ -41,14 +37,10 @@ def test_show_detects_rank_loss(tmp_path, capsys):
     assert data["rank_loss"]["s"] == pytest.approx(0.5, abs=1e-9)
 
 
-def test_show_reports_the_rank_loss_the_solvers_use(tmp_path, capsys):
+def test_show_reports_the_rank_loss_the_solvers_use(problem_file, capsys):
     """30° → 187°: θ = 180° (G = 0) at s = 150/157 falls between show's 101 samples, whose
     per-sample ranks all look full; the continuous-path verdict of the solvers is shown."""
-    from pathlib import Path
-
-    text = (Path(__file__).resolve().parents[1] / "problems" / "tensegrity-link.toml").read_text()
-    f = tmp_path / "through-180.toml"
-    f.write_text(text.replace("end_deg = [150.0]", "end_deg = [187.0]"))
+    f = problem_file("tensegrity-link", ("end_deg = [150.0]", "end_deg = [187.0]"))
     assert main(["show", str(f), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["rank_G"] == {"min": 1, "max": 1}  # the samples miss it
@@ -110,39 +102,55 @@ def test_grid_option_below_three_is_a_usage_error(capsys, argv):
 
 
 def test_grid_of_three_runs_toppra_and_convex(tmp_path, capsys):
-    """The smallest accepted grid is usable by the two methods that failed on 2 points; the
-    pulley-link is a bang-bang maneuver, so the status is all this checks (not T)."""
+    """The smallest accepted grid is usable by the two methods that failed on 2 points. The
+    pulley link's bang-bang switch is at s = 1/2, the middle node, so on 3 points both are
+    exact: T is the closed form 2√(Δθ I / (r f_y)) (seed §5) to their solver tolerances
+    (measured 2.6e-9 for toppra, 1e-15 for convex)."""
+    import numpy as np
+
+    from tens_ocp.problem import load_problem
+
     assert main(["compare", "pulley-link", "--grid", "3", "--methods", "toppra", "convex",
                  "--no-resim", "--json", "--out", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     assert [(e["method"], e["status"], e["grid"]) for e in data["results"]] == [("toppra", "ok", 3), ("convex", "ok", 3)]
+    prob = load_problem("pulley-link")
+    I, r, fy = float(prob.model.M(0.0)), prob.model_spec.tendons[0].radius_m, float(prob.model.yield_forces[0])
+    closed = 2.0 * np.sqrt(float(prob.path(1.0)[0] - prob.path(0.0)[0]) * I / (r * fy))
+    for e in data["results"]:
+        assert e["T"] == pytest.approx(closed, rel=1e-8), e["method"]
 
 
 @pytest.mark.parametrize("argv,where", [
     (["show", "pulley-link"], "pulley-link"),
-    (["compare", "--all", "--no-resim"], "helix-mcmp"),
+    (["compare", "--all", "--no-resim", "--methods", "phase-plane"], "tensegrity-link"),
 ])
 def test_numpy_linalg_failure_is_reported_with_the_problem(monkeypatch, tmp_path, capsys, argv, where):
     """numpy's LinAlgError is a ValueError; the generic fallback must not print its bare text
-    ("SVD did not converge") but name the problem (with --all: the one being solved) and
-    say it is a numerical failure, exit status 1."""
-    import sys
+    ("SVD did not converge") but name the problem (with --all: the one being solved, here
+    the second of two, so not merely the first name) and say it is a numerical failure,
+    exit status 1."""
+    import importlib
 
     import numpy as np
 
     import tens_ocp.cli as cli
 
-    compare_module = sys.modules["tens_ocp.compare"]  # the package attribute is the function
+    compare_module = importlib.import_module("tens_ocp.compare")  # the package attribute is the function
+    real_compare = compare_module.compare
 
     def fail(*_args, **_kwargs):
         raise np.linalg.LinAlgError("SVD did not converge")
 
+    def fail_second(prob, *args, **kwargs):
+        return fail() if prob.name == "tensegrity-link" else real_compare(prob, *args, **kwargs)
+
     monkeypatch.setattr(cli, "show_data", fail)
-    monkeypatch.setattr(compare_module, "compare", fail)
+    monkeypatch.setattr(compare_module, "compare", fail_second)
     from tens_ocp.problem import list_problems
 
-    one = {"helix-mcmp": list_problems()["helix-mcmp"]}  # --all over one problem
-    monkeypatch.setattr("tens_ocp.problem.list_problems", lambda: one)
+    two = {k: list_problems()[k] for k in ("pulley-link", "tensegrity-link")}  # --all over these two
+    monkeypatch.setattr("tens_ocp.problem.list_problems", lambda: two)
     argv = argv + ["--out", str(tmp_path)] if argv[0] == "compare" else argv
     assert main(argv) == 1
     err = capsys.readouterr().err

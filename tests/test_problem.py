@@ -282,22 +282,32 @@ def test_cable_zero_between_samples_is_found_on_the_continuous_path(tmp_path):
 
 @pytest.mark.parametrize("radius_m", [0.5 + 1e-6, 0.5 - 1e-6, 0.45])
 def test_short_but_nonzero_cable_is_accepted(tmp_path, radius_m):
-    """Near misses (the tip passes 1 um, and 5 cm, from A) are valid: the shortest length is
-    |radius - 0.5| >= 1e-6 m, far above the 1e-9 m threshold."""
+    """Near misses (the tip passes 1 um, and 5 cm, from A) are valid files. Checked against
+    the closed form: at s* = 30.1/60 the tip and A lie on one ray from the pin, at radii
+    0.5 and r, so the cable is |r − 0.5| long there, and no shorter anywhere (the distance
+    of a point on the tip circle to A); 1e-6 relative is the path's round-off at 1 um."""
+    from tens_ocp.gridmap import map_eval
+
     prob = load_problem(str(_anchor_file(tmp_path, radius_m, 30.1)))
-    s = np.linspace(0, 1, 20001)
-    ell = np.array([np.asarray(prob.model.lengths(q)).ravel()[1] for q in prob.path(s)])
+    i = prob.model.tendon_names.index("ta")
+    at_star = float(np.asarray(prob.model.lengths(prob.path(30.1 / 60)[0])).ravel()[i])
+    assert at_star == pytest.approx(abs(radius_m - 0.5), rel=1e-6)
+    ell = map_eval(prob.model.lengths, prob.path.evaluate(np.linspace(0.0, 1.0, 20001))[0])[0][:, i, 0]
     assert ell.min() >= abs(radius_m - 0.5) * (1 - 1e-6)
 
 
 def test_helix_mcmp_has_no_zero_length_cable():
     """Negative control of the cable check on the largest shipped network (21 cables along
-    the helix deployment). Its cost (measured ~6 ms, one mapped evaluation) is not asserted
-    here: timings belong in benchmarks on these shared machines."""
+    the helix deployment): the check finds nothing, and independently the shortest cable on
+    2001 samples is 0.1732 m (measured), far above the 1e-9 m
+    threshold. Its cost (~6 ms) is not asserted: timings belong in benchmarks."""
     import tens_ocp.problem as problem_module
+    from tens_ocp.gridmap import map_eval
 
     prob = load_problem("helix-mcmp")
     assert problem_module._shortest_cable(prob.model, prob.path) is None
+    L = map_eval(prob.model.lengths, prob.path.evaluate(np.linspace(0.0, 1.0, 2001))[0])[0]
+    assert L[:, prob.model.cable_indices, 0].min() > 0.1
 
 
 def test_model_part_errors_name_the_file_and_entry(tmp_path):

@@ -263,7 +263,9 @@ def test_min_norm_min_force_on_tensions_far_above_yield_against_a_qp():
     tmin = np.array([18.861050235038583, 8.249089309920679, 37.26693062616334, 32.25869664885957])
     res = allocate(G, tau, fy, method="2-min-force", min_tension=tmin)
     t = cp.Variable(4)
-    cp.Problem(cp.Minimize(cp.sum_squares(t - np.linalg.pinv(G) @ tau)), [G @ t == tau, t >= tmin]).solve(
-        solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    ref = cp.Problem(cp.Minimize(cp.sum_squares(t - np.linalg.pinv(G) @ tau)), [G @ t == tau, t >= tmin])
+    ref.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    assert ref.status == cp.OPTIMAL
     assert res.tensions.max() > 50 * fy.max()
+    assert res.status == "saturated"  # min-force met, far above the yield forces
     np.testing.assert_allclose(res.tensions, t.value, rtol=0, atol=1e-10 * np.abs(t.value).max())

@@ -247,6 +247,10 @@ def test_bad_inputs_of_the_public_helpers_are_refused():
     with pytest.raises(ValueError, match="G must be real"):
         allocate(np.array([[1j, 1.0]]), [0.5], 10.0)
     rt = RealTimeAllocator(10.0)
-    rt.step(np.array([[0.1, -0.1]]), [0.5])
+    r = rt.step(np.array([[0.1, -0.1]]), [0.5])
+    # seed system 1 (G = r[1, −1], r = 0.1 m, f_y = 10 N, τ = 0.5 N·m) by hand:
+    # t = t_c + G⁺(τ − G t_c) = 5 + [2.5, −2.5], S = max |2t/f_y − 1| = 0.5
+    np.testing.assert_allclose(r.tensions, [7.5, 2.5], atol=1e-14)
+    assert r.saturation == pytest.approx(0.5, abs=1e-14) and r.feasible
     with pytest.raises(ValueError, match="tau must be finite"):
         rt.step(np.array([[0.1, -0.1]]), [np.nan])

@@ -155,10 +155,10 @@ def test_lyapunov_function_decreases_where_gain_condition_holds(plans):
     outside = np.all(np.abs(r) > phi, axis=1)
     first_in = int(np.argmin(outside)) if not outside.all() else outside.size
     assert first_in > 50  # the run starts well outside the layer
-    holds = res.gain_holds
+    holds = np.abs(res.gain.k_d) >= res.required_gain  # condition (5), computed here
     V = res.lyapunov
     seg = slice(0, first_in)
-    assert holds[seg].all()
+    assert holds[seg].all() and res.gain_holds[seg].all()  # and the result's own flag agrees
     # V₁ is integrated at rtol 1e-10: allow round-off of its size only
     assert np.all(np.diff(V[seg]) <= 1e-9 * V[0]), np.diff(V[seg]).max()
     assert V[first_in - 1] < 0.1 * V[0]
@@ -174,7 +174,9 @@ def test_lyapunov_function_can_grow_without_the_robust_term(plans):
     assert low > 0
     grows = np.diff(V) > 1e-9 * V[0]
     after = np.arange(V.size - 1) >= low
-    assert np.any(grows & after & ~res.gain_holds[:-1])
+    fails = ~(np.abs(res.gain.k_d) >= res.required_gain)  # condition (5), computed here
+    assert np.any(grows & after & fails[:-1])
+    assert np.array_equal(~fails, res.gain_holds)  # the result's flag (round-off slack: none hit here)
 
 
 def test_robust_law_with_geometry_errors_digital_loop(plans):
@@ -290,22 +292,30 @@ def test_digital_plant_integration_is_fourth_order(plans):
 
 def test_digital_loop_converges_to_the_continuous_loop(plans):
     """Zero-order hold: the digital loop differs from the continuous one (DOP853, rtol
-    1e-10) by O(h), h = 1/rate. From 500 to 2000 Hz first order predicts a 4x smaller
-    largest difference; measured 20x (the hold error at each jump of q̈_d depends on where
-    the switch falls in its period, so the constant varies). Asserting at least 3x keeps
-    first-order convergence as the claim. The continuous run is interpolated at the
-    digital sample times by a cubic spline on 4001 samples (error ~ 1e-10, far below)."""
+    1e-10) by O(h), h = 1/rate. At the bang-bang switch q̈_d jumps by Δa, and the period
+    holding it applies the old acceleration for the time δ ∈ [0, h) from the switch to
+    the next sample: a velocity error Δa·δ whose size depends on where the switch falls
+    in the period (at 2, 4, 8 and 16 kHz the switch is 5.06e-5 s before the sample
+    0.6125 s, so the largest difference stays at 2.0e-5 over those rates, measured).
+    With rates that put the switch on a sample, δ = 0 and the difference is the hold's
+    own O(h): measured 8.0e-4, 2.0e-4 and 4.9e-5 at 500, 2000 and 8000 Hz (ratios 4.07,
+    4.02 for h/4). Asserted: a ratio in [3, 5.3] (first order, 4) from 500 to 2000 Hz.
+    The continuous run is interpolated at the digital sample times by a cubic spline on
+    4001 samples (error ~ 1e-10, far below)."""
     from scipy.interpolate import CubicSpline
 
     prob, sol = plans["tensegrity-link"]
+    t_switch = reference_from_solution(sol).switch_times[0]
     cont = track(prob, "computed-torque", reference=sol, initial_error=0.01, samples=4001)
     z_cont = CubicSpline(cont.t, cont.error[:, 0])
     gaps = []
-    for rate in (500.0, 2000.0):
+    base = round(500.0 * t_switch) / t_switch  # ~500 Hz with the switch on a sample
+    for rate in (base, 4.0 * base):
         dig = track(prob, "computed-torque", reference=sol, initial_error=0.01, rate_hz=rate)
         assert dig.ok and dig.metrics.saturated_s == 0.0
+        assert np.min(np.abs(dig.t - t_switch)) < 1e-12
         gaps.append(np.abs(dig.error[:, 0] - z_cont(dig.t)).max())
-    assert gaps[1] < gaps[0] / 3.0, gaps
+    assert 3.0 < gaps[0] / gaps[1] < 5.3, gaps
     assert gaps[0] < 0.1 * 0.01  # and at 500 Hz it already follows it to 10 % of z(0)
 
 
@@ -341,16 +351,14 @@ def test_full_range_plan_grazes_its_limits_without_counting_as_saturated():
     assert res.metrics.max_error < 1e-6  # clipping of 1e-4 N leaves the tracking intact
 
 
-def test_plan_with_zero_inertia_ends_settles_at_rest(tmp_path):
+def test_plan_with_zero_inertia_ends_settles_at_rest(problem_file):
     """A clamped-spline plan ends with ṡ(T) > 0 but q̇ = q′ṡ = 0 (q′(1) = 0): the structure
     is at rest, so the run settles for T/4 after T with the reference holding q(1) (zero
     velocity and acceleration). With an initial error of 0.01 rad on the exact model the
     computed-torque loop ends at the integrator tolerance (measured 8e-11 rad)."""
-    src = open(tens_ocp.load_problem("pulley-link").source).read().replace(
-        'kind = "joint-line"\nstart_deg = [30.0]\nend_deg = [150.0]',
-        'kind = "joint-spline"\nwaypoints_deg = [[30.0], [90.0], [150.0]]\nend_condition = "clamped"')
-    f = tmp_path / "clamped.toml"
-    f.write_text(src)
+    f = problem_file("pulley-link", ('kind = "joint-line"\nstart_deg = [30.0]\nend_deg = [150.0]',
+                                     'kind = "joint-spline"\nwaypoints_deg = [[30.0], [90.0], [150.0]]\n'
+                                     'end_condition = "clamped"'))
     prob = tens_ocp.load_problem(str(f)).with_limits(delta=DELTA)
     res = track(prob, "computed-torque", initial_error=0.01)
     assert res.ok, res.message

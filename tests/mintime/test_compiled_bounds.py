@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from scipy.integrate import DOP853, solve_ivp
+from scipy.integrate._ivp.rk import rk_step  # the stages of one step (the reference)
 
 from tens_ocp.mintime import solve
 from tens_ocp.mintime.common import region_of
@@ -19,20 +20,6 @@ from tens_ocp.problem import load_problem
 from tens_ocp.region import top_of
 
 SMALL = ["pulley-link", "tensegrity-link", "two-link-arm", "two-link-pulley-arm"]
-ARM_CLAMPED = ('kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0, 120.0]',
-               'kind = "joint-spline"\nwaypoints_deg = [[20.0, 40.0], [45.0, 80.0], [70.0, 120.0]]\n'
-               'end_condition = "clamped"')
-
-
-@pytest.fixture(scope="module")
-def arm_clamped(tmp_path_factory):
-    """two-link-arm on a clamped spline: q′ = 0 (u = 0) at both ends, a zero-inertia case."""
-    src = open(load_problem("two-link-arm").source).read()
-    f = tmp_path_factory.mktemp("compiled") / "arm-clamped.toml"
-    f.write_text(src.replace(*ARM_CLAMPED))
-    return load_problem(str(f))
-
-
 def _problems():
     """The named n ≤ 2 problems and variants with other limits and allocation centre."""
     out = [(name, load_problem(name)) for name in SMALL]
@@ -106,7 +93,11 @@ def test_special_cases_are_flagged_to_the_exact_polygon(arm_clamped):
 def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
     """One compiled try against scipy's DOP853 taking the same step (first_step = max_step
     = h, tolerances loose enough to accept it) on a right-hand side from the exact
-    polygons: the same step end to round-off (measured ≤ 6e-15 relative)."""
+    polygons: the same step end to round-off (measured ≤ 6e-15 relative). The error norm,
+    which steers every step, against scipy's estimate from its own stages (``rk_step``
+    and ``_estimate_error_norm``) on a 10× longer step, where it is 1.8, 1.2e8 and 4.3
+    (on the short one, 1e-7, it is round-off: the two differ by ~1e-9 absolutely):
+    measured ≤ 5e-8 relative."""
     region = region_of(load_problem(name))
     fast = CompiledBounds.for_region(region)
     pick = 1 if which == "max" else 0
@@ -122,7 +113,14 @@ def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
                     rtol=1e-2, atol=1e-2)
     assert ref.t[1] == pytest.approx(s0 + h, abs=1e-15)
     assert y_new == pytest.approx(ref.y[0, 1], rel=1e-13)
-    assert K[0, 0] == f0 and err >= 0.0
+    assert K[0, 0] == f0
+    h = 10 * h
+    err = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)[2]
+    stepper = DOP853(rhs, s0, [b0], s0 + h, first_step=abs(h), rtol=1e-10, atol=1e-12)
+    K_ref = np.zeros((stepper.n_stages + 1, 1))
+    y_ref, _ = rk_step(stepper.fun, s0, np.array([b0]), np.array([f0]), h, stepper.A, stepper.B, stepper.C, K_ref)
+    scale = 1e-12 + np.maximum(abs(b0), np.abs(y_ref)) * 1e-10
+    assert err > 1.0 and err == pytest.approx(stepper._estimate_error_norm(K_ref, h, scale), rel=1e-6)
 
 
 @pytest.mark.parametrize("name", SMALL + ["arm-clamped"])

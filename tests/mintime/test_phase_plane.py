@@ -38,13 +38,9 @@ def test_pulley_link_matches_closed_form(allocation):
     assert sol.switching_points[0].s == pytest.approx(0.5, abs=1e-9)
 
 
-def test_pulley_link_with_start_speed_matches_closed_form(tmp_path):
+def test_pulley_link_with_start_speed_matches_closed_form(problem_file):
     """From ṡ₀ > 0: b = b₀ + 2A s meets b = 2A (1 − s); T = (2√b* − √b₀)/A."""
-    text = load_problem("pulley-link").source
-    src = open(text).read().replace("start_speed_per_s = 0.0", "start_speed_per_s = 0.8")
-    f = tmp_path / "moving.toml"
-    f.write_text(src)
-    prob = load_problem(str(f))
+    prob = load_problem(problem_file("pulley-link", ("start_speed_per_s = 0.0", "start_speed_per_s = 0.8")))
     I, r, fy, dth = pulley_constants(prob)
     A = r * fy / (I * dth)  # largest |s̈|
     b0 = 0.8**2
@@ -121,10 +117,8 @@ def test_time_is_grid_independent_and_converges_in_integrator_tolerance():
     assert order > 0.5
 
 
-def test_gravity_that_cannot_be_held_is_infeasible(tmp_path):
-    src = open(load_problem("pulley-link-vertical").source).read().replace("yield_force_n = 100.0", "yield_force_n = 20.0")
-    f = tmp_path / "weak.toml"
-    f.write_text(src)
+def test_gravity_that_cannot_be_held_is_infeasible(problem_file):
+    f = problem_file("pulley-link-vertical", ("yield_force_n = 100.0", "yield_force_n = 20.0"))
     sol = solve(load_problem(str(f)), grid=100)
     assert sol.status is Status.INFEASIBLE
     assert sol.infeasible_at is not None and 0.0 <= sol.infeasible_at <= 1.0
@@ -132,11 +126,9 @@ def test_gravity_that_cannot_be_held_is_infeasible(tmp_path):
     assert main(["solve", str(f), "--grid", "50"]) == 1
 
 
-def test_rank_loss_is_reported_with_its_path_point(tmp_path):
+def test_rank_loss_is_reported_with_its_path_point(problem_file):
     """tensegrity-link through θ = 0: G = 0 there (both tendons along the bar)."""
-    src = open(load_problem("tensegrity-link").source).read().replace("start_deg = [30.0]", "start_deg = [-30.0]")
-    f = tmp_path / "through-zero.toml"
-    f.write_text(src)
+    f = problem_file("tensegrity-link", ("start_deg = [30.0]", "start_deg = [-30.0]"))
     sol = solve(load_problem(str(f)), grid=181)  # θ = -30 + 180 s: θ = 0 at s = 1/6, on the grid
     assert sol.status is Status.INFEASIBLE
     assert sol.infeasible_at == pytest.approx(1 / 6, abs=1e-9)
@@ -195,7 +187,7 @@ ARM_LINE = 'kind = "joint-line"\nstart_deg = [0.0, 0.0]\nend_deg = [90.0, 450.0]
     # deceleration curve met the MVC again at once (200 switching curves, then a failure)
     ("[[0.0, 0.0], [-0.2, 51.7], [-9.7, 79.0], [106.8, 192.1], [177.2, 229.5]]", "natural"),
 ])
-def test_splines_with_a_kinked_mvc_match_the_extrapolated_convex_time(tmp_path, waypoints, end):
+def test_splines_with_a_kinked_mvc_match_the_extrapolated_convex_time(problem_file, waypoints, end):
     """The pulley arm along splines whose MVC has kinks and stretches that are no trajectory.
 
     Checked against the convex transcription, which converges at first order here (its
@@ -204,15 +196,11 @@ def test_splines_with_a_kinked_mvc_match_the_extrapolated_convex_time(tmp_path, 
     plane to 1.0e-6 s (first case) and 1e-7 s (second); 5e-6 relative leaves room for
     Ipopt's tolerance, while the grid error of N = 1000 alone is 1.2e-4 and 5.9e-4.
     """
-    src = open(load_problem("two-link-pulley-arm").source).read()
-    assert ARM_LINE in src
-    f = tmp_path / "spline-arm.toml"
-    f.write_text(src.replace(ARM_LINE, f'kind = "joint-spline"\nwaypoints_deg = {waypoints}\n'
-                                      f'end_condition = "{end}"'))
-    prob = load_problem(str(f))
+    prob = load_problem(problem_file("two-link-pulley-arm", (ARM_LINE, f'kind = "joint-spline"\nwaypoints_deg = '
+                                                                      f'{waypoints}\nend_condition = "{end}"')))
     sol = solve(prob, method="phase-plane", grid=1000)
     assert sol.status is Status.OK, sol.message
-    assert sol.max_violation <= 1e-5
+    assert sol.max_violation <= 1e-9  # round-off of the allocation at 100 N (measured 5.7e-14)
     T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
     assert sol.T == pytest.approx(2.0 * T2 - T1, rel=5e-6)
     assert abs(sol.T - T2) < abs(sol.T - T1)  # and the convex times approach it

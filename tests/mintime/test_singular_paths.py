@@ -9,29 +9,23 @@ minimum time is the bang-bang closed form 2√(Δθ I / (r f_y)) (seed §5).
 
 from __future__ import annotations
 
+import tomllib
+
 import numpy as np
 import pytest
 
 from tens_ocp.mintime import METHODS, solve
 from tens_ocp.mintime.common import rank_loss
-from tens_ocp.problem import load_problem
+from tens_ocp.problem import load_problem, problem_from_dict
 from tens_ocp.solution import Status
 
 
-def _variant(tmp_path, name: str, old: str, new: str, file: str):
-    src = open(load_problem(name).source).read()
-    assert old in src
-    f = tmp_path / file
-    f.write_text(src.replace(old, new))
-    return load_problem(str(f))
-
-
 @pytest.mark.parametrize("method", list(METHODS))
-def test_rank_loss_between_grid_points_is_found_by_every_method(tmp_path, method):
+def test_rank_loss_between_grid_points_is_found_by_every_method(problem_file, method):
     """30° → 187°: θ = 180° (G = 0) at s* = 150/157, on none of the methods' grids nor the
     check's 401 samples. Every method reports it infeasible at s*; the refinement is a
     golden-section search on the V-shaped σ_min (measured |s − s*| = 0), 1e-8 is loose."""
-    prob = _variant(tmp_path, "tensegrity-link", "end_deg = [150.0]", "end_deg = [187.0]", "through-180.toml")
+    prob = load_problem(problem_file("tensegrity-link", ("end_deg = [150.0]", "end_deg = [187.0]")))
     sol = solve(prob, method=method, grid=100)
     assert sol.status is Status.INFEASIBLE, sol.message
     assert sol.infeasible_at == pytest.approx(150 / 157, abs=1e-8)
@@ -50,26 +44,29 @@ CLAMPED = ('kind = "joint-line"\nstart_deg = [30.0]\nend_deg = [150.0]',
            'kind = "joint-spline"\nwaypoints_deg = [[30.0], [90.0], [150.0]]\nend_condition = "clamped"')
 
 
+def _pulley_constants() -> tuple[float, float, float, float]:
+    """``(I, r, f_y, Δθ)`` of problems/pulley-link.toml (δ = 1, constant inertia I = m a²/3
+    from its model, the pulley radius and yield force of its tendons, 30° → 150°)."""
+    prob = load_problem("pulley-link")
+    return (float(prob.model.M(0.0)), prob.model_spec.tendons[0].radius_m, float(prob.model.yield_forces[0]),
+            float(prob.path(1.0)[0] - prob.path(0.0)[0]))
+
+
 def _pulley_closed_form() -> float:
-    """Bang-bang time of the pulley link over 30° → 150°: 2√(Δθ I / (r f_y)), I = m a²/3,
-    with the parameters of problems/pulley-link.toml (a = √3/2 m, m = 1 kg, r = 0.1 m,
-    f_y = 10 N, δ = 1)."""
-    a, mass, r, fy = np.sqrt(3) / 2, 1.0, 0.1, 10.0
-    return 2.0 * np.sqrt(np.deg2rad(120.0) * mass * a**2 / 3.0 / (r * fy))
+    """Bang-bang time of the pulley link over 30° → 150°: 2√(Δθ I / (r f_y)) (seed §5)."""
+    I, r, fy, dth = _pulley_constants()
+    return 2.0 * np.sqrt(dth * I / (r * fy))
 
 
 @pytest.mark.parametrize("start_speed", [0.0, 0.5])
-def test_clamped_spline_phase_plane_is_the_closed_form(tmp_path, start_speed):
+def test_clamped_spline_phase_plane_is_the_closed_form(problem_file, start_speed):
     """pulley-link on a clamped spline through 30°, 90°, 150°: a monotone reparametrization
     of the straight sweep, so the same minimum time. q′ = 0 at both ends makes them
     zero-inertia points: the requested path speed there (0 or 0.5 1/s) is no condition on
     q̇ = q′ṡ = 0, and the profile arrives at the velocity limit. Measured agreement
     6e-13; 1e-9 covers the O(ε²) end pieces and the integration tolerance 1e-10."""
-    src = open(load_problem("pulley-link").source).read().replace(*CLAMPED)
-    src = src.replace("start_speed_per_s = 0.0", f"start_speed_per_s = {start_speed}")
-    f = tmp_path / "clamped.toml"
-    f.write_text(src)
-    prob = load_problem(str(f))
+    prob = load_problem(problem_file("pulley-link", CLAMPED,
+                                     ("start_speed_per_s = 0.0", f"start_speed_per_s = {start_speed}")))
     sol = solve(prob, method="phase-plane", grid=400)
     assert sol.ok, sol.message
     assert sol.T == pytest.approx(_pulley_closed_form(), rel=1e-9)
@@ -77,26 +74,10 @@ def test_clamped_spline_phase_plane_is_the_closed_form(tmp_path, start_speed):
     assert sol.sd[0] > 0 and sol.sd[-1] > 0  # arrives and leaves at the end velocity limits
 
 
-ARM_CLAMPED = ('kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0, 120.0]',
-               'kind = "joint-spline"\nwaypoints_deg = [[20.0, 40.0], [45.0, 80.0], [70.0, 120.0]]\n'
-               'end_condition = "clamped"')
-
-
-@pytest.fixture(scope="module")
-def arm_clamped(tmp_path_factory):
-    """two-link-arm on a clamped spline through three equally spaced points of its straight
-    path: the same geometric path (each coordinate is the same monotone scalar spline,
-    scaled), so the same minimum time as the shipped problem, and zero-inertia ends."""
-    src = open(load_problem("two-link-arm").source).read()
-    assert ARM_CLAMPED[0] in src
-    f = tmp_path_factory.mktemp("clamped") / "arm-clamped.toml"
-    f.write_text(src.replace(*ARM_CLAMPED))
-    return load_problem(str(f)), solve(load_problem("two-link-arm"), method="phase-plane").T
-
-
-def test_clamped_two_dof_phase_plane_equals_the_straight_path(arm_clamped):
-    """Measured 8e-12 (both at the phase-plane integration tolerance, rtol 1e-10)."""
-    prob, T_line = arm_clamped
+def test_clamped_two_dof_phase_plane_equals_the_straight_path(arm_clamped, reference_T):
+    """The clamped spline (tests/conftest.py) is the shipped straight path re-timed, so the
+    same minimum time. Measured 8e-12 (both at the integration tolerance, rtol 1e-10)."""
+    prob, T_line = arm_clamped, reference_T("two-link-arm")
     sol = solve(prob, method="phase-plane", grid=400)
     assert sol.ok, sol.message
     assert sol.T == pytest.approx(T_line, rel=1e-9)
@@ -104,30 +85,31 @@ def test_clamped_two_dof_phase_plane_equals_the_straight_path(arm_clamped):
 
 @pytest.mark.parametrize("method, grids", [("convex", (250, 1000)), ("toppra", (250, 1000)),
                                            ("collocation", (50, 100))])
-def test_clamped_two_dof_grid_methods_converge_to_the_straight_path(arm_clamped, method, grids):
+def test_clamped_two_dof_grid_methods_converge_to_the_straight_path(arm_clamped, reference_T, method, grids):
     """The grid methods free the end speeds too and converge to the same time. Measured
     errors (coarse, fine): convex 1.5e-3, 3.8e-4; toppra 1.2e-2, 2.9e-3; collocation 5.5e-4,
     3.0e-4: observed orders 1.00, 1.00, 0.86 (the first-order schemes, and collocation
-    limited by the singular ends). Asserted: below 0.5 % on the fine grid, order >= 0.75,
-    and the limits hold (the tolerance of finish_solution)."""
-    prob, T_line = arm_clamped
+    limited by the singular ends). Asserted: the fine-grid error below about twice the
+    measured one, order >= 0.75, and the limits hold (the tolerance of finish_solution)."""
+    prob, T_line = arm_clamped, reference_T("two-link-arm")
     errs = []
     for N in grids:
         sol = solve(prob, method=method, grid=N)
         assert sol.ok, sol.message
         errs.append(abs(sol.T - T_line) / T_line)
     order = np.log(errs[0] / errs[1]) / np.log(grids[1] / grids[0])
-    assert errs[1] < 5e-3 and order >= 0.75, (errs, order)
+    fine_bound = {"convex": 1e-3, "toppra": 6e-3, "collocation": 1e-3}[method]
+    assert errs[1] < fine_bound and order >= 0.75, (errs, order)
 
 
-def test_clamped_convex_ipopt_and_socp_agree_and_respect_the_end_limit(arm_clamped):
+def test_clamped_convex_ipopt_and_socp_agree_and_respect_the_end_limit(arm_clamped, reference_T):
     """At a free end the last acceleration acts on nothing: with the round-off left in
     u = M q′ Ipopt once drove it to ~1e19 and faked a torque there (T 1.1e-3 below the
     phase plane, end tensions −148..348 N against 0..200 N, hidden by the unchecked last
     node). Now u is exactly 0 there: Ipopt and the SOCP (Clarabel, an independent solver)
     agree (1e-6, both at tolerance 1e-8..1e-9), every node's tensions are checked, and the
     first-order time lies above the exact one."""
-    prob, T_line = arm_clamped
+    prob, T_line = arm_clamped, reference_T("two-link-arm")
     a = solve(prob, method="convex", grid=250)
     b = solve(prob, method="convex", grid=250, solver="clarabel")
     assert a.ok and b.ok
@@ -138,17 +120,13 @@ def test_clamped_convex_ipopt_and_socp_agree_and_respect_the_end_limit(arm_clamp
 
 
 @pytest.mark.parametrize("method", list(METHODS))
-def test_fewer_tendons_than_coordinates_is_rank_loss(tmp_path, method):
+def test_fewer_tendons_than_coordinates_is_rank_loss(method):
     """two-link-pulley-arm with its elbow tendons removed: 2 tendons for 2 coordinates
     would still have full rank, so keep one: m = 1 < n = 2, rank lost everywhere (the SVD
     returns only min(n, m) singular values, so this must not depend on them)."""
-    src = open(load_problem("two-link-pulley-arm").source).read()
-    head, *tendons = src.split("[[model.tendons]]")
-    last = tendons[-1]
-    rest = last[last.index("[limits]"):]
-    f = tmp_path / "one-tendon.toml"
-    f.write_text(head + "[[model.tendons]]" + tendons[0] + rest)
-    prob = load_problem(str(f))
+    data = tomllib.loads(open(load_problem("two-link-pulley-arm").source).read())
+    data["model"]["tendons"] = data["model"]["tendons"][:1]
+    prob = problem_from_dict(data, name="one-tendon")
     assert (prob.model.m, prob.model.n) == (1, 2)
     sol = solve(prob, method=method, grid=50)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
@@ -156,25 +134,26 @@ def test_fewer_tendons_than_coordinates_is_rank_loss(tmp_path, method):
 
 
 @pytest.mark.parametrize("method", ["convex", "collocation", "toppra"])
-def test_unstoppable_start_speed_is_located_by_every_method(tmp_path, method):
+def test_unstoppable_start_speed_is_located_by_every_method(problem_file, method):
     """pulley-link starting at 3 1/s: admissible at s = 0, but too fast to stop by s = 1
     (the largest start speed² from which the end can be reached is 2 r f_y/(I Δθ) =
     3.81972 1/s², full deceleration over the whole path, I = m a²/3 = 0.25 kg m²). The grid methods only say that their
     NLP/LP has no solution; the answer carries the phase-plane verdict and its path point."""
-    prob = _variant(tmp_path, "pulley-link", "start_speed_per_s = 0.0", "start_speed_per_s = 3.0", "fast.toml")
+    prob = load_problem(problem_file("pulley-link", ("start_speed_per_s = 0.0", "start_speed_per_s = 3.0")))
     sol = solve(prob, method=method, grid=100)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
     assert ("exceeds the largest one from which the end can still be reached" in sol.message
             or "outside the controllable set" in sol.message)  # toppra's own, equivalent verdict
-    assert f"{2 * 0.1 * 10.0 / (0.25 * np.deg2rad(120.0)):.6g}" in sol.message  # the closed form
+    I, r, fy, dth = _pulley_constants()
+    assert f"{2 * r * fy / (I * dth):.6g}" in sol.message  # the closed form
 
 
-def test_a_method_failure_says_that_a_maneuver_exists():
+def test_a_method_failure_says_that_a_maneuver_exists(reference_T):
     """Ipopt stopped after 2 iterations: 'failed', and the message reports the phase-plane
     time, so the user knows the method failed and not the problem."""
     sol = solve(load_problem("two-link-arm"), method="collocation", grid=30, max_iter=2)
     assert sol.status is Status.FAILED
-    assert "a maneuver exists: the phase-plane method finds T = 0.225" in sol.message
+    assert f"a maneuver exists: the phase-plane method finds T = {reference_T('two-link-arm'):.6g} s" in sol.message
 
 
 ARM_REVERSAL = ('kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0, 120.0]',
@@ -183,7 +162,7 @@ ARM_REVERSAL = ('kind = "joint-line"\nstart_deg = [20.0, 40.0]\nend_deg = [70.0,
 
 
 @pytest.mark.parametrize("method", list(METHODS))
-def test_a_path_at_rest_inside_is_refused_by_every_method(tmp_path, method):
+def test_a_path_at_rest_inside_is_refused_by_every_method(problem_file, method):
     """two-link-arm out along a joint line and back (q′(0.5) = 0). Every method used to
     pass s = 0.5 at speed (a velocity jump of the arm): the phase plane returned
     T = 0.3663 s or failed depending on grid and rtol, while the arm must stop there, so
@@ -191,7 +170,7 @@ def test_a_path_at_rest_inside_is_refused_by_every_method(tmp_path, method):
     Now: failed before any method runs, at s = 0.5, saying to split the path there."""
     from tens_ocp.mintime.common import interior_rest
 
-    prob = _variant(tmp_path, "two-link-arm", *ARM_REVERSAL, "arm-reversal.toml")
+    prob = load_problem(problem_file("two-link-arm", ARM_REVERSAL))
     assert interior_rest(prob) == pytest.approx(0.5, abs=1e-12)
     sol = solve(prob, method=method, grid=100)
     assert sol.status is Status.FAILED and not sol.ok
@@ -199,7 +178,7 @@ def test_a_path_at_rest_inside_is_refused_by_every_method(tmp_path, method):
     assert "at rest in the coordinates at s = 0.5" in sol.message and "Split the path" in sol.message
 
 
-def test_interior_rest_between_samples_is_located_on_the_path(tmp_path):
+def test_interior_rest_between_samples_is_located_on_the_path(problem_file):
     """pulley-link through 30°, 90°, 60°, 150° (natural spline): θ turns back twice, at
     points on none of the 401 samples. The first is located where q′ changes sign,
     checked on the path itself: |q′(s*)| ≤ 1e-9 max|q′| and opposite signs 1e-6 either
@@ -208,9 +187,9 @@ def test_interior_rest_between_samples_is_located_on_the_path(tmp_path):
     from tens_ocp.mintime.common import interior_rest
     from tens_ocp.problem import list_problems
 
-    prob = _variant(tmp_path, "pulley-link", *(CLAMPED[0], 'kind = "joint-spline"\nwaypoints_deg = '
-                                                '[[30.0], [90.0], [60.0], [150.0]]\nend_condition = "natural"'),
-                    "wiggle.toml")
+    prob = load_problem(problem_file("pulley-link", (CLAMPED[0], 'kind = "joint-spline"\nwaypoints_deg = '
+                                                      '[[30.0], [90.0], [60.0], [150.0]]\nend_condition = "natural"'),
+                                     name="wiggle"))
     s = interior_rest(prob)
     assert s is not None and 0.0 < s < 1.0
     dq = prob.path.evaluate(np.array([s - 1e-6, s, s + 1e-6]))[1][:, 0]
@@ -218,5 +197,5 @@ def test_interior_rest_between_samples_is_located_on_the_path(tmp_path):
     assert abs(dq[1]) <= 1e-9 * scale and dq[0] * dq[2] < 0
     for name in list_problems():
         assert interior_rest(load_problem(name)) is None, name
-    clamped = _variant(tmp_path, "pulley-link", *CLAMPED, "clamped.toml")
+    clamped = load_problem(problem_file("pulley-link", CLAMPED, name="clamped"))
     assert interior_rest(clamped) is None

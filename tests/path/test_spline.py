@@ -8,6 +8,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from tens_ocp.errors import PathError
+from tens_ocp.gridmap import map_eval
 from tens_ocp.path import joint_line, joint_spline
 
 RNG = np.random.default_rng(4)
@@ -54,7 +55,7 @@ def test_passes_through_waypoints_and_matches_scipy(knots, end):
     ref = CubicSpline(path.knots, WAYPOINTS, bc_type=end)
     s = np.linspace(-0.05, 1.05, 113)  # also the cubic extrapolation beyond [0, 1]:
     # through the CasADi Function (evaluate() refuses s outside [0, 1], a user error)
-    q, dq, ddq = (np.array(o).T for o in path.function.map(s.size)(s[None, :]))
+    q, dq, ddq = (o[:, :, 0] for o in map_eval(path.function, s))
     # two round-off-level evaluations of the same cubic: |q″| ≲ 1.3e3, so ~1e-12 each
     for order, val in enumerate((q, dq, ddq)):
         np.testing.assert_allclose(val, ref(s, order), atol=1e-11, rtol=0)
