@@ -41,8 +41,8 @@ from ..region import AdmissibleRegion
 
 __all__ = ["CompiledBounds"]
 
-# common subexpressions merged in the Functions built once per process and row count (per
-# problem, the merge costs more than it saves: the path dynamics come merged already)
+# common subexpressions merged in the Functions built once per process and shape (the
+# per-problem Functions only compose them with the path dynamics, which come merged)
 _CSE = {"cse": True}
 # margins of the flag, each well outside the exact code's own threshold (region module)
 _ALPHA_FLAG = 1e-9  # normalized |α| below this (exact: 1e-12 makes a row a velocity limit)
@@ -64,9 +64,15 @@ class CompiledBounds:
     """
 
     def __init__(self, region: AdmissibleRegion) -> None:
+        # SX Functions of this problem from Functions built once per process and shape,
+        # called on symbols (CasADi inlines them in C++; building the same expressions
+        # operation by operation from Python cost ~3x more per region)
         s = ca.SX.sym("s")
-        alpha, beta, gamma, flag = _rows_expr(region, s)
-        R = alpha.numel()
+        _, _, _, u, v2, v0, G = region.dynamics.function(ca.fmin(ca.fmax(s, 0.0), 1.0))  # as exact: clip s
+        t_mid, r = ca.DM((region.lower + region.upper) / 2.0), ca.DM((region.upper - region.lower) / 2.0)
+        rows_fn = _rows_from_dynamics(region.n, region.m)
+        alpha, beta, gamma, flag = rows_fn(u, v2, v0, G, t_mid, r)
+        R = rows_fn.size1_out(0)
         rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag])
         b = ca.SX.sym("b")
         lo, hi, flag_b = _bounds_from_rows(R)(alpha, beta, gamma, b)
@@ -76,8 +82,8 @@ class CompiledBounds:
         stage_s = x[0] + ca.DM(_STAGE_C) * x[3]
         al, be, ga, fl = rows.map(len(_STAGE_C))(stage_s.T)
         self._step = point_eval(ca.Function("dop853_try", [x], [_dop853_try(R)(x, al, be, ga, fl)]))
-        b_top, lo_top, hi_top, flag_top = _tops_from_rows(R)(alpha, beta, gamma)
-        self._tops = ca.Function("tops", [s], [ca.vertcat(b_top, lo_top, hi_top, ca.logic_or(flag, flag_top))])
+        self._rows = (s, alpha, beta, gamma, flag)
+        self._tops_fn: ca.Function | None = None  # built on the first tops() (not every solve needs one)
         self.steps = 0
         self.flagged = 0
 
@@ -101,44 +107,48 @@ class CompiledBounds:
         """The MVC and the a-range at the top at the points ``s`` (one mapped call):
         ``(b_max, a_lo, a_hi, flagged)``, each (len(s),); the flagged points' values are to
         be taken from the exact polygons instead (:func:`~tens_ocp.region.top_of`)."""
+        if self._tops_fn is None:
+            x, alpha, beta, gamma, flag = self._rows
+            b_top, lo_top, hi_top, flag_top = _tops_from_rows(alpha.numel())(alpha, beta, gamma)
+            self._tops_fn = ca.Function("tops", [x], [ca.vertcat(b_top, lo_top, hi_top, ca.logic_or(flag, flag_top))])
         s = np.asarray(s, float)
         k = s.size
         # padded to a power of two: the searches ask for many sizes, each a new mapped Function
         pad = 1 << max(k - 1, 0).bit_length()
-        out = map_eval(self._tops, np.concatenate([s, np.full(pad - k, s[-1])]))[0][:k, :, 0]
+        out = map_eval(self._tops_fn, np.concatenate([s, np.full(pad - k, s[-1])]))[0][:k, :, 0]
         flagged = out[:, 3] != 0
         self.flagged += int(flagged.sum())
         return out[:, 0], out[:, 1], out[:, 2], flagged
 
     def step(self, t: float, y: float, f: float, h: float, which: str, rtol: float,
-             atol: float) -> tuple[np.ndarray, float, float] | None:
+             atol: float) -> tuple[np.ndarray, float, float, float] | None:
         """One DOP853 try from ``(t, y)`` with slope ``f`` over ``h``, on the curve of
         maximum (``which="max"``) or minimum acceleration.
 
-        Returns ``(K, y_new, error_norm)`` with ``K`` the 16 stage slopes (12 stages, the
-        slope at the step end, 3 dense-output stages; shape (16, 1)) and the error norm of
-        scipy's DOP853 (a try is accepted when it is below 1), or None when a stage point
-        is flagged.
+        Returns ``(K, y_new, error_norm, margin)`` with ``K`` the 16 stage slopes (12 stages,
+        the slope at the step end, 3 dense-output stages; shape (16, 1)), the error norm of
+        scipy's DOP853 (a try is accepted when it is below 1) and the margin
+        ``min(a_hi − a_lo, b)`` at the step end ``(t + h, y_new)``; or None when a stage
+        point is flagged.
         """
         w = 1.0 if which == "max" else -1.0
         out = self._step(np.array([t, y, f, h, w, rtol, atol]))[0]
-        if out[-1]:
+        if out[18]:
             self.flagged += 1
             return None
         self.steps += 1
-        return out[:16].reshape(16, 1), float(out[16]), float(out[17])
+        return out[:16].reshape(16, 1), float(out[16]), float(out[17]), float(out[19])
 
 
-def _rows_expr(region: AdmissibleRegion, s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    """Rows ``(α, β, γ)`` of the polygon at s (unnormalized, as the region module's
-    ``_rows_stack`` for allocation "inf", n ≤ 2) and the flag of their special cases."""
-    dyn = region.dynamics.function
-    s_in = ca.fmin(ca.fmax(s, 0.0), 1.0)  # as the exact queries clip s
-    _, _, _, u, v2, v0, G = dyn(s_in)
-    n = region.n
-    lo_t, hi_t = region.lower, region.upper
-    t_mid = ca.DM((lo_t + hi_t) / 2.0)
-    r = ca.DM((hi_t - lo_t) / 2.0)
+@lru_cache(maxsize=None)
+def _rows_from_dynamics(n: int, m: int) -> ca.Function:
+    """``(u, v₂, v₀, G, t_mid, r) -> (α, β, γ, flag)``: the polygon's rows at a path point
+    (unnormalized, as the region module's ``_rows_stack`` for allocation "inf", n ≤ 2)
+    from the path dynamics there and the tension box ``t_mid ± r``, and the flag of their
+    special cases."""
+    u, v2, v0 = (ca.SX.sym(c, n) for c in ("u", "v2", "v0"))
+    G = ca.SX.sym("G", n, m)
+    t_mid, r = ca.SX.sym("t_mid", m), ca.SX.sym("r", m)
     tc = G @ t_mid
     flags = []
     if n == 1:
@@ -164,13 +174,13 @@ def _rows_expr(region: AdmissibleRegion, s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX,
     flag = flags[0]
     for f in flags[1:]:
         flag = ca.logic_or(flag, f)
-    return alpha, beta, gamma, flag
+    return ca.Function("rows_from_dynamics", [u, v2, v0, G, t_mid, r], [alpha, beta, gamma, flag], _CSE)
 
 
 @lru_cache(maxsize=None)
 def _bounds_from_rows(R: int) -> ca.Function:
     """``(α, β, γ, b) -> (a_lo, a_hi, flag)`` for R rows with no |α| near zero (flagged by
-    :func:`_rows_expr`): a_hi the least ``(γ − βb)/α`` over α > 0, a_lo the largest over
+    :func:`_rows_from_dynamics`): a_hi the least ``(γ − βb)/α`` over α > 0, a_lo the largest over
     α < 0. The flag is raised below b = 0 (the row b ≥ 0) and for unbounded or NaN bounds,
     which the exact polygon answers (it also knows why)."""
     alpha, beta, gamma = (ca.SX.sym(c, R) for c in "abg")
@@ -188,7 +198,7 @@ _TOP_FLAG = 1e3  # margins of the top's tests, in units of the exact code's tole
 @lru_cache(maxsize=None)
 def _tops_from_rows(R: int) -> ca.Function:
     """``(α, β, γ) -> (b_max, a_lo, a_hi, flag)``: the region module's ``_tops_rows`` for R
-    rows with no |α| near zero (flagged by :func:`_rows_expr`).
+    rows with no |α| near zero (flagged by :func:`_rows_from_dynamics`).
 
     Every pair of a row with α > 0 and one with α < 0 bounds b by ``C + D b ≥ 0`` (on the
     rows' boundaries ``a = c + d b``, ``c = γ/α``, ``d = −β/α``); the MVC is the least upper
@@ -241,9 +251,10 @@ _STAGE_C = np.concatenate([DOP853.C[1:], [1.0], DOP853.C_EXTRA])
 @lru_cache(maxsize=None)
 def _dop853_try(R: int) -> ca.Function:
     """One DOP853 try on the rows at its stage abscissae: ``(x, α, β, γ, flags) -> [K (16),
-    y_new, error_norm, flag]`` with ``x = [t, y, f, h, w, rtol, atol]`` and the rows (R, 15)
-    at ``t + _STAGE_C h``; ``w > 0`` follows a_hi, else a_lo (the tableau and error norm of
-    scipy's DOP853)."""
+    y_new, error_norm, flag, margin]`` with ``x = [t, y, f, h, w, rtol, atol]`` and the rows
+    (R, 15) at ``t + _STAGE_C h``; ``w > 0`` follows a_hi, else a_lo (the tableau and error
+    norm of scipy's DOP853). ``margin`` is the phase-plane oracle's margin at the step end,
+    ``min(a_hi − a_lo, y_new)`` there (the hit-the-MVC event, without another call)."""
     x = ca.SX.sym("x", 7)
     t, y, f, h, w, rtol, atol = ca.vertsplit(x)
     al, be, ga = (ca.SX.sym(c, R, len(_STAGE_C)) for c in "abg")
@@ -257,9 +268,9 @@ def _dop853_try(R: int) -> ca.Function:
     y_new = None
     for i, a in enumerate(coef):
         b = y + h * ca.dot(ca.DM(a), K)
-        if i == n_st - 1:
-            y_new = b
         lo, hi, flag_b = bounds(al[:, i], be[:, i], ga[:, i], b)
+        if i == n_st - 1:
+            y_new, margin = b, ca.fmin(hi - lo, b)
         # above the MVC (lo > hi: stage points of a step that crosses it) the midpoint, as
         # the exact right-hand side: the curve continues smoothly to the crossing event
         acc = ca.if_else(lo > hi, 0.5 * (lo + hi), ca.if_else(w > 0, hi, lo))
@@ -271,4 +282,4 @@ def _dop853_try(R: int) -> ca.Function:
     err3 = ca.dot(ca.DM(DOP853.E3), K[:n_st + 1]) / scale
     denom = err5**2 + 0.01 * err3**2
     err = ca.if_else(denom > 0, ca.fabs(h) * err5**2 / ca.sqrt(ca.fmax(denom, 1e-300)), 0.0)
-    return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [ca.vertcat(K, y_new, err, flag)], _CSE)
+    return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [ca.vertcat(K, y_new, err, flag, margin)], _CSE)

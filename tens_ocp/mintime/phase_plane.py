@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import DOP853, solve_ivp
+from scipy.integrate import DOP853
 from scipy.optimize import brentq
 # DOP853's dense output and step size control, for the compiled steps (scipy internals)
 from scipy.integrate._ivp.rk import MAX_FACTOR as _MAX_FACTOR
@@ -43,6 +43,7 @@ from scipy.integrate._ivp.rk import Dop853DenseOutput
 from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
+from .arcs import ArcResult, integrate_arc
 from .compiled_bounds import CompiledBounds
 from .common import (boundary_diagnosis, end_speed_band, finish_solution, free_ends, make_region_stack,
                      region_on_grid)
@@ -112,6 +113,7 @@ class _Oracle:
         self.recomputed_arcs = 0
         self._near = _NO_POINTS
         self._fast: CompiledBounds | None | bool = False if compiled else None  # built on first use
+        self.end_margin: tuple[float, float, float] = (np.nan, np.nan, np.nan)  # (s, b, margin)
 
     @property
     def fast(self) -> CompiledBounds | None:
@@ -339,6 +341,9 @@ class _Oracle:
 
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
+        end = self.end_margin
+        if end[0] == s and end[1] == b:  # the end of the last compiled step: computed there
+            return end[2]
         fast = self.fast and self.fast.point(s, b)
         if fast:  # finite bounds (crossed above the MVC), b ≥ 0 the only velocity row (CompiledBounds)
             return min(fast[1] - fast[0], b)
@@ -516,7 +521,7 @@ class _PredictingDOP853(DOP853):
             if got is None:
                 self.h_abs = h_abs  # the exact step retries this try
                 return None
-            K, y_new, err = got
+            K, y_new, err, margin = got
             if err < 1:
                 factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err ** self.error_exponent)
                 h_abs *= min(1.0, factor) if rejected else factor
@@ -528,6 +533,7 @@ class _PredictingDOP853(DOP853):
         self.K_extended[:] = K
         self.f = K[self.n_stages].copy()
         self._compiled = True
+        self.oracle.end_margin = (t_new, y_new, margin)  # the hit-the-MVC event's value there
         return True, None
 
     def _dense_output_impl(self):
@@ -556,9 +562,8 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
 
     method = type("_DOP853ForOracle", (_PredictingDOP853,), {"oracle": oracle, "which": which})
 
-    def run():
-        return solve_ivp(rhs, (s0, s_end), [b0], method=method, rtol=opts.rtol, atol=opts.atol,
-                         dense_output=True, events=events)
+    def run() -> ArcResult:
+        return integrate_arc(method(rhs, s0, [b0], s_end, rtol=opts.rtol, atol=opts.atol), events)
 
     if not oracle.region.point_certified:
         return run()
@@ -762,15 +767,15 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
             return y[0] - 1e-14
 
         stall.terminal, stall.direction = True, -1
-        sol = _arc(oracle, s_cur, b_cur, 0.0, "min", [hit_mvc, stall], opts)
-        if sol.status < 0:
-            raise _Infeasible(s_cur, f"deceleration curve integration failed: {sol.message}")
-        s_stop = float(sol.t[-1])
-        if sol.t_events[1].size:
+        arc = _arc(oracle, s_cur, b_cur, 0.0, "min", [hit_mvc, stall], opts)
+        if arc.status < 0:
+            raise _Infeasible(s_cur, f"deceleration curve integration failed: {arc.message}")
+        s_stop = arc.t_end
+        if arc.fired[1]:
             raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even "
                               "maximum deceleration brings the speed to zero there")
-        pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=sol.sol: d(s)[0]))
-        if s_stop <= 0.0 or not sol.t_events[0].size:
+        pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=arc.dense: d(s)[0]))
+        if s_stop <= 0.0 or not arc.fired[0]:
             break
         s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
         if s_sw < s_stop:
@@ -815,16 +820,16 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
             return y[0] + 1e-14 if s > s_cur + 1e-12 else 1.0
 
         stall.terminal, stall.direction = True, -1
-        sol = _arc(oracle, s_cur, b_cur, s_stop, "max", [meet, stall], opts)
-        if sol.status < 0:
-            raise _Infeasible(s_cur, f"acceleration curve integration failed: {sol.message}")
-        s_m = float(sol.t[-1])
-        if sol.t_events[1].size:
+        arc = _arc(oracle, s_cur, b_cur, s_stop, "max", [meet, stall], opts)
+        if arc.status < 0:
+            raise _Infeasible(s_cur, f"acceleration curve integration failed: {arc.message}")
+        s_m = arc.t_end
+        if arc.fired[1]:
             raise _Infeasible(s_m, f"the structure cannot keep moving at s = {s_m:.6g}: even maximum "
                               "acceleration stops it (e.g. gravity cannot be overcome)")
         if s_m > s_cur:
-            pieces.append(_Piece(s_cur, s_m, "accel", lambda s, d=sol.sol: d(s)[0]))
-        if s_m >= s_stop or not sol.t_events[0].size:
+            pieces.append(_Piece(s_cur, s_m, "accel", lambda s, d=arc.dense: d(s)[0]))
+        if s_m >= s_stop or not arc.fired[0]:
             break
         # follow B from s_m: deceleration curves to their ends, MVC rides while the MVC
         # is a trajectory (:func:`_mvc_exit`); leave B accelerating where it is not

@@ -93,7 +93,8 @@ def test_special_cases_are_flagged_to_the_exact_polygon(arm_clamped):
 def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
     """One compiled try against scipy's DOP853 taking the same step (first_step = max_step
     = h, tolerances loose enough to accept it) on a right-hand side from the exact
-    polygons: the same step end to round-off (measured ≤ 6e-15 relative). The error norm,
+    polygons: the same step end to round-off (measured ≤ 6e-15 relative), and the margin
+    min(a_hi − a_lo, b) there as the exact polygon's (round-off). The error norm,
     which steers every step, against scipy's estimate from its own stages (``rk_step``
     and ``_estimate_error_norm``) on a 10× longer step, where it is 1.8, 1.2e8 and 4.3
     (on the short one, 1e-7, it is round-off: the two differ by ~1e-9 absolutely):
@@ -108,12 +109,14 @@ def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
     s0, b0, h = 0.3, min(0.2 * top_of(region.halfplanes(0.3)).b_max, 1.0), 0.02  # the MVC may be inf
     h = h if which == "max" else -h
     f0 = rhs(s0, [b0])[0]
-    K, y_new, err = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)
+    K, y_new, err, margin = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)
     ref = solve_ivp(rhs, (s0, s0 + h), [b0], method="DOP853", first_step=abs(h), max_step=abs(h),
                     rtol=1e-2, atol=1e-2)
     assert ref.t[1] == pytest.approx(s0 + h, abs=1e-15)
     assert y_new == pytest.approx(ref.y[0, 1], rel=1e-13)
     assert K[0, 0] == f0
+    lo, hi = region.halfplanes(s0 + h).accel_bounds(y_new)  # the margin at the step end, exactly
+    assert margin == pytest.approx(min(hi - lo, y_new), rel=1e-12, abs=1e-12 * (1 + abs(hi)))
     h = 10 * h
     err = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)[2]
     stepper = DOP853(rhs, s0, [b0], s0 + h, first_step=abs(h), rtol=1e-10, atol=1e-12)
