@@ -551,7 +551,7 @@ class _PredictingDOP853(DOP853):
 
 
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,
-         opts: PhasePlaneOptions):
+         opts: PhasePlaneOptions) -> ArcResult:
     """One switching curve. With certified facets (allocation "inf", n ≥ 3) the region
     queries of the whole integration are certified together afterwards; if any fails, the
     facets it teaches are added and the curve is integrated again (last resort: certify
@@ -570,11 +570,11 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
     for _ in range(5):
         oracle.deferred = True
         try:
-            sol = run()
+            arc = run()
         finally:
             oracle.deferred = False
         if oracle.flush():
-            return sol
+            return arc
         oracle.recomputed_arcs += 1
     return run()
 
