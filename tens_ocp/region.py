@@ -780,29 +780,29 @@ class AdmissibleRegion:
                 self.facet_version += 1
         return False
 
-    def certify_many(self, queries: list[tuple[tuple, np.ndarray]]) -> bool:
-        """:meth:`certify` for many (path dynamics, points) at once: one batched allocation."""
-        return bool(np.all(self.certify_each(queries)))
-
     def certify_each(self, queries: list[tuple[tuple, np.ndarray]]) -> np.ndarray:
-        """Per query of :meth:`certify_many`: are all its points admissible? (One batched
-        allocation; the facets that separate the inadmissible points are learnt.)"""
+        """:meth:`certify` for many ``((u, v2, v0, G), points)`` queries: are all the points
+        of each admissible? (One batched allocation; the facets that separate the
+        inadmissible points are learnt.)"""
         from .allocation import allocate_batch
 
-        Gs, taus, owner = [], [], []
+        Gs, which, taus, owner, index = [], {}, [], [], []
         for q, ((u, v2, v0, G), P) in enumerate(queries):
             P = np.atleast_2d(P)
             if P.size == 0:
                 continue
             tau = np.outer(P[:, 0], u) + np.outer(P[:, 1], v2) + v0
-            Gs.append(np.broadcast_to(G, (P.shape[0],) + G.shape))
+            j = which.setdefault(id(G), len(Gs))  # one null space per path point (queries repeat them)
+            if j == len(Gs):
+                Gs.append(G)
             taus.append(tau - G @ self.lower)
             owner += [q] * P.shape[0]
+            index += [j] * P.shape[0]
         ok = np.ones(len(queries), bool)
         if not taus:
             return ok
-        G_stack, T, owner = np.concatenate(Gs), np.concatenate(taus), np.array(owner)
-        res = allocate_batch(G_stack, T, self.upper - self.lower, method="inf")
+        T, owner = np.concatenate(taus), np.array(owner)
+        res = allocate_batch(np.stack(Gs), T, self.upper - self.lower, method="inf", G_index=np.array(index))
         off_range = res.range_residual > 1e-9 * (1 + np.abs(T).max(axis=1))
         bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
         ok[owner[off_range]] = False

@@ -394,6 +394,7 @@ def allocate_batch(
     min_tension: float | np.ndarray | None = None,
     *,
     range_rtol: float = RANGE_RTOL,
+    G_index: np.ndarray | None = None,
 ) -> BatchAllocationResult:
     """:func:`allocate` for ``N`` problems at once (a path grid, a saturation map).
 
@@ -409,6 +410,10 @@ def allocate_batch(
         Generalized forces ``τ_k``.
     yield_force, method, min_tension, range_rtol
         As in :func:`allocate` (the same for every problem).
+    G_index : array_like of int, shape (N,), optional
+        Problem k uses ``G_stack[G_index[k]]`` (G_stack of shape (K, n, m)): the null
+        spaces are computed once per matrix, not once per problem (several τ at one path
+        point).
 
     Returns
     -------
@@ -435,7 +440,13 @@ def allocate_batch(
     if ta.ndim != 2 or ta.shape[1] != n:
         raise ValueError(f"tau_stack must have shape (N, {n}) to match G_stack of shape {Ga.shape}, got shape {ta.shape}")
     N = ta.shape[0]
-    if Ga.ndim == 3 and Ga.shape[0] != N:
+    if G_index is not None:
+        idx = np.asarray(G_index)
+        if Ga.ndim != 3 or idx.shape != (N,) or not np.issubdtype(idx.dtype, np.integer) \
+                or (N and not (0 <= idx.min() and idx.max() < Ga.shape[0])):
+            raise ValueError(f"G_index must hold one index into the {Ga.shape[0] if Ga.ndim == 3 else 0} "
+                             f"matrices of G_stack per row of tau_stack ({N}), got {G_index!r}")
+    elif Ga.ndim == 3 and Ga.shape[0] != N:
         raise ValueError(f"G_stack has {Ga.shape[0]} matrices but tau_stack has {N} rows; they must match")
     fy, tmin = _check_forces(yield_force, min_tension, m)
     rr = _check_range_rtol(range_rtol)
@@ -445,4 +456,6 @@ def allocate_batch(
         return _core(Ga, ta, np.array(rank), G_pinv, G_perp, fy, tmin, method, None, rr)
     ns = batch_range_and_null_space(Ga)
     G_perp = clean_null_space(Ga, ns.G_pinv, ns.G_perp)
+    if G_index is not None:
+        return _core(Ga[idx], ta, ns.rank[idx], ns.G_pinv[idx], G_perp[idx], fy, tmin, method, None, rr)
     return _core(Ga, ta, ns.rank, ns.G_pinv, G_perp, fy, tmin, method, None, rr)

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 from scipy.integrate import OdeSolver
 from scipy.optimize import brentq
 
-__all__ = ["ArcResult", "PiecewiseDense", "integrate_arc"]
+__all__ = ["ArcResult", "Checkpoints", "PiecewiseDense", "integrate_arc"]
 
 _EPS = np.finfo(float).eps
 _POWER = 7  # DOP853's interpolant: 7 coefficient rows (scipy's INTERPOLATOR_POWER)
@@ -64,6 +64,11 @@ class PiecewiseDense:
     def end(self, t: float) -> None:
         """Cut the last step at ``t`` (a terminal event inside it)."""
         self._keys[-1] = self._sign * float(t)
+
+    def truncate(self, k: int) -> None:
+        """Keep the first ``k`` steps only."""
+        del self._keys[k + 1:], self._t_old[k:], self._h[k:], self._y_old[k:], self._F[k:]
+        self._arrays = None
 
     def _segment(self, key: float) -> int:
         return min(max(bisect.bisect_left(self._keys, key) - 1, 0), len(self._h) - 1)
@@ -116,7 +121,29 @@ class ArcResult:
     steps: int
 
 
-def integrate_arc(solver: OdeSolver, events: Sequence[Callable]) -> ArcResult:
+class Checkpoints(Protocol):
+    """Deferred checks of the right-hand side's values, with a rewind (see :func:`integrate_arc`)."""
+
+    def mark(self, steps: int) -> None:
+        """The values asked for from now on belong to the step after ``steps`` accepted ones."""
+
+    def check(self, final: bool) -> int | None:
+        """None: every value so far holds (or the check is not due yet; ``final``: the
+        integration is about to end, so it is). An integer k: a value asked for during
+        the step after k accepted steps was wrong; the integration goes back there."""
+
+
+#: Solver attributes that carry a scipy Runge–Kutta solver from one step to the next.
+_STATE = ("t", "y", "f", "h_abs", "t_old", "h_previous", "y_old", "status")
+
+
+def _state(solver: OdeSolver) -> dict:
+    return {k: (v.copy() if isinstance(v, np.ndarray) else v)
+            for k, v in ((k, getattr(solver, k, None)) for k in _STATE)}
+
+
+def integrate_arc(solver: OdeSolver, events: Sequence[Callable],
+                  checkpoints: Checkpoints | None = None) -> ArcResult:
     """Integrate ``solver`` (a DOP853-family scipy solver of one state) to its bound or to
     the first terminal event, with ``solve_ivp``'s event rules.
 
@@ -128,6 +155,14 @@ def integrate_arc(solver: OdeSolver, events: Sequence[Callable]) -> ArcResult:
     events : sequence of callables
         ``event(t, y) -> float``, each terminal, with a ``direction`` attribute (0: any
         sign change, +1: negative to positive, −1: positive to negative).
+    checkpoints : Checkpoints, optional
+        Told before every step how many steps were accepted (:meth:`Checkpoints.mark`)
+        and asked after it (:meth:`Checkpoints.check`, final where the integration would
+        end). When it answers k, the solver's state after the first k accepted steps is
+        restored (their dense output kept, the later steps dropped, the event values
+        recomputed there) and the integration goes on from it: with right-hand-side values
+        that are only checked in batches (the phase-plane solver's certified queries), a
+        wrong value costs the steps from where it was asked, not the whole curve.
 
     Returns
     -------
@@ -135,11 +170,29 @@ def integrate_arc(solver: OdeSolver, events: Sequence[Callable]) -> ArcResult:
     """
     direction = np.array([float(getattr(e, "direction", 0.0)) for e in events])
     dense = PiecewiseDense(solver.t, solver.direction)
-    g = np.array([e(solver.t, solver.y) for e in events], float)
     steps = 0
+    if checkpoints is not None:
+        checkpoints.mark(0)
+    g = np.array([e(solver.t, solver.y) for e in events], float)
+    saved = [_state(solver)] if checkpoints is not None else []  # after 0, 1, … accepted steps
+
+    def rewind(k: int) -> np.ndarray:
+        for key, value in saved[k].items():
+            setattr(solver, key, value.copy() if isinstance(value, np.ndarray) else value)
+        del saved[k + 1:]
+        dense.truncate(k)
+        checkpoints.mark(k)
+        return np.array([e(solver.t, solver.y) for e in events], float)
+
     while True:
+        if checkpoints is not None:
+            checkpoints.mark(steps)
         message = solver.step()
         if solver.status == "failed":
+            k = None if checkpoints is None else checkpoints.check(final=True)  # failed on a wrong value?
+            if k is not None:
+                g, steps = rewind(k), k
+                continue
             return ArcResult(-1, message or "the step failed", float(solver.t), (False,) * len(events), dense, steps)
         steps += 1
         t_old, t = float(solver.t_old), float(solver.t)
@@ -148,14 +201,24 @@ def integrate_arc(solver: OdeSolver, events: Sequence[Callable]) -> ArcResult:
         g_new = np.array([e(t, solver.y) for e in events], float)
         up, down = (g <= 0) & (g_new >= 0), (g >= 0) & (g_new <= 0)
         active = np.nonzero((up & (direction > 0)) | (down & (direction < 0)) | ((up | down) & (direction == 0)))[0]
+        result = None
         if active.size:
             roots = np.array([brentq(lambda x, e=events[i]: e(x, sol(x)), t_old, t, xtol=4 * _EPS, rtol=4 * _EPS)
                               for i in active])
             j = int(np.argmin(roots) if t > t_old else np.argmax(roots))  # the first in the direction
-            dense.end(roots[j])
             fired = tuple(i == active[j] for i in range(len(events)))
-            return ArcResult(1, "a termination event occurred", float(roots[j]), fired, dense, steps)
+            result = ArcResult(1, "a termination event occurred", float(roots[j]), fired, dense, steps)
+        elif solver.status == "finished":
+            result = ArcResult(0, "the solver successfully reached the end of the integration interval",
+                               t, (False,) * len(events), dense, steps)
+        if checkpoints is not None:
+            k = checkpoints.check(final=result is not None)
+            if k is not None:
+                g, steps = rewind(k), k
+                continue
+            saved.append(_state(solver))
+        if result is not None:
+            if result.status == 1:
+                dense.end(result.t_end)
+            return result
         g = g_new
-        if solver.status == "finished":
-            return ArcResult(0, "the solver successfully reached the end of the integration interval",
-                             t, (False,) * len(events), dense, steps)

@@ -87,6 +87,13 @@ class PhasePlaneOptions:
 
 
 _NO_POINTS = np.zeros(0)
+# Deferred certification (allocation "inf", n ≥ 3): the first batch of a switching curve is
+# certified after this many queries, each later one after twice as many while they hold.
+# Small enough that a curve started with the wrong facets goes back only a few steps
+# (after a wrong answer the batches start small again), large enough that the fixed cost
+# of a batched allocation (~1.5 ms) is shared by many queries.
+_FIRST_BATCH = 32
+_MAX_REWINDS = 50  # then every query of the curve is certified as it is made
 # A retried step's points are predicted from its first stage t + c₁h to |Δs| ≲ ulp/c₁ ≈ 2e-15;
 # answering a query within 1e-14 of one changes the right-hand side by ~1e-14 · |∂ₛ log a|,
 # orders below the integration tolerance (rtol 1e-10).
@@ -109,8 +116,11 @@ class _Oracle:
         self.evaluations = 0
         self.certified_queries = 0
         self.deferred = False  # record the points to certify instead of certifying each query
-        self._pending: list[tuple[tuple, np.ndarray]] = []
-        self.recomputed_arcs = 0
+        self._pending: list[tuple[int, tuple, np.ndarray]] = []  # (step mark, path dynamics, points)
+        self._mark = 0
+        self._batch = _FIRST_BATCH
+        self._arc_rewinds = 0
+        self.rewinds = 0
         self._near = _NO_POINTS
         self._fast: CompiledBounds | None | bool = False if compiled else None  # built on first use
         self.end_margin: tuple[float, float, float] = (np.nan, np.nan, np.nan)  # (s, b, margin)
@@ -232,20 +242,47 @@ class _Oracle:
                 if points is None:  # nothing to certify (e.g. outside the outer polygon)
                     return answer
                 if self.deferred and points.size:
-                    self._pending.append((data, points))
+                    self._pending.append((self._mark, data, points))
                     return answer
                 if self.region.certify(*data, points):
                     self.certified_queries += 1
                     return answer
         return query(self.hp(s))[0]
 
-    def flush(self) -> bool:
-        """Certify every deferred query in one batched allocation (learning facets if not)."""
+    def defer(self, on: bool) -> None:
+        """Start (or end) deferring the certification of the queries of one switching curve
+        to :meth:`check` (the :class:`~.arcs.Checkpoints` of :func:`.arcs.integrate_arc`)."""
+        self.deferred, self._pending = on, []
+        self._batch, self._arc_rewinds = _FIRST_BATCH, 0
+
+    def mark(self, steps: int) -> None:
+        """The queries from now on belong to the step after ``steps`` accepted ones."""
+        self._mark = steps
+
+    def check(self, final: bool) -> int | None:
+        """Certify the deferred queries in one batched allocation once ``_batch`` of them
+        are pending (or at the ``final`` check). None when all hold (the next batch is
+        twice as large); else the number of accepted steps before the first step with a
+        wrong answer, to go back to. The facets that separate the wrong answers are learnt;
+        if none is new, or after ``_MAX_REWINDS``, the rest of the curve certifies every
+        query as it is made (falling back to the exact polygon)."""
+        if not self._pending or (not final and len(self._pending) < self._batch):
+            return None
         pending, self._pending = self._pending, []
-        ok = self.region.certify_many(pending)
-        if ok:
+        version = self.region.facet_version
+        ok = self.region.certify_each([(data, pts) for _, data, pts in pending])
+        if ok.all():
             self.certified_queries += len(pending)
-        return ok
+            self._batch *= 2
+            return None
+        first = min(mark for (mark, _, _), good in zip(pending, ok) if not good)
+        self.certified_queries += sum(1 for (mark, _, _) in pending if mark < first)
+        self.rewinds += 1
+        self._arc_rewinds += 1
+        self._batch = _FIRST_BATCH
+        if self.region.facet_version == version or self._arc_rewinds >= _MAX_REWINDS:
+            self.deferred = False
+        return first
 
     def bounds(self, s: float, b: float) -> tuple[float, float]:
         q = _bounds_query(b)
@@ -553,30 +590,24 @@ class _PredictingDOP853(DOP853):
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,
          opts: PhasePlaneOptions) -> ArcResult:
     """One switching curve. With certified facets (allocation "inf", n ≥ 3) the region
-    queries of the whole integration are certified together afterwards; if any fails, the
-    facets it teaches are added and the curve is integrated again (last resort: certify
-    every query as it is made)."""
+    queries are certified in growing batches (:meth:`_Oracle.check`); where one fails, the
+    facets it teaches are added and the integration goes back to the step that asked it
+    (:func:`.arcs.integrate_arc`), so the curve is the one integrated on exact answers
+    throughout (last resort: certify every query as it is made)."""
 
     def rhs(s, y):
         return [2.0 * oracle.accel(s, y[0], which)]
 
     method = type("_DOP853ForOracle", (_PredictingDOP853,), {"oracle": oracle, "which": which})
 
-    def run() -> ArcResult:
-        return integrate_arc(method(rhs, s0, [b0], s_end, rtol=opts.rtol, atol=opts.atol), events)
-
+    solver = method(rhs, s0, [b0], s_end, rtol=opts.rtol, atol=opts.atol)
     if not oracle.region.point_certified:
-        return run()
-    for _ in range(5):
-        oracle.deferred = True
-        try:
-            arc = run()
-        finally:
-            oracle.deferred = False
-        if oracle.flush():
-            return arc
-        oracle.recomputed_arcs += 1
-    return run()
+        return integrate_arc(solver, events)
+    oracle.defer(True)
+    try:
+        return integrate_arc(solver, events, checkpoints=oracle)
+    finally:
+        oracle.defer(False)
 
 
 def _slope_left(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
@@ -1050,7 +1081,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         "wall_s": time.perf_counter() - t0,
         "region_evaluations": oracle.evaluations,
         "certified_queries": oracle.certified_queries,
-        "recomputed_arcs": oracle.recomputed_arcs,
+        "rewinds": oracle.rewinds,
         "lp_count": region.lp_count,
         "arcs": len(pieces),
         "switching_points": len(switches),

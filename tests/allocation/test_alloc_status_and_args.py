@@ -138,6 +138,9 @@ BAD_BATCH = [
     (dict(G_stack=np.ones((2, 1, 2, 1))), r"G_stack must have shape \(N, n, m\) or \(n, m\)"),
     (dict(tau_stack=np.ones(4)), r"tau_stack must have shape \(N, 1\)"),
     (dict(tau_stack=np.ones((3, 1))), r"G_stack has 4 matrices but tau_stack has 3 rows"),
+    (dict(G_index=np.array([0, 1, 2, 4])), r"G_index must hold one index into the 4 matrices"),
+    (dict(G_index=np.array([0, 1, 2])), r"G_index must hold one index into the 4 matrices"),
+    (dict(G_index=np.zeros(4)), r"G_index must hold one index"),
     (dict(method="max"), r"unknown method 'max'; valid methods"),
     (dict(yield_force=-10.0), r"yield_force must be > 0"),
 ]
@@ -254,3 +257,18 @@ def test_bad_inputs_of_the_public_helpers_are_refused():
     assert r.saturation == pytest.approx(0.5, abs=1e-14) and r.feasible
     with pytest.raises(ValueError, match="tau must be finite"):
         rt.step(np.array([[0.1, -0.1]]), [np.nan])
+
+
+@pytest.mark.parametrize("method", ["inf", "2"])
+def test_shared_matrices_by_index_equal_the_expanded_stack(method):
+    """``G_index`` (one null space per distinct matrix) against the same problems with the
+    matrices repeated: the same allocation (the same SVD of the same matrix, bit for bit)."""
+    rng = np.random.default_rng(3)
+    Gs = rng.normal(size=(3, 2, 5))
+    index = np.array([2, 0, 0, 1, 2, 2])
+    taus = rng.normal(size=(6, 2))
+    shared = allocate_batch(Gs, taus, 4.0, method, G_index=index)
+    expanded = allocate_batch(Gs[index], taus, 4.0, method)
+    np.testing.assert_array_equal(shared.tensions, expanded.tensions)
+    np.testing.assert_array_equal(shared.saturation, expanded.saturation)
+    np.testing.assert_array_equal(shared.status, expanded.status)

@@ -50,3 +50,54 @@ def test_zero_length_interval():
     arc = integrate_arc(DOP853(rhs, 1.0, [0.3], 1.0, rtol=1e-10, atol=1e-12), [_event(9.0, 1.0)])
     assert arc.status == 0 and arc.t_end == 1.0 and arc.fired == (False,)
     assert arc.dense(1.0)[0] == 0.3
+
+
+class _Flaky:
+    """A right-hand side that is wrong (offset by ``offset``) at t in [lo, hi] until a check
+    finds it, and the :class:`~tens_ocp.mintime.arcs.Checkpoints` that find it every
+    ``every``-th check (a batched certification); models the phase-plane solver's deferred
+    certified queries."""
+
+    def __init__(self, lo: float, hi: float, offset: float, every: int) -> None:
+        self.lo, self.hi, self.offset, self.every = lo, hi, offset, every
+        self.wrong, self.first_bad, self.step, self.checks, self.rewinds = True, None, 0, 0, 0
+
+    def rhs(self, t, y):
+        value = rhs(t, y)[0]
+        if self.wrong and self.lo <= t <= self.hi:
+            self.first_bad = self.step if self.first_bad is None else min(self.first_bad, self.step)
+            value += self.offset
+        return [value]
+
+    def mark(self, steps: int) -> None:
+        self.step = steps
+
+    def check(self, final: bool):
+        self.checks += 1
+        if (not final and self.checks % self.every) or self.first_bad is None:
+            return None
+        k, self.first_bad, self.wrong = self.first_bad, None, False  # learnt: right from now on
+        self.rewinds += 1
+        return k
+
+
+@pytest.mark.parametrize("lo, hi, offset, events", [
+    (1.0, 1.6, 0.8, [_event(9.0, 1.0)]),       # wrong values inside, found by a batched check
+    (0.3, 0.6, 5.0, [_event(0.5, 1.0)]),       # they fire the event early: found at the final check
+    (4.7, 5.0, -3.0, [_event(9.0, 1.0)]),      # in the last steps: found at the final check
+])
+def test_rewinding_to_a_wrong_value_gives_the_integration_with_right_values(lo, hi, offset, events):
+    """Against solve_ivp with the right values throughout: going back to the step where a
+    wrong value was first asked for, with the solver's state saved there, continues exactly
+    as if it had never been wrong (the same steps, roots and dense output)."""
+    t0, t1, y0 = 0.0, 5.0, [0.0]
+    ref = solve_ivp(rhs, (t0, t1), y0, method=DOP853, rtol=1e-10, atol=1e-12, dense_output=True, events=events)
+    flaky = _Flaky(lo, hi, offset, every=4)
+    unchecked = integrate_arc(DOP853(_Flaky(lo, hi, offset, 4).rhs, t0, y0, t1, rtol=1e-10, atol=1e-12), events)
+    arc = integrate_arc(DOP853(flaky.rhs, t0, y0, t1, rtol=1e-10, atol=1e-12), events, checkpoints=flaky)
+    ts = np.linspace(t0, ref.t[-1], 97)
+    assert flaky.rewinds == 1
+    assert np.max(np.abs(unchecked.dense(ts)[0] - ref.sol(ts)[0])) > 1e-3  # the wrong values matter
+    assert (arc.status, arc.t_end, arc.fired, arc.steps) == \
+        (ref.status, ref.t[-1], tuple(te.size > 0 for te in ref.t_events), ref.t.size - 1)
+    np.testing.assert_allclose(arc.dense(ts)[0], ref.sol(ts)[0], rtol=0, atol=1e-14)
