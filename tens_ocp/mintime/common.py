@@ -72,7 +72,8 @@ def rank_loss(problem: Problem) -> RankLoss | None:
 
     Every method and ``tens-ocp show`` use this one verdict, so that it does not depend on
     which grid a method samples. σ_min(G(s)) is sampled at 401 uniform points; each
-    sampled local minimum below 5 % of the scale is refined by golden-section search in the
+    sampled local minimum below 5 % of the scale, or at most twice its change to a
+    neighbouring sample (:func:`_refined_dips`), is refined by golden-section search in the
     bracket of its two neighbouring samples (to ~1e-16 in s), so that a singular configuration
     between samples (σ_min ∝ |s − s*|, a V-shaped dip) is found. Rank is lost where
     ``σ_min ≤ RANK_RTOL · scale``. Cached on the problem.
@@ -108,17 +109,26 @@ def _refined_dips(grid: np.ndarray, values: np.ndarray, f: Callable[[float], flo
     """The points where a nonnegative function sampled as ``values`` on ``grid`` reaches
     ``zero`` or less: ``[(s, f(s))]``.
 
-    Each sampled local minimum below ``dip`` is refined by golden-section search in the
-    bracket of its two neighbouring samples (to ~1e-16 in s), so that a zero between samples
-    (a V-shaped dip ``f ∝ |s − s*|``) is found; bounded Brent where the samples are no
-    strict bracket (an end sample, a flat minimum).
+    Each sampled local minimum that may hide a zero between its neighbouring samples is
+    refined by golden-section search in their bracket (to ~1e-16 in s), so that a zero
+    between samples (a V-shaped dip ``f ∝ |s − s*|``) is found; bounded Brent where the
+    samples are no strict bracket (an end sample, a flat minimum). A minimum may hide one
+    where it lies below ``dip``, or, whatever the scale, where it is at most twice its
+    larger change to a neighbour (a V of slope c puts the nearer sample at ``c·d`` with
+    ``d ≤ h/2`` and its neighbours ``c·h`` higher: the rule of the problem loader's cable
+    check), which catches a path that turns so fast that the samples beside a zero are
+    far from it (a bar spun through many turns).
     """
     from scipy.optimize import minimize_scalar
 
     left = np.r_[np.inf, values[:-1]]
     right = np.r_[values[1:], np.inf]
+    with np.errstate(invalid="ignore"):  # inf − inf at the ends: no change there
+        change = np.fmax(np.where(np.isfinite(left), left - values, 0.0),
+                         np.where(np.isfinite(right), right - values, 0.0))
+    deep = (values < dip) | (values <= 2.0 * change)
     out = []
-    for k in np.nonzero((values <= left) & (values <= right) & (values < dip))[0]:
+    for k in np.nonzero((values <= left) & (values <= right) & deep)[0]:
         best_s, best = float(grid[k]), float(values[k])
         if best > zero:
             a, b = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])

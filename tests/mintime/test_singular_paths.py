@@ -32,6 +32,24 @@ def test_rank_loss_between_grid_points_is_found_by_every_method(problem_file, me
     assert "G loses rank" in sol.message
 
 
+@pytest.mark.parametrize("k", [20, 40, 80])
+def test_first_rank_loss_of_a_fast_turning_path_is_found(problem_file, k):
+    """The bar spun from 30° through many turns, sized so that θ = 180° (G = 0, the
+    first singular configuration) falls halfway between the check's samples k and k + 1
+    (s* = 150/(θ_end − 30) = (k + ½)/400): the samples beside it are 3.7°, 1.9° and 0.9°
+    from it, where σ_min is 12.7 %, 6.5 % and 3.3 % of the largest singular value. The
+    first two lie above the 5 % dip threshold, so only the scale-free rule (a minimum at
+    most twice its change to a neighbour) refines them: before it, the check reported
+    the next singular configuration, θ = 360°, as the first. k = 80 is the control that
+    both rules catch. Against the closed form s*; 1e-8 as above."""
+    end = 30.0 + 60000.0 / (k + 0.5)
+    prob = load_problem(problem_file("tensegrity-link", ("end_deg = [150.0]", f"end_deg = [{end!r}]")))
+    loss = rank_loss(prob)
+    assert loss is not None and loss.s == pytest.approx((k + 0.5) / 400, abs=1e-8)
+    sol = solve(prob, method="phase-plane", grid=100)
+    assert sol.status is Status.INFEASIBLE and sol.infeasible_at == pytest.approx(loss.s, abs=1e-12)
+
+
 def test_no_rank_loss_on_the_named_problems():
     """Negative control: every shipped problem keeps G of full row rank (they all solve)."""
     from tens_ocp.problem import list_problems
