@@ -63,22 +63,29 @@ def facet_normals(gens: np.ndarray) -> np.ndarray:
     a valid (outer) zonotope inequality, so the accuracy only affects how tight a candidate
     facet is, and certification is exact either way.
     """
-    n = gens.shape[-2]
+    return _facet_normals_rows(np.swapaxes(gens, -1, -2))
+
+
+def _facet_normals_rows(rows: np.ndarray) -> np.ndarray:
+    """:func:`facet_normals` of the generators given as rows, shape (..., n − 1, n): the
+    system ``[rows; xᵀ] y = e_n`` is assembled with one copy (the generators of a stack of
+    facets come as rows from one fancy index of Gᵀ)."""
+    n = rows.shape[-1]
     x = _generic_unit(n)
-    A = np.concatenate([gens, np.broadcast_to(x[:, None], gens.shape[:-1] + (1,))], axis=-1)
+    At = np.concatenate([rows, np.broadcast_to(x, rows.shape[:-2] + (1, n))], axis=-2)
     e = np.zeros((n, 1))
     e[-1] = 1.0
     with np.errstate(all="ignore"):
         try:
-            y = np.linalg.solve(np.swapaxes(A, -1, -2), np.broadcast_to(e, A.shape[:-1] + (1,)))[..., 0]
+            y = np.linalg.solve(At, np.broadcast_to(e, At.shape[:-1] + (1,)))[..., 0]
         except np.linalg.LinAlgError:  # an exactly singular one: all by QR
-            y = np.full(gens.shape[:-1], np.nan)
+            y = np.full(rows.shape[:-2] + (n,), np.nan)
         y = y / np.linalg.norm(y, axis=-1, keepdims=True)
-        resid = np.abs(np.einsum("...nj,...n->...j", gens, y)).max(axis=-1, initial=0.0)
-        scale = np.abs(gens).max(axis=(-1, -2), initial=0.0)
+        resid = np.abs(np.einsum("...jn,...n->...j", rows, y)).max(axis=-1, initial=0.0)
+        scale = np.abs(rows).max(axis=(-1, -2), initial=0.0)
         bad = ~(resid <= 1e-12 * np.maximum(scale, 1e-300))
     if np.any(bad):
-        Q, _ = np.linalg.qr(gens[bad], mode="complete")
+        Q, _ = np.linalg.qr(np.swapaxes(rows[bad], -1, -2), mode="complete")
         y[bad] = Q[..., -1]
     return y
 
@@ -647,8 +654,8 @@ class AdmissibleRegion:
                 ok = old is not None and len(old) <= F and np.array_equal(old, subs[:len(old)])
                 lengths.append(len(old) if ok else 0)
             reuse = min(lengths, default=0)
-        gens = np.swapaxes(np.swapaxes(G, 1, 2)[:, subs[reuse:]], 2, 3)  # (N, F', n, n − 1)
-        fresh = facet_normals(gens) if F > reuse else np.zeros((G.shape[0], 0, G.shape[1]))
+        rows = np.swapaxes(G, 1, 2)[:, subs[reuse:]]  # the facets' generators as rows, (N, F', n − 1, n)
+        fresh = _facet_normals_rows(rows) if F > reuse else np.zeros((G.shape[0], 0, G.shape[1]))
         if reuse == 0:
             return fresh
         old = np.stack([hp.__dict__["_normals"][:reuse] for hp in previous])
