@@ -66,10 +66,11 @@ def facet_normals(gens: np.ndarray) -> np.ndarray:
     return _facet_normals_rows(np.swapaxes(gens, -1, -2))
 
 
-def _facet_normals_rows(rows: np.ndarray) -> np.ndarray:
+def _facet_normals_rows(rows: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
     """:func:`facet_normals` of the generators given as rows, shape (..., n − 1, n): the
     system ``[rows; xᵀ] y = e_n`` is assembled with one copy (the generators of a stack of
-    facets come as rows from one fancy index of Gᵀ)."""
+    facets come as rows from one fancy index of Gᵀ). ``scale``: ``max |rows|`` per facet,
+    shape (...,), if known (from the columns of G, cheaper than a pass over the stack)."""
     n = rows.shape[-1]
     x = _generic_unit(n)
     At = np.concatenate([rows, np.broadcast_to(x, rows.shape[:-2] + (1, n))], axis=-2)
@@ -81,8 +82,9 @@ def _facet_normals_rows(rows: np.ndarray) -> np.ndarray:
         except np.linalg.LinAlgError:  # an exactly singular one: all by QR
             y = np.full(rows.shape[:-2] + (n,), np.nan)
         y = y / np.linalg.norm(y, axis=-1, keepdims=True)
-        resid = np.abs(np.einsum("...jn,...n->...j", rows, y)).max(axis=-1, initial=0.0)
-        scale = np.abs(rows).max(axis=(-1, -2), initial=0.0)
+        resid = np.abs(np.matmul(rows, y[..., None])[..., 0]).max(axis=-1, initial=0.0)
+        if scale is None:
+            scale = np.abs(rows).max(axis=(-1, -2), initial=0.0)
         bad = ~(resid <= 1e-12 * np.maximum(scale, 1e-300))
     if np.any(bad):
         Q, _ = np.linalg.qr(np.swapaxes(rows[bad], -1, -2), mode="complete")
@@ -654,8 +656,10 @@ class AdmissibleRegion:
                 ok = old is not None and len(old) <= F and np.array_equal(old, subs[:len(old)])
                 lengths.append(len(old) if ok else 0)
             reuse = min(lengths, default=0)
-        rows = np.swapaxes(G, 1, 2)[:, subs[reuse:]]  # the facets' generators as rows, (N, F', n − 1, n)
-        fresh = _facet_normals_rows(rows) if F > reuse else np.zeros((G.shape[0], 0, G.shape[1]))
+        new = subs[reuse:]
+        rows = np.swapaxes(G, 1, 2)[:, new]  # the facets' generators as rows, (N, F', n − 1, n)
+        scale = np.abs(G).max(axis=1)[:, new].max(axis=-1, initial=0.0)  # max |generator entry| per facet
+        fresh = _facet_normals_rows(rows, scale) if F > reuse else np.zeros((G.shape[0], 0, G.shape[1]))
         if reuse == 0:
             return fresh
         old = np.stack([hp.__dict__["_normals"][:reuse] for hp in previous])
