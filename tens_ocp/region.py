@@ -791,10 +791,17 @@ class AdmissibleRegion:
                 self.facet_version += 1
         return False
 
-    def certify_each(self, queries: list[tuple[tuple, np.ndarray]]) -> np.ndarray:
+    def certify_each(self, queries: list[tuple[tuple, np.ndarray]],
+                     normals: list[np.ndarray | None] | None = None) -> np.ndarray:
         """:meth:`certify` for many ``((u, v2, v0, G), points)`` queries: are all the points
         of each admissible? (One batched allocation; the facets that separate the
-        inadmissible points are learnt.)"""
+        inadmissible points are learnt.)
+
+        ``normals[q]``: the facet normals of the candidate polygon that answered query q
+        (its ``_normals``). Its points lie on those facets, where the saturated tendons
+        are known: each starts the min-max LP from that basis (:meth:`_facet_bases`), in
+        0–1 pivots instead of 1–40 from a cold start; the verdicts are the same.
+        """
         from .allocation import allocate_batch
 
         Gs, which, taus, owner, index = [], {}, [], [], []
@@ -813,7 +820,16 @@ class AdmissibleRegion:
         if not taus:
             return ok
         T, owner = np.concatenate(taus), np.array(owner)
-        res = allocate_batch(np.stack(Gs), T, self.upper - self.lower, method="inf", G_index=np.array(index))
+        G_stack, index = np.stack(Gs), np.array(index)
+        warm = None
+        asked = [q for q, (_, P) in enumerate(queries) if np.size(P)]
+        if normals is not None and all(normals[q] is not None for q in asked):
+            shift = self.lower - self.centre_tension  # τ − G t_c = (τ − G lower) + G (lower − t_c)
+            warm = np.concatenate(self._facet_bases(
+                np.stack([queries[q][0][3] for q in asked]),
+                [np.atleast_2d(t) + queries[q][0][3] @ shift for q, t in zip(asked, taus)],
+                [normals[q] for q in asked]))
+        res = allocate_batch(G_stack, T, self.upper - self.lower, method="inf", G_index=index, warm_basis=warm)
         off_range = res.range_residual > 1e-9 * (1 + np.abs(T).max(axis=1))
         bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
         ok[owner[off_range]] = False
@@ -826,6 +842,55 @@ class AdmissibleRegion:
                 self._facets[rest] = None
                 self.facet_version += 1
         return ok
+
+    @property
+    def centre_tension(self) -> np.ndarray:
+        """``t_c = (lower + upper)/2`` (the tension box's centre)."""
+        return 0.5 * (self.lower + self.upper)
+
+    def _facet_bases(self, G: np.ndarray, taus: list[np.ndarray], normals: list[np.ndarray]) -> list[np.ndarray]:
+        """A basis of the min-max LP for each point of each query, the points on a facet.
+
+        Of the query's candidate facets (unit normals y), a point τ is on the one with the
+        largest ``σ yᵀ(τ − G t_c) / Σ r_i |yᵀG_i|`` (1 on the facet, σ = ±1 its side).
+        There every tendon outside the facet's n − 1 generators is saturated, on the side
+        of ``σ yᵀG_i``: the ρ + 1 = m − n + 1 tendons of largest ``|yᵀG_i|``, as LP lines
+        (``i`` upper, ``m + i`` lower, the numbering of ``active_set``).
+
+        Parameters
+        ----------
+        G : ndarray, shape (Q, n, m)
+            Each query's tendon matrix.
+        taus : list of ndarray, each (P_q, n)
+            ``τ − G t_c`` at the query's points.
+        normals : list of ndarray, each (F_q, n)
+
+        Returns
+        -------
+        list of ndarray of int, each (P_q, m − n + 1)
+        """
+        Q, n, m = G.shape
+        r = 0.5 * (self.upper - self.lower)
+        out: list[np.ndarray] = [np.empty(0)] * Q
+        sizes = np.array([y.shape[0] for y in normals])
+        P = max(t.shape[0] for t in taus)
+        for F in np.unique(sizes):  # queries whose candidates have the same number of facets
+            qs = np.nonzero(sizes == F)[0]
+            Y = np.stack([normals[q] for q in qs])  # (k, F, n)
+            T = np.zeros((qs.size, n, P))
+            for i, q in enumerate(qs):
+                T[i, :, : taus[q].shape[0]] = taus[q].T
+            Z = Y @ G[qs]  # yᵀG_i, (k, F, m)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = (Y @ T) / (np.abs(Z) @ r)[:, :, None]  # (k, F, P)
+            both = np.nan_to_num(np.concatenate([ratio, -ratio], axis=1), nan=-np.inf)
+            j = both.argmax(axis=1)  # (k, P)
+            z = np.where((j < F)[:, :, None], 1.0, -1.0) * np.take_along_axis(Z, (j % F)[:, :, None], axis=1)
+            sat = np.argpartition(-np.abs(z), m - n, axis=2)[:, :, : m - n + 1]
+            lines = np.where(np.take_along_axis(z, sat, axis=2) > 0, sat, sat + m)
+            for i, q in enumerate(qs):
+                out[q] = lines[i, : taus[q].shape[0]]
+        return out
 
     def _halfplanes_facets(self, u, v2, v0, G, scale) -> HalfPlanes | None:
         """Polygon from known zonotope facets, certified exact (all vertices admissible), or None."""

@@ -178,3 +178,47 @@ def test_region_refuses_inverted_tension_limits():
     prob = load_problem("pulley-link")
     with pytest.raises(ValueError, match="lower < upper"):
         AdmissibleRegion(path_dynamics(prob), np.array([5.0, 5.0]), np.array([1.0, 1.0]))
+
+
+def test_facet_bases_are_the_saturated_tendons_of_an_independent_lp():
+    """The LP bases that certification starts from, for points on the candidate polygon's
+    boundary (the bounds at half the top's speed²), against scipy's HiGHS on the epigraph LP
+    min θ s.t. |D t − 1| ≤ θ, G t = τ − G lo, 0 ≤ t ≤ f: where the optimum is unique its
+    saturated tendons (|D t − 1| = θ = 1 on the boundary) and their sides are the basis.
+    Then certify_each with the bases gives the same verdicts as without."""
+    prob = load_problem("helix-mcmp")
+    region, g, _ = make_region(prob, np.linspace(0, 1, 9))
+    lo, hi = region.lower, region.upper
+    checked = 0
+    for k in (1, 4, 7):
+        data = (g.u[k], g.v2[k], g.v0[k], g.G[k])
+        region.halfplanes_from(*data)  # the exact polygon: its facets are learnt
+        hp = region.candidate_halfplanes(*data)  # from them: its boundary is the true one
+        t = top_of(hp)
+        pts = np.array([[hp.accel_bounds(0.5 * t.b_max)[0], 0.5 * t.b_max],
+                        [hp.accel_bounds(0.5 * t.b_max)[1], 0.5 * t.b_max]])
+        G = g.G[k]
+        tau = pts[:, :1] * g.u[k] + pts[:, 1:] * g.v2[k] + g.v0[k]
+        bases = region._facet_bases(G[None], [tau - G @ region.centre_tension], [hp._normals])[0]
+        m = region.m
+        for p_tau, basis in zip(tau, bases):
+            # HiGHS: variables (t, θ); |2 (t − lo)/(hi − lo) − 1| ≤ θ
+            D = 2.0 / (hi - lo)
+            c = np.r_[np.zeros(m), 1.0]
+            A_ub = np.block([[np.diag(D), -np.ones((m, 1))], [-np.diag(D), -np.ones((m, 1))]])
+            b_ub = np.r_[1.0 + D * lo, -1.0 - D * lo]
+            res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=np.c_[G, np.zeros(G.shape[0])], b_eq=p_tau,
+                          bounds=[(None, None)] * m + [(0, None)], method="highs")
+            assert res.status == 0
+            dev = D * (res.x[:m] - lo) - 1.0
+            assert res.x[m] == pytest.approx(1.0, abs=1e-8)  # on the boundary of the zonotope
+            sat = np.nonzero(np.abs(dev) > 1.0 - 1e-7)[0]
+            if sat.size != m - region.n + 1:
+                continue  # a vertex of the polygon (more tendons saturated): no unique basis
+            expect = sorted(int(i) if dev[i] > 0 else int(i) + m for i in sat)
+            assert sorted(basis.tolist()) == expect
+            checked += 1
+        ok_warm = region.certify_each([(data, pts)], [hp._normals])
+        ok_cold = region.certify_each([(data, pts)])
+        assert ok_warm.tolist() == ok_cold.tolist()
+    assert checked >= 3

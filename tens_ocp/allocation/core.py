@@ -210,8 +210,8 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
             eta[idx, :rho] = least_squares_eta(Gq, target)
             continue
         w = None
-        if warm is not None and warm.shape[1] == rho + 1:
-            w = np.broadcast_to(warm, (idx.size, rho + 1))
+        if warm is not None and warm.shape[1] == rho + 1:  # one basis for all, or one per problem
+            w = warm[idx] if warm.shape[0] == N > 1 else np.broadcast_to(warm, (idx.size, rho + 1))
         e, g, bas, inf = solver(Gq, t_part[idx], fy, t_min, w)
         if inf.any():
             # no η gives t ≥ t_min: fall back to the best achievable saturation (η∞*)
@@ -395,6 +395,7 @@ def allocate_batch(
     *,
     range_rtol: float = RANGE_RTOL,
     G_index: np.ndarray | None = None,
+    warm_basis: np.ndarray | None = None,
 ) -> BatchAllocationResult:
     """:func:`allocate` for ``N`` problems at once (a path grid, a saturation map).
 
@@ -414,6 +415,11 @@ def allocate_batch(
         Problem k uses ``G_stack[G_index[k]]`` (G_stack of shape (K, n, m)): the null
         spaces are computed once per matrix, not once per problem (several τ at one path
         point).
+    warm_basis : array_like of int, shape (N, ρ + 1), optional
+        A starting basis of the min-max LP per problem (methods ``"inf"`` and
+        ``"inf-min-force"``; in the numbering of ``active_set``), e.g. the tendons known to
+        be saturated at the optimum. Bases that are not dual feasible for their problem are
+        replaced by a cold start, so it changes the pivots taken, not the optimum.
 
     Returns
     -------
@@ -450,12 +456,18 @@ def allocate_batch(
         raise ValueError(f"G_stack has {Ga.shape[0]} matrices but tau_stack has {N} rows; they must match")
     fy, tmin = _check_forces(yield_force, min_tension, m)
     rr = _check_range_rtol(range_rtol)
+    warm = None
+    if warm_basis is not None:
+        warm = np.asarray(warm_basis)
+        if warm.ndim != 2 or warm.shape[0] != N or not np.issubdtype(warm.dtype, np.integer):
+            raise ValueError(f"warm_basis must be an integer array with one row per problem ({N}), "
+                             f"got shape {warm.shape}")
     if Ga.ndim == 2:
         rank, G_pinv, G_perp = range_and_null_space(Ga)
         G_perp = clean_null_space(Ga, G_pinv, G_perp)
-        return _core(Ga, ta, np.array(rank), G_pinv, G_perp, fy, tmin, method, None, rr)
+        return _core(Ga, ta, np.array(rank), G_pinv, G_perp, fy, tmin, method, warm, rr)
     ns = batch_range_and_null_space(Ga)
     G_perp = clean_null_space(Ga, ns.G_pinv, ns.G_perp)
     if G_index is not None:
-        return _core(Ga[idx], ta, ns.rank[idx], ns.G_pinv[idx], G_perp[idx], fy, tmin, method, None, rr)
-    return _core(Ga, ta, ns.rank, ns.G_pinv, G_perp, fy, tmin, method, None, rr)
+        return _core(Ga[idx], ta, ns.rank[idx], ns.G_pinv[idx], G_perp[idx], fy, tmin, method, warm, rr)
+    return _core(Ga, ta, ns.rank, ns.G_pinv, G_perp, fy, tmin, method, warm, rr)

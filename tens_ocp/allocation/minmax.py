@@ -497,9 +497,11 @@ def chebyshev_batch(A: np.ndarray, b: np.ndarray, *, warm_basis: np.ndarray | No
     if N == 1:
         return _chebyshev_single(A[0], b[0], None if warm_basis is None else np.asarray(warm_basis)[0])
     S, k, w = _chebyshev_lines(A, b)
-    basis = _cold_chebyshev_basis(A, b)
-    if warm_basis is not None:
-        basis = _merge_warm(S, w, basis, np.asarray(warm_basis, dtype=np.intp))
+    if warm_basis is None:
+        basis = _cold_chebyshev_basis(A, b)
+    else:  # the cold start only where the warm basis does not serve
+        basis = _merge_warm(S, w, lambda bad: _cold_chebyshev_basis(A[bad], b[bad]),
+                            np.asarray(warm_basis, dtype=np.intp))
     return epigraph_simplex(S, k, w, basis)
 
 
@@ -514,11 +516,12 @@ def _cold_chebyshev_basis(A: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _merge_warm(S, w, cold, warm):
-    """Use the warm basis where it is valid (nonsingular, dual feasible), else the cold one."""
+    """Use the warm basis where it is valid (nonsingular, dual feasible), else the cold one,
+    ``cold(mask)``: the cold bases of the problems ``mask`` (computed for those only)."""
     N, L, p = S.shape
     q = p + 1
-    if warm.shape != cold.shape or warm.min() < 0 or warm.max() >= L:
-        return cold
+    if warm.shape != (N, q) or warm.min() < 0 or warm.max() >= L:
+        return cold(np.ones(N, dtype=bool))
     EB = _take_rows(np.concatenate([S, np.broadcast_to(w, (N, L))[:, :, None]], axis=2), warm)
     ok = np.ones(N, dtype=bool)
     lam = np.zeros((N, q))
@@ -528,7 +531,11 @@ def _merge_warm(S, w, cold, warm):
         if ok.any():
             lam[ok] = np.linalg.solve(np.swapaxes(EB[ok], 1, 2), np.broadcast_to(np.eye(q)[p], (int(ok.sum()), q))[:, :, None])[:, :, 0]
     ok &= lam.min(axis=1) >= -1e-12
-    return np.where(ok[:, None], warm, cold)
+    if ok.all():
+        return warm
+    basis = warm.copy()
+    basis[~ok] = cold(~ok)
+    return basis
 
 
 def min_max_tension_batch(
@@ -573,7 +580,7 @@ def min_max_tension_batch(
     mu = np.where(flip[:, None], -mu, mu)
     basis = np.where(mu >= 0, rows, rows + m)
     if warm_basis is not None:
-        basis = _merge_warm(S, w, basis, np.asarray(warm_basis, dtype=np.intp))
+        basis = _merge_warm(S, w, lambda bad: basis[bad], np.asarray(warm_basis, dtype=np.intp))
     return epigraph_simplex(S, k, w, basis)
 
 

@@ -116,7 +116,8 @@ class _Oracle:
         self.evaluations = 0
         self.certified_queries = 0
         self.deferred = False  # record the points to certify instead of certifying each query
-        self._pending: list[tuple[int, tuple, np.ndarray]] = []  # (step mark, path dynamics, points)
+        # (step mark, path dynamics, points, the candidate's facet normals)
+        self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
         self._mark = 0
         self._batch = _FIRST_BATCH
         self._arc_rewinds = 0
@@ -242,7 +243,7 @@ class _Oracle:
                 if points is None:  # nothing to certify (e.g. outside the outer polygon)
                     return answer
                 if self.deferred and points.size:
-                    self._pending.append((self._mark, data, points))
+                    self._pending.append((self._mark, data, points, hp.__dict__.get("_normals")))
                     return answer
                 if self.region.certify(*data, points):
                     self.certified_queries += 1
@@ -270,13 +271,13 @@ class _Oracle:
             return None
         pending, self._pending = self._pending, []
         version = self.region.facet_version
-        ok = self.region.certify_each([(data, pts) for _, data, pts in pending])
+        ok = self.region.certify_each([(data, pts) for _, data, pts, _ in pending], [y for *_, y in pending])
         if ok.all():
             self.certified_queries += len(pending)
             self._batch *= 2
             return None
-        first = min(mark for (mark, _, _), good in zip(pending, ok) if not good)
-        self.certified_queries += sum(1 for (mark, _, _) in pending if mark < first)
+        first = min(entry[0] for entry, good in zip(pending, ok) if not good)
+        self.certified_queries += sum(1 for entry in pending if entry[0] < first)
         self.rewinds += 1
         self._arc_rewinds += 1
         self._batch = _FIRST_BATCH
@@ -334,9 +335,9 @@ class _Oracle:
                     if pts is None:
                         answers[k] = ans
                     elif pts.size:
-                        tentative[int(k)] = (ans, pts)
+                        tentative[int(k)] = (ans, pts, hp.__dict__.get("_normals"))
             ks = list(tentative)
-            ok = self.region.certify_each([(data[k], tentative[k][1]) for k in ks])
+            ok = self.region.certify_each([(data[k], tentative[k][1]) for k in ks], [tentative[k][2] for k in ks])
             for k, good in zip(ks, ok):
                 if good:
                     answers[k] = tentative[k][0]

@@ -141,6 +141,8 @@ BAD_BATCH = [
     (dict(G_index=np.array([0, 1, 2, 4])), r"G_index must hold one index into the 4 matrices"),
     (dict(G_index=np.array([0, 1, 2])), r"G_index must hold one index into the 4 matrices"),
     (dict(G_index=np.zeros(4)), r"G_index must hold one index"),
+    (dict(warm_basis=np.zeros((3, 2), dtype=int)), r"warm_basis must be an integer array with one row per problem \(4\)"),
+    (dict(warm_basis=np.zeros((4, 2))), r"warm_basis must be an integer array"),
     (dict(method="max"), r"unknown method 'max'; valid methods"),
     (dict(yield_force=-10.0), r"yield_force must be > 0"),
 ]
@@ -272,3 +274,26 @@ def test_shared_matrices_by_index_equal_the_expanded_stack(method):
     np.testing.assert_array_equal(shared.tensions, expanded.tensions)
     np.testing.assert_array_equal(shared.saturation, expanded.saturation)
     np.testing.assert_array_equal(shared.status, expanded.status)
+
+
+def test_warm_bases_change_the_pivots_not_the_allocation():
+    """``warm_basis`` per problem: the optimal bases of a cold run, a wrong (but in-range)
+    basis and one of the wrong size all give the cold run's min-max allocation (the
+    optimum of the LP is unique in value; a basis that is not dual feasible is replaced by
+    a cold start), and the optimal bases start at the optimum (no pivot)."""
+    rng = np.random.default_rng(5)
+    G = rng.normal(size=(40, 3, 7))
+    taus = rng.normal(size=(40, 3))
+    cold = allocate_batch(G, taus, 8.0, "inf")
+    rho = 7 - 3
+    for warm in (np.asarray(cold.active_set), np.tile(np.arange(rho + 1), (40, 1)),
+                 np.zeros((40, rho), dtype=int)):
+        res = allocate_batch(G, taus, 8.0, "inf", warm_basis=warm)
+        np.testing.assert_allclose(res.saturation, cold.saturation, rtol=1e-12, atol=1e-12)
+    from tens_ocp.allocation.minmax import chebyshev_batch
+    D = 2.0 / 8.0
+    A = D * cold.G_perp
+    b = D * np.einsum("kmn,kn->km", cold.G_pinv, taus) - 1.0
+    again = chebyshev_batch(A, b, warm_basis=np.asarray(cold.active_set))
+    assert np.all(again.iterations == 0)
+    np.testing.assert_allclose(again.value, cold.saturation, rtol=1e-12)
