@@ -132,15 +132,22 @@ def _refined_dips(grid: np.ndarray, values: np.ndarray, f: Callable[[float], flo
         best_s, best = float(grid[k]), float(values[k])
         if best > zero:
             a, b = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])
-            try:  # golden section inside the sampled bracket: reaches |s − s*| ~ 1e-16
-                r = minimize_scalar(f, bracket=(a, best_s, b), method="golden", options={"xtol": 1e-15})
-                inside = a <= r.x <= b
-            except ValueError:  # not a strict bracket (an end sample, or a flat minimum)
-                inside = False
+            x, fx, inside = best_s, best, False
+            if 0 < k < grid.size - 1:  # an end sample has no bracket around it
+                try:  # golden section inside the sampled bracket: reaches |s − s*| ~ 1e-16
+                    r = minimize_scalar(f, bracket=(a, best_s, b), method="golden", options={"xtol": 1e-15})
+                    x, fx, inside = float(r.x), float(r.fun), a <= r.x <= b
+                except ValueError:  # not a strict bracket (a flat minimum)
+                    pass
             if not inside:
-                r = minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": 1e-13})
-            if r.fun < best:
-                best_s, best = float(r.x), float(r.fun)
+                # bounded Brent in the offset u = s − s_k: its tolerance is relative to |u|, so
+                # it reaches a zero next to an end sample to ~1e-14 (in s it would stop at
+                # ~1.5e-8, where a V-shaped σ_min is still far above the zero threshold)
+                r = minimize_scalar(lambda u: f(best_s + u), bounds=(a - best_s, b - best_s), method="bounded",
+                                    options={"xatol": 1e-14})
+                x, fx = best_s + float(r.x), float(r.fun)
+            if fx < best:
+                best_s, best = x, fx
         if best <= zero:
             out.append((best_s, best))
     return out

@@ -50,6 +50,25 @@ def test_first_rank_loss_of_a_fast_turning_path_is_found(problem_file, k):
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == pytest.approx(loss.s, abs=1e-12)
 
 
+@pytest.mark.parametrize("start, end, zero", [
+    (30.0, 180.0003, 180.0),   # 2e-6 before the end: between the last two samples
+    (150.0, -0.01, 0.0),       # θ = 0 in the last interval
+    (180.0003, 30.0, 180.0),   # 2e-6 after the start
+])
+def test_rank_loss_next_to_a_path_end_is_found(problem_file, start, end, zero):
+    """A singular configuration (G ∝ sin θ = 0) inside the first or last sample interval:
+    the end sample is the sampled minimum, with no bracket around it. Before, it was
+    refined by a search whose tolerance in s (~1.5e-8 · |s|) left σ_min far above the
+    zero threshold next to s = 1, and every method returned a maneuver through it (the
+    convex T 40 % below the phase-plane one); next to s = 0 that tolerance was small
+    enough already (the third case, a control). Against the closed form
+    s* = (θ* − θ₀)/(θ₁ − θ₀); 1e-10 is the search's reach in s (~1e-14) with margin."""
+    prob = load_problem(problem_file("tensegrity-link", ("start_deg = [30.0]", f"start_deg = [{start!r}]"),
+                                     ("end_deg = [150.0]", f"end_deg = [{end!r}]")))
+    loss = rank_loss(prob)
+    assert loss is not None and loss.s == pytest.approx((zero - start) / (end - start), abs=1e-10)
+
+
 def test_no_rank_loss_on_the_named_problems():
     """Negative control: every shipped problem keeps G of full row rank (they all solve)."""
     from tens_ocp.problem import list_problems
