@@ -263,17 +263,31 @@ def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
             return s, f"the {label} state (s = {s:g}, ṡ = {v:.6g} 1/s) is not admissible: {hint}"
     gravity = any(problem.model_spec.gravity_m_per_s2)
     if speeds[0] == 0.0 and not free[0]:
-        hi = polys[0.0].accel_bounds(0.0)[1]
-        if hi <= 0.0:
+        lo, hi = polys[0.0].accel_bounds(0.0)
+        if hi <= _round_off(lo, hi):
             why = "against gravity" if gravity else "the tendons' forces at rest push it backwards or not at all"
             return 0.0, ("the structure cannot start from rest: the largest path acceleration at s = 0 is "
-                         f"{hi:.6g} <= 0 (the tendons cannot move it forward: {why})")
+                         f"{hi:.6g}{_ZERO if hi > 0 else ''} <= 0 (the tendons cannot move it forward: {why})")
     if speeds[1] == 0.0 and not free[1]:
-        lo = polys[1.0].accel_bounds(0.0)[0]
-        if lo >= 0.0:
+        lo, hi = polys[1.0].accel_bounds(0.0)
+        if lo >= -_round_off(lo, hi):
             return 1.0, ("the structure cannot come to rest at s = 1: the smallest path acceleration there "
-                         f"is {lo:.6g} >= 0 (the end configuration cannot be held)")
+                         f"is {lo:.6g}{_ZERO if lo < 0 else ''} >= 0 (the end configuration cannot be held, "
+                         "or the tendons cannot decelerate the motion into it)")
     return None
+
+
+_ZERO = " (zero to round-off)"
+
+
+def _round_off(lo: float, hi: float) -> float:
+    """What counts as zero in an acceleration bound at rest: 1e-12 of the larger finite
+    bound's size. A bound that is zero in exact arithmetic (e.g. tendons that can only
+    accelerate: the deceleration at rest is 0, computed as ~1e-16) must not pass for a
+    strict one: from rest, a curve with ``a_lo(s, b) = O(b)`` never leaves ``b = 0``
+    (the end is approached in infinite time; measured T ~ 1e149 s before this test)."""
+    size = max([abs(x) for x in (lo, hi) if np.isfinite(x)], default=0.0)
+    return 1e-12 * max(size, 1e-300)
 
 
 def path_dynamics(problem: Problem) -> PathDynamics:

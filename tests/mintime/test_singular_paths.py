@@ -236,3 +236,28 @@ def test_interior_rest_between_samples_is_located_on_the_path(problem_file):
         assert interior_rest(load_problem(name)) is None, name
     clamped = load_problem(problem_file("pulley-link", CLAMPED, name="clamped"))
     assert interior_rest(clamped) is None
+
+
+ONE_SIDED = ('name = "shoulder-cw"\nkind = "joint"\nbar = "upper"\nradius_m = 0.05\nsign = -1',
+             'name = "shoulder-cw"\nkind = "joint"\nbar = "upper"\nradius_m = 0.05\nsign = 1')
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_tendons_that_cannot_decelerate_cannot_end_at_rest(problem_file, method):
+    """two-link-pulley-arm with both shoulder tendons pulling the same way (a sign typo).
+    Independent argument: the shoulder row of G is r (t₁ + t₂) ≥ 0 and the elbow tendons
+    act equally and oppositely on both angles, so the total angular momentum 1ᵀM q̇ never
+    decreases; 1ᵀM q′ ≠ 0 at the ends, so a rest-to-rest maneuver is impossible. At the
+    end the smallest path acceleration at rest is 0 (computed as ~-5e-16): before the
+    round-off tolerance the phase plane returned T ≈ 1.7e149 s as a maneuver."""
+    prob = load_problem(problem_file("two-link-pulley-arm", ONE_SIDED))
+    for s in np.linspace(0.0, 1.0, 5):  # the premise: 1ᵀG ≥ 0 (tensions ≥ 0), no gravity
+        q = np.asarray(prob.path(s), float).ravel()
+        assert np.all(np.ones(2) @ np.asarray(prob.model.G(q), float) >= 0.0)
+        assert np.all(np.asarray(prob.model.g(q), float) == 0.0)
+    q1 = np.asarray(prob.path(1.0, 1), float).ravel()
+    M1 = np.asarray(prob.model.M(np.asarray(prob.path(1.0), float).ravel()), float)
+    assert abs(np.ones(2) @ M1 @ q1) > 0.1  # the momentum the end at rest would have to lose
+    sol = solve(prob, method=method, grid=100)
+    assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 1.0
+    assert "cannot come to rest" in sol.message
