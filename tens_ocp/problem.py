@@ -223,12 +223,14 @@ class _Table:
             raise ProblemFileError(f"{source}: {where} must be a table, got {_tname(data)}")
         self.data = data
         self.used: set[str] = set()
+        self.known: set[str] = set()  # keys asked about (has) but not read: allowed too
 
     def error(self, key: str | None, msg: str) -> ProblemFileError:
         loc = f"{self.where} key '{key}'" if key else self.where
         return ProblemFileError(f"{self.source}: {loc}: {msg}")
 
     def has(self, key: str) -> bool:
+        self.known.add(key)
         return key in self.data
 
     def get(
@@ -265,7 +267,7 @@ class _Table:
     def finish(self) -> None:
         unknown = sorted(set(self.data) - self.used)
         if unknown:
-            allowed = ", ".join(sorted(self.used)) or "none"
+            allowed = ", ".join(sorted(self.used | self.known)) or "none"
             raise self.error(unknown[0], f"unknown key; allowed keys here: {allowed}")
 
 
@@ -378,6 +380,9 @@ def _parse_methods(tab: _Table) -> tuple[str, ...]:
         plural = "s" if len(unknown) > 1 else ""
         raise tab.error("methods", f"unknown method{plural} {', '.join(map(repr, unknown))}; "
                         f"methods: {', '.join(METHODS)}")
+    twice = sorted({m for m in methods if methods.count(m) > 1})
+    if twice:
+        raise tab.error("methods", f"lists {', '.join(map(repr, twice))} more than once")
     return methods
 
 

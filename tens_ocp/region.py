@@ -201,7 +201,8 @@ class HalfPlanes:
         if np.any(slack <= 1e-12 * (1 + np.abs(interior).max())):
             return None
         try:
-            hs = HalfspaceIntersection(np.column_stack([self.alpha, self.beta, -self.gamma]), interior)
+            with np.errstate(divide="ignore", invalid="ignore"):  # non-finite vertices are refused below
+                hs = HalfspaceIntersection(np.column_stack([self.alpha, self.beta, -self.gamma]), interior)
         except (QhullError, ValueError):
             return None
         V = hs.intersections

@@ -21,6 +21,7 @@ from tens_ocp.problem import list_problems, load_problem
 REPO = Path(__file__).resolve().parents[1]
 GOOD_FAMILY = (REPO / "problems" / "tensegrity-link.toml").read_text()
 GOOD_GENERIC = (REPO / "problems" / "two-link-arm.toml").read_text()
+GOOD_PULLEYS = (REPO / "problems" / "two-link-pulley-arm.toml").read_text()
 
 
 def test_named_problems_exist_and_load():
@@ -88,6 +89,17 @@ BAD_EDITS = [
     ("grid-2", GOOD_FAMILY, "grid = 1000", "grid = 2", r"\[solver\] key 'grid': must be >= 3 \(got 2\)"),
     ("unknown-method", GOOD_FAMILY, "grid = 1000", 'grid = 1000\nmethods = ["convex", "bogus"]',
      r"\[solver\] key 'methods': unknown method 'bogus'; methods: phase-plane, toppra, collocation, convex$"),
+    # optional keys the reader only asks about are allowed keys too (waypoint_s was left out)
+    ("spline-unknown-key", GOOD_FAMILY, 'kind = "joint-line"\nstart_deg = [30.0]\nend_deg = [150.0]',
+     'kind = "joint-spline"\nwaypoints_deg = [[30.0], [90.0], [150.0]]\nfoo = 1',
+     r"\[path\] key 'foo': unknown key; allowed keys here: end_condition, kind, knots, waypoint_s, waypoints_deg"),
+    ("name-used-twice", GOOD_GENERIC, 'name = "shoulder"\nposition_m = [0.0, 0.0]',
+     'name = "upper"\nposition_m = [0.0, 0.0]', r"bar name 'upper' is already used by an anchor"),
+    ("pulley-relative-to-itself", GOOD_PULLEYS, 'name = "elbow-ccw"\nkind = "joint"\nbar = "fore"\nrelative_to = "upper"',
+     'name = "elbow-ccw"\nkind = "joint"\nbar = "fore"\nrelative_to = "fore"',
+     r"tendon 'elbow-ccw': 'relative_to' names its own bar 'fore'"),
+    ("method-twice", GOOD_FAMILY, "grid = 1000", 'grid = 1000\nmethods = ["convex", "toppra", "convex"]',
+     r"\[solver\] key 'methods': lists 'convex' more than once$"),
     ("min-tension-above-upper", GOOD_GENERIC, "delta = 1.0", "delta = 0.9\nmin_tension_n = 300.0",
      r"\[limits\] key 'min_tension_n': must be below the upper tension limit .* \(got 300.0\); .*"
      r"'upper-left', .* \(190 N\)"),

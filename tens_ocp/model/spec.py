@@ -218,7 +218,8 @@ class ModelSpec:
         for kind, items in (("anchor", self.anchors), ("bar", self.bars), ("tendon", self.tendons)):
             for it in items:
                 if it.name in seen:
-                    raise ModelError(f"{kind} name {it.name!r} is already used by a {seen[it.name]}")
+                    raise ModelError(f"{kind} name {it.name!r} is already used by {_article(seen[it.name])} "
+                                     f"{seen[it.name]}")
                 if any(c in it.name for c in ".@ "):
                     raise ModelError(f"{kind} name {it.name!r} may not contain '.', '@' or spaces")
                 seen[it.name] = kind
@@ -270,6 +271,9 @@ class ModelSpec:
                 for key, name in (("bar", t.bar), ("relative_to", t.relative_to)):
                     if name is not None and name not in bars:
                         raise ModelError(f"tendon {t.name!r} {key!r} names unknown bar {name!r}; bars: {sorted(bars)}")
+                if t.relative_to is not None and t.relative_to == t.bar:
+                    raise ModelError(f"tendon {t.name!r}: 'relative_to' names its own bar {t.bar!r} (the "
+                                     "angle relative to itself is 0: the tendon would act on nothing)")
                 if t.angle == "phi" and self.dimension == 2:
                     raise ModelError(f"tendon {t.name!r}: angle 'phi' exists only in 3-D models")
 
@@ -277,3 +281,8 @@ class ModelSpec:
     def yield_forces_n(self) -> tuple[float, ...]:
         """Yield force of each tendon, in tendon order."""
         return tuple(t.yield_force_n for t in self.tendons)
+
+
+def _article(word: str) -> str:
+    """'a' or 'an' before ``word`` (by its first letter)."""
+    return "an" if word[:1].lower() in "aeiou" else "a"
