@@ -9,6 +9,12 @@ allocations) is handed over per grid point as a canonical linear constraint
 with ``a_i = α``, ``b_i = β``, ``c_i = −γ`` (rows padded to a common count) and
 ``F = I``. toppra's TOPPRA algorithm with the seidel solver computes the profile on the
 grid; its duration (constant-acceleration parametrizer) is the reported T.
+
+toppra's solvers work with absolute tolerances, so the problem is handed over in units
+where the speeds² are O(1): ``x = σ x'``, ``u = σ u'`` with σ the median over the grid of
+the largest |s̈| at rest (the rows become ``α u' + β x' ≤ γ/σ``), and the profile is
+scaled back. Without it T depended on the units: with the tensegrity link's mass 10⁴ or
+10⁶ kg (σ ~ 1e-4) toppra's T was 0.11–0.17 % off at N = 1000, against 4e-5 at 1 kg.
 """
 
 from __future__ import annotations
@@ -54,8 +60,9 @@ class ToppraOptions:
             raise ValueError(f"discretization must be one of {DISCRETIZATIONS}, got {self.discretization!r}")
 
 
-def polygon_constraint(polys, discretization: str = "interpolation"):
-    """A toppra ``LinearConstraint`` from per-grid-point half-planes (see module doc)."""
+def polygon_constraint(polys, discretization: str = "interpolation", speed2_scale: float = 1.0):
+    """A toppra ``LinearConstraint`` from per-grid-point half-planes (see module doc), in
+    units of ``speed2_scale`` for both ṡ² and s̈ (σ of the module doc)."""
     import toppra.constraint as tc
 
     K = max(len(hp.alpha) for hp in polys)
@@ -65,7 +72,7 @@ def polygon_constraint(polys, discretization: str = "interpolation"):
     C = -np.ones((N, K))  # padding rows: 0·u + 0·x − 1 ≤ 0
     for k, hp in enumerate(polys):
         r = len(hp.alpha)
-        A[k, :r], B[k, :r], C[k, :r] = hp.alpha, hp.beta, -hp.gamma
+        A[k, :r], B[k, :r], C[k, :r] = hp.alpha, hp.beta, -hp.gamma / speed2_scale
 
     class _Polygon(tc.LinearConstraint):
         def __init__(self) -> None:
@@ -129,7 +136,10 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
                         message=f"no admissible tensions at s = {grid[k]:.6g}: {polys[k].reason}",
                         stats={"wall_s": time.perf_counter() - t0}, **base)
     t_region = time.perf_counter() - t0
-    constraint = polygon_constraint(polys, opts.discretization)
+    mvc = np.array([_top(hp) for hp in polys])
+    sigma = _speed2_unit(polys)
+    root = np.sqrt(sigma)
+    constraint = polygon_constraint(polys, opts.discretization, sigma)
     inst = ta.TOPPRA([constraint], _toppra_path(problem.path), gridpoints=grid, solver_wrapper="seidel",
                      parametrizer="ParametrizeConstAccel")
     sd0, sd1 = problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s
@@ -145,20 +155,20 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
         if free1:
             sd1 = np.sqrt(max(end_speed_band(problem, 1.0)[1], 0.0)) * shrink
         if free0:
-            K = inst.compute_controllable_sets(sd1, sd1)
+            K = sigma * inst.compute_controllable_sets(sd1 / root, sd1 / root)
             top0 = min(end_speed_band(problem, 0.0)[1], float(K[0, 1])) if np.all(np.isfinite(K[0])) else 0.0
             sd0 = np.sqrt(max(top0, 0.0)) * shrink
-        sdd_vec, sd_vec, _v, _K = inst.compute_parameterization(sd0, sd1, return_data=True)
+        sdd_vec, sd_vec, _v, _K = inst.compute_parameterization(sd0 / root, sd1 / root, return_data=True)
     finally:
         quiet.setLevel(level)
     t_solve = time.perf_counter() - t1
     code = inst.problem_data.return_code
     stats = {"wall_s": time.perf_counter() - t0, "region_s": t_region, "toppra_s": t_solve,
-             "discretization": opts.discretization, "return_code": str(code)}
+             "discretization": opts.discretization, "return_code": str(code), "speed2_unit": sigma}
     if sd_vec is None or code != ta.ParameterizationReturnCode.Ok or not np.all(np.isfinite(sd_vec)):
         where, at = "", None
         if _K is not None:  # controllable sets of the backward pass: the first empty one
-            K = np.asarray(_K, float)
+            K = sigma * np.asarray(_K, float)  # speeds² in 1/s²
             empty = np.nonzero(~np.all(np.isfinite(K), axis=1) | (K[:, 0] > K[:, 1] + 1e-12))[0]
             if empty.size:
                 at = float(grid[empty.max()])
@@ -170,10 +180,10 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
         return Solution(status=Status.INFEASIBLE, infeasible_at=at,
                         message=f"toppra found no admissible profile ({code.value if hasattr(code, 'value') else code}){where}",
                         stats=stats, **base)
-    sd = np.asarray(sd_vec, float)
+    sd = root * np.asarray(sd_vec, float)
     traj = toppra.parametrizer.ParametrizeConstAccel(_toppra_path(problem.path), grid, sd)
     T = float(traj.path_interval[1] - traj.path_interval[0])
-    sdd = np.append(np.asarray(sdd_vec, float), sdd_vec[-1] if len(sdd_vec) else 0.0)
+    sdd = sigma * np.append(np.asarray(sdd_vec, float), sdd_vec[-1] if len(sdd_vec) else 0.0)
     dt = 2.0 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-300)
     t_grid = np.concatenate([[0.0], np.cumsum(dt)])
     # toppra's s̈ is constant on each interval; at grid point k it is the interval k's
@@ -182,8 +192,15 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     checked = np.ones(N, bool)
     if opts.discretization == "collocation":
         checked[-1] = False
-    return finish_solution(problem, "toppra", grid, g, t_grid, sd, sdd, T, np.array(
-        [_top(hp) for hp in polys]), [], stats, region, checked=checked)
+    return finish_solution(problem, "toppra", grid, g, t_grid, sd, sdd, T, mvc, [], stats, region, checked=checked)
+
+
+def _speed2_unit(polys) -> float:
+    """σ of the module doc: the median over the grid of the largest |s̈| admissible at rest
+    (a profile from rest reaches ṡ² ~ 2|s̈| over the path), 1 where none is finite."""
+    acc = np.array([max(abs(x) for x in hp.accel_bounds(0.0)) for hp in polys])
+    acc = acc[np.isfinite(acc) & (acc > 0)]
+    return float(np.median(acc)) if acc.size else 1.0
 
 
 def _top(hp) -> float:
