@@ -173,10 +173,14 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
             if empty.size:
                 at = float(grid[empty.max()])
                 where = f": no state at s = {at:.6g} can reach the end"
-            elif not K[0, 0] - 1e-12 <= sd0 ** 2 <= K[0, 1] + 1e-12:
+            elif sd0 ** 2 > K[0, 1] + 1e-12:  # too fast to stop in time: the obstruction is at the start
                 at = 0.0
-                where = (f": the start speed² {sd0 ** 2:.6g} is outside the controllable set "
+                where = (f": the start speed² {sd0 ** 2:.6g} is above the controllable set "
                          f"[{K[0, 0]:.6g}, {K[0, 1]:.6g}] at s = 0 (the end cannot be reached from it)")
+            elif sd0 ** 2 < K[0, 0] - 1e-12:  # too slow: the end speed is out of reach, as the phase plane says
+                at = 1.0
+                where = (f": the end speed² {sd1 ** 2:.6g} cannot be reached (the controllable set at s = 0, "
+                         f"[{K[0, 0]:.6g}, {K[0, 1]:.6g}], lies above the start speed² {sd0 ** 2:.6g})")
         return Solution(status=Status.INFEASIBLE, infeasible_at=at,
                         message=f"toppra found no admissible profile ({code.value if hasattr(code, 'value') else code}){where}",
                         stats=stats, **base)

@@ -52,3 +52,16 @@ def test_toppra_time_scales_as_the_square_root_of_the_mass(problem_file, mass):
     prob = load_problem(problem_file("tensegrity-link", ("mass_kg = 1.0", f"mass_kg = {mass!r}")))
     sol = solve(prob, method="toppra", grid=1000)
     assert sol.ok and sol.T / np.sqrt(mass) == pytest.approx(ref.T, rel=1e-12)
+
+
+@pytest.mark.parametrize("edit, at", [
+    (("start_speed_per_s = 0.0", "start_speed_per_s = 50.0"), 0.0),  # too fast to stop by the end
+    (("end_speed_per_s = 0.0", "end_speed_per_s = 50.0"), 1.0),      # the end speed is out of reach
+])
+def test_toppra_places_an_unreachable_boundary_speed_where_the_phase_plane_does(problem_file, edit, at):
+    """Against the phase plane's verdict: a start speed above the controllable set is an
+    obstruction at s = 0, a start below it (the end speed cannot be reached) one at s = 1."""
+    prob = load_problem(problem_file("tensegrity-link", edit))
+    tp, pp = solve(prob, method="toppra", grid=200), solve(prob, method="phase-plane", grid=200)
+    assert tp.status.value == pp.status.value == "infeasible"
+    assert tp.infeasible_at == pp.infeasible_at == at
