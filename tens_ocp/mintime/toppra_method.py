@@ -10,11 +10,15 @@ with ``a_i = α``, ``b_i = β``, ``c_i = −γ`` (rows padded to a common count)
 ``F = I``. toppra's TOPPRA algorithm with the seidel solver computes the profile on the
 grid; its duration (constant-acceleration parametrizer) is the reported T.
 
-toppra's solvers work with absolute tolerances, so the problem is handed over in units
-where the speeds² are O(1): ``x = σ x'``, ``u = σ u'`` with σ the median over the grid of
-the largest |s̈| at rest (the rows become ``α u' + β x' ≤ γ/σ``), and the profile is
-scaled back. Without it T depended on the units: with the tensegrity link's mass 10⁴ or
-10⁶ kg (σ ~ 1e-4) toppra's T was 0.11–0.17 % off at N = 1000, against 4e-5 at 1 kg.
+toppra's solvers work with absolute tolerances (1e-10 … 1e-5 on ṡ² and s̈), so the
+problem is handed over in units where a typical speed² is ~10³: ``x = σ x'``,
+``u = σ u'`` with σ the median over the grid of the largest |s̈| at rest divided by 10³
+(the rows become ``α u' + β x' ≤ γ/σ``), and the profile is scaled back. Without it T
+depended on the units: with the tensegrity link's mass 10⁴ kg toppra's T was 0.11 % off
+at N = 1000 and 1.2 % at N = 10000, against 4e-5 and 2e-6 at 1 kg. Measured at
+N = 10000 on the named problems, speeds² of ~10³ are as accurate as the best of the SI
+units (−1.2e-6, +6.0e-5, −1.6e-8 relative on tensegrity-link, two-link-arm and
+two-link-pulley-arm), where speeds² of ~1 were 3–15x less accurate.
 """
 
 from __future__ import annotations
@@ -199,12 +203,18 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     return finish_solution(problem, "toppra", grid, g, t_grid, sd, sdd, T, mvc, [], stats, region, checked=checked)
 
 
+#: toppra's speeds² in units where a typical one is this large (module doc)
+TOPPRA_SPEED2 = 1e3
+
+
 def _speed2_unit(polys) -> float:
-    """σ of the module doc: the median over the grid of the largest |s̈| admissible at rest
-    (a profile from rest reaches ṡ² ~ 2|s̈| over the path), 1 where none is finite."""
-    acc = np.array([max(abs(x) for x in hp.accel_bounds(0.0)) for hp in polys])
+    """σ of the module doc: the median, over up to 64 grid points, of the largest |s̈|
+    admissible at rest (a profile from rest reaches ṡ² ~ 2|s̈| over the path) over
+    :data:`TOPPRA_SPEED2`; 1 where none is finite."""
+    pick = np.unique(np.linspace(0, len(polys) - 1, min(len(polys), 64)).astype(int))
+    acc = np.array([max(abs(x) for x in polys[k].accel_bounds(0.0)) for k in pick])
     acc = acc[np.isfinite(acc) & (acc > 0)]
-    return float(np.median(acc)) if acc.size else 1.0
+    return float(np.median(acc)) / TOPPRA_SPEED2 if acc.size else 1.0
 
 
 def _top(hp) -> float:

@@ -180,7 +180,7 @@ def test_unstoppable_start_speed_is_located_by_every_method(problem_file, method
     sol = solve(prob, method=method, grid=100)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
     assert ("exceeds the largest one from which the end can still be reached" in sol.message
-            or "outside the controllable set" in sol.message)  # toppra's own, equivalent verdict
+            or "above the controllable set" in sol.message)  # toppra's own, equivalent verdict
     I, r, fy, dth = _pulley_constants()
     assert f"{2 * r * fy / (I * dth):.6g}" in sol.message  # the closed form
 
