@@ -208,10 +208,10 @@ TOPPRA_SPEED2 = 1e3
 
 
 def _speed2_unit(polys) -> float:
-    """σ of the module doc: the median, over up to 64 grid points, of the largest |s̈|
+    """σ of the module doc: the median, over up to 16 grid points, of the largest |s̈|
     admissible at rest (a profile from rest reaches ṡ² ~ 2|s̈| over the path) over
     :data:`TOPPRA_SPEED2`; 1 where none is finite."""
-    pick = np.unique(np.linspace(0, len(polys) - 1, min(len(polys), 64)).astype(int))
+    pick = np.unique(np.linspace(0, len(polys) - 1, min(len(polys), 16)).astype(int))
     acc = np.array([max(abs(x) for x in polys[k].accel_bounds(0.0)) for k in pick])
     acc = acc[np.isfinite(acc) & (acc > 0)]
     return float(np.median(acc)) / TOPPRA_SPEED2 if acc.size else 1.0
