@@ -223,13 +223,19 @@ class _Table:
             raise ProblemFileError(f"{source}: {where} must be a table, got {_tname(data)}")
         self.data = data
         self.used: set[str] = set()
-        self.known: set[str] = set()  # keys asked about (has) but not read: allowed too
+        self.known: set[str] = set()  # optional keys asked about but not read: allowed too
 
     def error(self, key: str | None, msg: str) -> ProblemFileError:
         loc = f"{self.where} key '{key}'" if key else self.where
         return ProblemFileError(f"{self.source}: {loc}: {msg}")
 
     def has(self, key: str) -> bool:
+        """Is ``key`` given? (No side effect: also used for keys about to be refused.)"""
+        return key in self.data
+
+    def optional(self, key: str) -> bool:
+        """:meth:`has` for a valid optional key: it is named among the allowed keys even
+        where this file does not give it."""
         self.known.add(key)
         return key in self.data
 
@@ -571,7 +577,7 @@ def _parse_joint_spline(tab: _Table, model: TendonModel) -> PathSpec:
             raise tab.error(first, f"waypoints #{k + 1} and #{k + 2} are the same configuration "
                             "(zero-length segment); remove the repeated waypoint")
     knots: str | tuple[float, ...]
-    if tab.has("waypoint_s") and tab.has("knots"):
+    if tab.optional("waypoint_s") and tab.optional("knots"):
         raise tab.error("knots", "give either 'knots' (a rule) or 'waypoint_s' (explicit knots), not both")
     if tab.has("waypoint_s"):
         knots = tab.get("waypoint_s", "floats")

@@ -800,8 +800,13 @@ class AdmissibleRegion:
 
         ``normals[q]``: the facet normals of the candidate polygon that answered query q
         (its ``_normals``). Its points lie on those facets, where the saturated tendons
-        are known: each starts the min-max LP from that basis (:meth:`_facet_bases`), in
-        0–1 pivots instead of 1–40 from a cold start; the verdicts are the same.
+        are known: each starts the min-max LP from that basis (:meth:`_facet_bases`).
+        Measured on helix-mcmp (phase plane, N = 200): 74 % of the points then need no
+        pivot (85 % with 4 cells), against 0–41 pivots from a cold start; 14 % of the
+        bases are not dual feasible (a point at a vertex, or on a candidate facet that is
+        not the true one) and start cold. The verdicts are the same (0 differences in
+        16 446 points with 4 cells); the facets learnt from inadmissible points can differ
+        (another optimal active set), and with them T by ~1e-10.
         """
         from .allocation import allocate_batch
 

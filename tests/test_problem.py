@@ -92,7 +92,7 @@ BAD_EDITS = [
     # optional keys the reader only asks about are allowed keys too (waypoint_s was left out)
     ("spline-unknown-key", GOOD_FAMILY, 'kind = "joint-line"\nstart_deg = [30.0]\nend_deg = [150.0]',
      'kind = "joint-spline"\nwaypoints_deg = [[30.0], [90.0], [150.0]]\nfoo = 1',
-     r"\[path\] key 'foo': unknown key; allowed keys here: end_condition, kind, knots, waypoint_s, waypoints_deg"),
+     r"\[path\] key 'foo': unknown key; allowed keys here: end_condition, kind, knots, waypoint_s, waypoints_deg$"),
     ("name-used-twice", GOOD_GENERIC, 'name = "shoulder"\nposition_m = [0.0, 0.0]',
      'name = "upper"\nposition_m = [0.0, 0.0]', r"bar name 'upper' is already used by an anchor"),
     ("pulley-relative-to-itself", GOOD_PULLEYS, 'name = "elbow-ccw"\nkind = "joint"\nbar = "fore"\nrelative_to = "upper"',

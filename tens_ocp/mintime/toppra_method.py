@@ -12,7 +12,8 @@ grid; its duration (constant-acceleration parametrizer) is the reported T.
 
 toppra's solvers work with absolute tolerances (1e-10 … 1e-5 on ṡ² and s̈), so the
 problem is handed over in units where a typical speed² is ~10³: ``x = σ x'``,
-``u = σ u'`` with σ the median over the grid of the largest |s̈| at rest divided by 10³
+``u = σ u'`` with σ the median over (up to 16 points of) the grid of the largest |s̈| at
+rest divided by 10³
 (the rows become ``α u' + β x' ≤ γ/σ``), and the profile is scaled back. Without it T
 depended on the units: with the tensegrity link's mass 10⁴ kg toppra's T was 0.11 % off
 at N = 1000 and 1.2 % at N = 10000, against 4e-5 and 2e-6 at 1 kg. Measured at

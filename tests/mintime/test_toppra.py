@@ -45,9 +45,9 @@ def test_toppra_rejects_bad_discretization():
 def test_toppra_time_scales_as_the_square_root_of_the_mass(problem_file, mass):
     """Dimensional analysis: the same geometry and tendon forces with every mass scaled by
     m move as t ∝ √m (τ = M q̈ with M ∝ m), so T/√m is the same number. toppra works with
-    absolute tolerances; handed the problem in units where ṡ² = O(1) it gives that number
-    to round-off (measured ≤ 9e-16; in SI units it was 0.11–0.17 % off at 1e4–1e6 kg).
-    1e-12 leaves room for the order of operations on other machines."""
+    absolute tolerances; handed the problem in units where a typical ṡ² is ~10³ it gives
+    that number to round-off (measured ≤ 1.1e-15; in SI units it was 0.12–0.18 % off at
+    1e4–1e6 kg). 1e-12 leaves room for the order of operations on other machines."""
     ref = solve(load_problem("tensegrity-link"), method="toppra", grid=1000)
     prob = load_problem(problem_file("tensegrity-link", ("mass_kg = 1.0", f"mass_kg = {mass!r}")))
     sol = solve(prob, method="toppra", grid=1000)
