@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Any, Callable, Hashable
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
+from .dips import refined_zeros
 from .errors import ModelError, PathError, ProblemFileError
 from .gridmap import map_eval
 from .model.families import FAMILIES
@@ -700,11 +700,10 @@ def _shortest_cable(model: TendonModel, path: GeometricPath) -> str | None:
     A cable of length ℓ < ``MIN_CABLE_LENGTH_M`` has no direction ``(p_to − p_from)/ℓ``,
     so G (and every solver) gets 0/0 there. The lengths are evaluated on
     ``CABLE_SAMPLES`` uniform values of s (one mapped evaluation of the path and one of the
-    model's ``lengths``). Between two samples a length falls by at most about the change
-    over one sample spacing, so a sampled local minimum ℓ_k ≤ 2 max(|ℓ_k − ℓ_{k±1}|) may
-    hide a zero (a cable whose ends pass through each other has ℓ ≈ v |s − s*|, giving
-    ℓ_k ≤ |ℓ_k − ℓ_{k−1}|/2 at the nearer sample): those are refined on the continuous
-    path by minimizing ℓ² (smooth where ℓ has a kink) over the two neighbouring intervals.
+    model's ``lengths``). The sampled minima of ℓ² that may hide a zero between samples
+    (a cable whose ends pass through each other has ℓ ≈ v |s − s*|) are refined on the
+    continuous path by :func:`tens_ocp.dips.refined_zeros`, on ℓ² (smooth where ℓ has a
+    kink).
     """
     cables = np.asarray(model.cable_indices, dtype=int)
     if cables.size == 0:
@@ -719,27 +718,11 @@ def _shortest_cable(model: TendonModel, path: GeometricPath) -> str | None:
         return float(np.asarray(model.lengths(q))[i, 0])
 
     found: list[tuple[int, float, float]] = []  # (tendon index, s, length)
-    step = np.abs(np.diff(L, axis=0))
-    pad = np.full((1, cables.size), np.inf)
-    zero = np.zeros((1, cables.size))
-    local_min = (L <= np.vstack([pad, L[:-1]])) & (L <= np.vstack([L[1:], pad]))
-    slope = np.maximum(np.vstack([zero, step]), np.vstack([step, zero]))
     for j, i in enumerate(int(c) for c in cables):
-        k = int(np.argmin(L[:, j]))
-        if L[k, j] < MIN_CABLE_LENGTH_M:
-            found.append((i, float(s[k]), float(L[k, j])))
-            continue
-        for k in np.flatnonzero(local_min[:, j] & (L[:, j] <= 2.0 * slope[:, j])):
-            sk0 = float(s[k])
-            lo, hi = s[max(k - 1, 0)] - sk0, s[min(k + 1, s.size - 1)] - sk0
-            # in the offset u = s − s_k, as the bounded method's tolerance is relative to |u|
-            res = minimize_scalar(lambda u, sk0=sk0, i=i: length_at(sk0 + u, i) ** 2, bounds=(lo, hi),
-                                  method="bounded", options={"xatol": 1e-14})
-            sk = sk0 + float(res.x)
-            lk = length_at(sk, i)
-            if lk < MIN_CABLE_LENGTH_M:
-                found.append((i, sk, lk))
-                break
+        # ℓ² is smooth where ℓ has a kink (ends passing through each other): refined on it
+        zeros = refined_zeros(s, L[:, j] ** 2, lambda x, i=i: length_at(x, i) ** 2, MIN_CABLE_LENGTH_M ** 2)
+        if zeros:
+            found.append((i, zeros[0][0], float(np.sqrt(zeros[0][1]))))
     if not found:
         return None
     i, sk, lk = found[0]

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
+from ..dips import refined_zeros
 from ..dynamics import PathDynamics, PathDynamicsGrid
 from ..problem import Problem
 from ..region import AdmissibleRegion, HalfPlanes, PolygonStack, top_of
@@ -73,8 +73,8 @@ def rank_loss(problem: Problem) -> RankLoss | None:
     Every method and ``tens-ocp show`` use this one verdict, so that it does not depend on
     which grid a method samples. σ_min(G(s)) is sampled at 401 uniform points; each
     sampled local minimum below 5 % of the scale, or at most twice its change to a
-    neighbouring sample (:func:`_refined_dips`), is refined by golden-section search in the
-    bracket of its two neighbouring samples (to ~1e-16 in s), so that a singular configuration
+    neighbouring sample (:func:`tens_ocp.dips.refined_zeros`), is refined by golden-section
+    search in the bracket of its two neighbouring samples (to ~1e-16 in s), so that a singular configuration
     between samples (σ_min ∝ |s − s*|, a V-shaped dip) is found. Rank is lost where
     ``σ_min ≤ RANK_RTOL · scale``. Cached on the problem.
     """
@@ -99,58 +99,9 @@ def _rank_loss(problem: Problem) -> RankLoss | None:
         def sigma_min(s: float) -> float:
             return float(_singular_values(dyn.at(s)[3][None])[0, -1])
 
-        found += [RankLoss(x, v, scale) for x, v in _refined_dips(grid, smin, sigma_min, _DIP * scale,
-                                                                  RANK_RTOL * scale)]
+        found += [RankLoss(x, v, scale)
+                  for x, v in refined_zeros(grid, smin, sigma_min, RANK_RTOL * scale, dip=_DIP * scale)]
     return min(found, key=lambda r: r.s) if found else None
-
-
-def _refined_dips(grid: np.ndarray, values: np.ndarray, f: Callable[[float], float], dip: float,
-                  zero: float) -> list[tuple[float, float]]:
-    """The points where a nonnegative function sampled as ``values`` on ``grid`` reaches
-    ``zero`` or less: ``[(s, f(s))]``.
-
-    Each sampled local minimum that may hide a zero between its neighbouring samples is
-    refined by golden-section search in their bracket (to ~1e-16 in s), so that a zero
-    between samples (a V-shaped dip ``f ∝ |s − s*|``) is found; bounded Brent where the
-    samples are no strict bracket (an end sample, a flat minimum). A minimum may hide one
-    where it lies below ``dip``, or, whatever the scale, where it is at most twice its
-    larger change to a neighbour (a V of slope c puts the nearer sample at ``c·d`` with
-    ``d ≤ h/2`` and its neighbours ``c·h`` higher: the rule of the problem loader's cable
-    check), which catches a path that turns so fast that the samples beside a zero are
-    far from it (a bar spun through many turns).
-    """
-    from scipy.optimize import minimize_scalar
-
-    left = np.r_[np.inf, values[:-1]]
-    right = np.r_[values[1:], np.inf]
-    with np.errstate(invalid="ignore"):  # inf − inf at the ends: no change there
-        change = np.fmax(np.where(np.isfinite(left), left - values, 0.0),
-                         np.where(np.isfinite(right), right - values, 0.0))
-    deep = (values < dip) | (values <= 2.0 * change)
-    out = []
-    for k in np.nonzero((values <= left) & (values <= right) & deep)[0]:
-        best_s, best = float(grid[k]), float(values[k])
-        if best > zero:
-            a, b = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])
-            x, fx, inside = best_s, best, False
-            if 0 < k < grid.size - 1:  # an end sample has no bracket around it
-                try:  # golden section inside the sampled bracket: reaches |s − s*| ~ 1e-16
-                    r = minimize_scalar(f, bracket=(a, best_s, b), method="golden", options={"xtol": 1e-15})
-                    x, fx, inside = float(r.x), float(r.fun), a <= r.x <= b
-                except ValueError:  # not a strict bracket (a flat minimum)
-                    pass
-            if not inside:
-                # bounded Brent in the offset u = s − s_k: its tolerance is relative to |u|, so
-                # it reaches a zero next to an end sample to ~1e-14 (in s it would stop at
-                # ~1.5e-8, where a V-shaped σ_min is still far above the zero threshold)
-                r = minimize_scalar(lambda u: f(best_s + u), bounds=(a - best_s, b - best_s), method="bounded",
-                                    options={"xatol": 1e-14})
-                x, fx = best_s + float(r.x), float(r.fun)
-            if fx < best:
-                best_s, best = x, fx
-        if best <= zero:
-            out.append((best_s, best))
-    return out
 
 
 def interior_rest(problem: Problem) -> float | None:
@@ -176,7 +127,7 @@ def _interior_rest(problem: Problem) -> float | None:
     def speed(s: float) -> float:
         return float(np.linalg.norm(problem.path.evaluate(np.array([min(max(s, 0.0), 1.0)]))[1]))
 
-    dips = _refined_dips(grid, dq, speed, _DIP * scale, _ZERO_VELOCITY_RTOL * scale)
+    dips = refined_zeros(grid, dq, speed, _ZERO_VELOCITY_RTOL * scale, dip=_DIP * scale)
     inside = [x for x, _ in dips if 1e-9 < x < 1.0 - 1e-9]
     return min(inside) if scale > 0 and inside else None
 
