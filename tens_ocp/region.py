@@ -782,15 +782,20 @@ class AdmissibleRegion:
         bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
         if bad.size == 0:
             return True
-        m = G.shape[1]
+        self._learn_separating(res, bad)
+        return False
+
+    def _learn_separating(self, res, bad: np.ndarray) -> None:
+        """Remember the facets that separate the inadmissible points ``bad`` of an
+        allocation ``res``: the tendons off its active set (see :meth:`certify`)."""
+        m = self.m
         for k in bad:
             # rows of the epigraph LP: i and i + m are the two sides of tendon i
             act = {int(i) % m for i in np.asarray(res.active_set[k]).ravel() if int(i) >= 0}
             rest = tuple(sorted(set(range(m)) - act))
-            if len(rest) == G.shape[0] - 1 and rest not in self._facets:
+            if len(rest) == self.n - 1 and rest not in self._facets:
                 self._facets[rest] = None
                 self.facet_version += 1
-        return False
 
     def certify_each(self, queries: list[tuple[tuple, np.ndarray]],
                      normals: list[np.ndarray | None] | None = None) -> np.ndarray:
@@ -840,13 +845,7 @@ class AdmissibleRegion:
         bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
         ok[owner[off_range]] = False
         ok[owner[bad]] = False
-        m = self.m
-        for k in bad:
-            act = {int(i) % m for i in np.asarray(res.active_set[k]).ravel() if int(i) >= 0}
-            rest = tuple(sorted(set(range(m)) - act))
-            if len(rest) == self.n - 1 and rest not in self._facets:
-                self._facets[rest] = None
-                self.facet_version += 1
+        self._learn_separating(res, bad)
         return ok
 
     @property

@@ -171,9 +171,13 @@ def integrate_arc(solver: OdeSolver, events: Sequence[Callable],
     direction = np.array([float(getattr(e, "direction", 0.0)) for e in events])
     dense = PiecewiseDense(solver.t, solver.direction)
     steps = 0
+
+    def event_values() -> np.ndarray:
+        return np.array([e(solver.t, solver.y) for e in events], float)
+
     if checkpoints is not None:
         checkpoints.mark(0)
-    g = np.array([e(solver.t, solver.y) for e in events], float)
+    g = event_values()
     saved = [_state(solver)] if checkpoints is not None else []  # after 0, 1, … accepted steps
 
     def rewind(k: int) -> np.ndarray:
@@ -182,7 +186,7 @@ def integrate_arc(solver: OdeSolver, events: Sequence[Callable],
         del saved[k + 1:]
         dense.truncate(k)
         checkpoints.mark(k)
-        return np.array([e(solver.t, solver.y) for e in events], float)
+        return event_values()
 
     while True:
         if checkpoints is not None:
@@ -198,7 +202,7 @@ def integrate_arc(solver: OdeSolver, events: Sequence[Callable],
         t_old, t = float(solver.t_old), float(solver.t)
         sol = solver.dense_output()
         dense.add(sol)
-        g_new = np.array([e(t, solver.y) for e in events], float)
+        g_new = event_values()
         up, down = (g <= 0) & (g_new >= 0), (g >= 0) & (g_new <= 0)
         active = np.nonzero((up & (direction > 0)) | (down & (direction < 0)) | ((up | down) & (direction == 0)))[0]
         result = None
