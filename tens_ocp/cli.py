@@ -26,6 +26,10 @@ __all__ = ["main"]
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
 
+class _BadOption(ValueError):
+    """An option value the command cannot use (exit status 2, as argparse's own)."""
+
+
 def _jsonable(x: Any) -> Any:
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
@@ -242,8 +246,15 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _cmd_figure(args: argparse.Namespace) -> int:
     from .figures import make_figure
 
-    out = make_figure(args.name, args.out, progress=not args.json and not args.no_progress,
-                      max_stages=args.max_stages)
+    if args.max_stages is not None and args.max_stages < 1:
+        raise _BadOption(f"--max-stages must be >= 1 (got {args.max_stages})")
+    try:
+        out = make_figure(args.name, args.out, progress=not args.json and not args.no_progress,
+                          max_stages=args.max_stages)
+    except ValueError as exc:
+        if args.max_stages is None:
+            raise
+        raise _BadOption(f"{args.name} --max-stages {args.max_stages}: {exc}") from None
     if args.json:
         _print_json(out.data)
     else:
@@ -268,11 +279,19 @@ def _parse_disturbance(text: str | None):
 
 
 def _track_setup(args: argparse.Namespace):
-    from .control.laws import ComputedTorque, RobustLyapunov
-    from .control.uncertainty import Uncertainty
     from .problem import load_problem
 
     prob = load_problem(args.problem)
+    try:
+        return _track_options(args, prob)
+    except ValueError as exc:  # the options' own checks: a bad value, or one the problem cannot take
+        raise _BadOption(f"{args.problem}: {exc}") from None
+
+
+def _track_options(args: argparse.Namespace, prob):
+    from .control.laws import ComputedTorque, RobustLyapunov
+    from .control.uncertainty import Uncertainty
+
     if args.delta is not None:
         prob = prob.with_limits(delta=args.delta)
     if args.controller == "robust":
@@ -372,6 +391,22 @@ def _positive(text: str) -> float:
     return _number(text, 0.0)
 
 
+def _finite(text: str) -> float:
+    """A finite number (argparse type)."""
+    return _number(text, -math.inf, low_open=True)
+
+
+def _samples(text: str) -> int:
+    """``--samples``: an integer >= 2 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 2, got {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"must be >= 2 (got {value})")
+    return value
+
+
 def _grid_points(text: str) -> int:
     """``--grid`` value: an integer >= :data:`tens_ocp.problem.MIN_GRID` (argparse type)."""
     from .problem import MIN_GRID
@@ -405,7 +440,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("show", help="describe a problem: model, tendons, rank of G, self-stress")
     sp.add_argument("problem", metavar="NAME|FILE")
-    sp.add_argument("--samples", type=int, default=101, help="path samples for the rank check (default 101)")
+    sp.add_argument("--samples", type=_samples, default=101, help="path samples for the rank check, >= 2 (default 101)")
     sp.add_argument("--json", action="store_true", help="print one JSON object")
     sp.set_defaults(func=_cmd_show)
 
@@ -443,11 +478,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("problem", metavar="NAME|FILE")
     sp.add_argument("--controller", choices=["computed-torque", "robust"], default="computed-torque",
                     help="computed torque with integral action (seed eq. 1) or the robust Lyapunov law (seed 6)")
-    sp.add_argument("--uncertainty", type=float, default=None, metavar="FRACTION",
+    sp.add_argument("--uncertainty", type=_finite, default=None, metavar="FRACTION",
                     help="relative mass error of the controller's model (default 0; 0.1 with --delta-sweep)")
-    sp.add_argument("--length-error", type=float, default=0.0, metavar="FRACTION",
+    sp.add_argument("--length-error", type=_finite, default=0.0, metavar="FRACTION",
                     help="relative error of bar lengths and pulley radii in the controller's model")
-    sp.add_argument("--anchor-error", type=float, default=0.0, metavar="FRACTION",
+    sp.add_argument("--anchor-error", type=_finite, default=0.0, metavar="FRACTION",
                     help="anchor displacement in the controller's model, as a fraction of the longest bar")
     sp.add_argument("--disturbance", default=None, metavar="FRACTION[@HZ]",
                     help="external force: amplitude relative to the peak reference force, sinusoid at HZ "
@@ -462,7 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="computed torque: freeze the error integral while a tension is clipped")
     sp.add_argument("--bandwidth", type=_positive, default=None, metavar="RAD_S",
                     help="closed-loop bandwidth omega (default 20/T)")
-    sp.add_argument("--initial-error", type=float, default=0.0, help="initial error added to every coordinate (rad or m)")
+    sp.add_argument("--initial-error", type=_finite, default=0.0, help="initial error added to every coordinate (rad or m)")
     sp.add_argument("--grid", type=_grid_points, default=None, help="path grid of the phase-plane reference, >= 3 (default: the problem's)")
     sp.add_argument("--delta-sweep", type=_delta, nargs="*", default=None, metavar="D",
                     help="plan with each delta (default 0.5 ... 1.0) and report min time, tracking error and saturation")
@@ -493,6 +528,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except ProblemFileError as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except _BadOption as exc:
+        print(f"tens-ocp: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # an output path that cannot be written (--out a file, no permission)
+        print(f"tens-ocp: error: cannot write {exc.filename or '?'}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
     except np.linalg.LinAlgError as exc:  # a ValueError: caught first, never a bare numpy message
         where = (getattr(args, "current_problem", None) or getattr(args, "problem", None)

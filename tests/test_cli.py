@@ -167,3 +167,31 @@ def test_track_options_out_of_range_name_the_option(argv, option, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert f"argument {option}:" in err and "[limits]" not in err
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["track", "tensegrity-link", "--uncertainty", "nan"], "argument --uncertainty"),
+    (["track", "tensegrity-link", "--anchor-error", "-0.1"], "uncertainty 'anchor' must be >= 0"),
+    (["track", "tensegrity-link", "--disturbance", "0.1@-3"], "--disturbance '0.1@-3'"),
+    (["track", "tensegrity-link", "--controller", "robust", "--anti-windup"], "--anti-windup applies to"),
+    (["show", "tensegrity-link", "--samples", "0"], "argument --samples: must be >= 2"),
+    (["figure", "fig7b", "--max-stages", "0"], "--max-stages must be >= 1"),
+])
+def test_bad_option_values_are_usage_errors(capsys, argv, says):
+    """A value the command cannot use exits 2 with one line naming the option, like the
+    values argparse checks itself (they exited 1, some with scipy's or numpy's words)."""
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse's own: exit 2
+        rc = exc.code
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert says in err[-1] and "Traceback" not in "\n".join(err)
+
+
+def test_an_output_path_that_cannot_be_written_is_a_usage_error(tmp_path, capsys):
+    """``--out`` naming an existing file: one line naming the path, exit 2, no traceback."""
+    f = tmp_path / "taken"
+    f.write_text("")
+    assert main(["figure", "fig7a", "--out", str(f)]) == 2
+    assert f"cannot write {f}" in capsys.readouterr().err
