@@ -274,12 +274,24 @@ class ClosedLoop:
 
     @property
     def stable(self) -> bool:
-        return self.max_real_eig < 0.0
+        """All eigenvalues of ``A_cl`` left of ``−STABILITY_RTOL · max|λ|`` (an undamped
+        mode computed at ~1e-16 is not stable: it has no steady-state covariance)."""
+        return _stable(self.max_real_eig, self.A)
 
     @property
     def energy(self) -> float:
         """``E(uᵀu) = tr E(uuᵀ)``."""
         return float(np.trace(self.control_covariance))
+
+
+#: Relative margin of the stability test: round-off in the eigenvalues of an (n x n) matrix
+#: is ~n·ε·|λ|max, orders below this; a slower decay has a covariance beyond 1e9 of its scale.
+STABILITY_RTOL = 1e-9
+
+
+def _stable(max_real_eig: float, A: np.ndarray) -> bool:
+    scale = float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0)) if A.size else 0.0
+    return max_real_eig < -STABILITY_RTOL * max(scale, np.finfo(float).tiny)
 
 
 def closed_loop(plant: Plant, Ac: np.ndarray, Bc: np.ndarray, Cc: np.ndarray) -> ClosedLoop:
@@ -310,7 +322,7 @@ def closed_loop(plant: Plant, Ac: np.ndarray, Bc: np.ndarray, Cc: np.ndarray) ->
     Bcl = np.block([[plant.Bw, np.zeros((nx, plant.ny))], [np.zeros((nc, plant.nw)), Bc]])
     Wcl = sla.block_diag(plant.W, plant.V)
     max_re = float(np.max(np.linalg.eigvals(Acl).real))
-    if max_re < 0:
+    if _stable(max_re, Acl):
         P = sla.solve_continuous_lyapunov(Acl, -(Bcl @ Wcl @ Bcl.T))
         P = 0.5 * (P + P.T)
     else:  # no steady state
@@ -1046,7 +1058,12 @@ def design(
             logger.info("terminal design: no LQG proxy (Riccati failed); balancing by the filter covariance")
         else:
             X0, proxy_energy = proxy
-            S = np.linalg.cholesky(X0 + _BALANCE_FLOOR * float(np.linalg.eigvalsh(X0)[-1]) * np.eye(plant.nx))
+            try:
+                S = np.linalg.cholesky(X0 + _BALANCE_FLOOR * float(np.linalg.eigvalsh(X0)[-1]) * np.eye(plant.nx))
+            except np.linalg.LinAlgError:  # no positive covariance (e.g. an undamped mode left alone)
+                logger.info("terminal design: the LQG proxy covariance is not positive definite; "
+                            "balancing by the filter covariance")
+                S, proxy_energy = None, None
     if S is None and balance in ("lqg", "filter") and Q0 is not None:
         S = np.linalg.cholesky(Q0 + _BALANCE_FLOOR * float(np.linalg.eigvalsh(Q0)[-1]) * np.eye(plant.nx))
     if S is not None:

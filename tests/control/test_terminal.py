@@ -345,3 +345,25 @@ def test_bad_design_plant_and_keywords() -> None:
         design(oscillator(), 0.5, solvr="scs")  # type: ignore[call-arg]
     with pytest.raises(ValueError, match="scalar output only"):
         lqg_design(two_mass(), TWO_MASS_OMEGA)
+
+
+@pytest.mark.parametrize("w2", [1.0, 3.0])
+def test_an_undamped_plant_gets_a_damping_controller_not_a_zero_one(w2):
+    """Undamped oscillator driven by noise: with u = 0 its covariance is unbounded, so the
+    zero controller is infeasible. Its closed loop has eigenvalues ±iω computed with real
+    parts ~1e-16, which the stability test used to accept: lqg_design then reported the
+    zero controller as 'optimal' with energy 0 and E(zzᵀ) ≈ -2e14, and design() raised a
+    bare LinAlgError on its negative LQG proxy covariance. Against each other: both
+    methods must now agree on a positive energy, with a stable, verified loop."""
+    A = np.array([[0.0, 1.0], [-w2, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    plant = Plant(A=A, Bu=B, Bw=B, Cy=np.array([[1.0, 0.0]]), Cz=np.array([[1.0, 0.0]]), W=np.eye(1),
+                  V=1e-4 * np.eye(1))
+    assert not closed_loop(plant, np.zeros((2, 2)), np.zeros((2, 1)), np.zeros((1, 2))).stable
+    lqg = lqg_design(plant, 1.0)
+    sdp = design(plant, 1.0)
+    for d in (lqg, sdp):
+        assert d.status is DesignStatus.OPTIMAL and d.verification.passed
+        assert closed_loop(plant, d.Ac, d.Bc, d.Cc).stable and d.energy > 0.0
+    # the two optima agree to the SDP's verified accuracy (rtol 1e-5 of the verification)
+    assert sdp.energy == pytest.approx(lqg.energy, rel=1e-5)
