@@ -302,6 +302,12 @@ def _track_options(args: argparse.Namespace, prob):
         if args.robust_input != "saturation":
             raise ValueError("--robust-input applies to --controller robust only")
         law = ComputedTorque(bandwidth_rad_s=args.bandwidth, anti_windup=args.anti_windup)
+    if args.controller == "robust" and args.robust_input == "sign" and args.rate_hz is None:
+        raise ValueError("--robust-input sign: the sign law k_d sgn(r) is discontinuous: give --rate-hz "
+                         "(a digital loop) or keep --robust-input saturation")
+    method = args.allocation or prob.limits.allocation
+    if method.endswith("min-force") and prob.limits.min_tension_n is None:
+        raise ValueError(f"--allocation {method} needs [limits] min_tension_n in the problem file")
     sweep = args.delta_sweep is not None
     mass = args.uncertainty if args.uncertainty is not None else (0.1 if sweep else 0.0)
     unc = Uncertainty(mass=mass, length=args.length_error, anchor=args.anchor_error)

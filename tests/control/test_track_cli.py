@@ -44,7 +44,7 @@ def test_track_delta_sweep_reports_time_and_saturation(capsys, tmp_path):
 ])
 def test_track_bad_input_exits_nonzero(capsys, argv, message):
     code = main(["track", "tensegrity-link", "--grid", "100", *argv])
-    assert code != 0
+    assert code == 2  # a bad option value, as argparse's own
     assert message in capsys.readouterr().err
     # (out-of-range option values, e.g. --delta 1.5, are argparse errors: tests/test_cli.py)
 
