@@ -624,6 +624,17 @@ def _run(problem: Any, solver: str, options: dict[str, Any] | None, nx: int) -> 
                 logger.warning("terminal design: %s failed (%s); retrying with static regularization %s", solver,
                                exc, attempts[i + 1].get("static_regularization_constant", "default"))
                 continue
+            if solver == "clarabel" and not options:
+                # Clarabel's KKT solves break down on some plants at the infeasibility
+                # boundary, where SCS still certifies infeasibility (or gives a point for the
+                # verification to judge): measured on random 6-state plants that
+                # lqg_design also calls infeasible
+                logger.warning("terminal design: clarabel failed (%s); trying SCS", exc)
+                try:
+                    return _run(problem, "scs", None, nx)
+                except SolverError as scs_exc:
+                    raise SolverError(f"terminal design: clarabel failed on the {nx}-state LMI ({exc}), "
+                                      f"and so did SCS ({scs_exc})") from exc
             raise SolverError(f"terminal design: {solver} failed on the {nx}-state LMI: {exc}") from exc
     return _stats(problem, solver, time.perf_counter() - t0)
 

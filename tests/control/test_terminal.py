@@ -271,12 +271,33 @@ def test_printed_recovery_fails_verification(monkeypatch: pytest.MonkeyPatch) ->
 
 
 def test_solver_crash_raises(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Clarabel and then SCS both crash: a SolverError naming both, never a number."""
     def crash(self, *args, **kwargs):
         raise cp.error.SolverError("simulated crash")
 
     monkeypatch.setattr(cp.Problem, "solve", crash)
-    with pytest.raises(SolverError, match="simulated crash"):
+    with pytest.raises(SolverError, match="clarabel failed .*simulated crash.*and so did SCS"):
         design(oscillator(), 0.5)
+
+
+def test_a_clarabel_crash_falls_back_to_scs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Clarabel breaking down (seen at the infeasibility boundary) hands the LMI to SCS,
+    whose answer the verification judges as usual: against the Clarabel optimum of the
+    same plant (SCS's 1e-4 as in test_scs_option)."""
+    ref = design(oscillator(), 0.5).energy
+    solve = cp.Problem.solve
+
+    def clarabel_crashes(self, *args, **kwargs):
+        if kwargs.get("solver") == cp.CLARABEL:
+            raise cp.error.SolverError("simulated crash")
+        return solve(self, *args, **kwargs)
+
+    monkeypatch.setattr(cp.Problem, "solve", clarabel_crashes)
+    d = design(oscillator(), 0.5)
+    assert d.solver.solver == "scs"
+    assert d.status in ("optimal", "inaccurate", "verification_failed")
+    if d.ok:
+        assert d.energy_verified == pytest.approx(ref, rel=1e-4)
 
 
 def test_closed_loop_of_unstable_controller_has_no_covariance() -> None:
