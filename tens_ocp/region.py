@@ -575,7 +575,7 @@ class AdmissibleRegion:
             beta = np.concatenate([d, -d])
             gamma = np.concatenate([hi - e, e - lo])
             return _normalize(alpha, beta, gamma, float(max(np.abs(c).max(), np.abs(d).max(), 1e-300)))
-        tc = G @ ((lo + hi) / 2.0)
+        tc = G @ self.centre_tension
         r = (hi - lo) / 2.0
         if n == 1:
             g = G[0]
@@ -631,7 +631,7 @@ class AdmissibleRegion:
         subs = np.array(list(self._facets))
         Y0 = self._normals(G, subs, previous)  # (N, F, n)
         Y = np.concatenate([Y0, -Y0], axis=1)
-        h = np.einsum("kfn,kn->kf", Y, G @ ((lo + hi) / 2.0)) + np.abs(Y @ G) @ ((hi - lo) / 2.0)
+        h = np.einsum("kfn,kn->kf", Y, G @ self.centre_tension) + np.abs(Y @ G) @ ((hi - lo) / 2.0)
         rows = (np.einsum("kfn,kn->kf", Y, u), np.einsum("kfn,kn->kf", Y, v2),
                 h - np.einsum("kfn,kn->kf", Y, v0))
         scale = np.maximum(np.abs(u).max(axis=1, initial=0), np.abs(v2).max(axis=1, initial=0))
@@ -686,7 +686,7 @@ class AdmissibleRegion:
             scale = np.maximum(np.abs(c).max(axis=1), np.abs(d).max(axis=1))
             return rows, np.ones(rows[0].shape, bool), scale, rank_reason
         scale = np.maximum(np.abs(u).max(axis=1, initial=0), np.abs(v2).max(axis=1, initial=0))
-        tc = G @ ((lo + hi) / 2.0)
+        tc = G @ self.centre_tension
         r = (hi - lo) / 2.0
         if n == 1:
             half = np.abs(G[:, 0, :]) @ r
@@ -750,7 +750,7 @@ class AdmissibleRegion:
         if not self._facets:
             return None
         lo, hi = self.lower, self.upper
-        tc, r = G @ ((lo + hi) / 2.0), (hi - lo) / 2.0
+        tc, r = G @ self.centre_tension, (hi - lo) / 2.0
         subs = np.array(list(self._facets))
         Y0 = self._normals(G[None], subs, None if previous is None else [previous])[0]
         Y = np.vstack([Y0, -Y0])

@@ -74,8 +74,8 @@ def rank_loss(problem: Problem) -> RankLoss | None:
     which grid a method samples. σ_min(G(s)) is sampled at 401 uniform points; each
     sampled local minimum below 5 % of the scale, or at most twice its change to a
     neighbouring sample (:func:`tens_ocp.dips.refined_zeros`), is refined by golden-section
-    search in the bracket of its two neighbouring samples (to ~1e-16 in s), so that a singular configuration
-    between samples (σ_min ∝ |s − s*|, a V-shaped dip) is found. Rank is lost where
+    search in the bracket of its two neighbouring samples (to ~1e-16 in s), so that a
+    singular configuration between samples (σ_min ∝ |s − s*|, a V-shaped dip) is found. Rank is lost where
     ``σ_min ≤ RANK_RTOL · scale``. Cached on the problem.
     """
     return problem.cached("rank_loss", lambda: _rank_loss(problem))

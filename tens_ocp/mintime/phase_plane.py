@@ -611,18 +611,9 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
         oracle.defer(False)
 
 
-def _slope_left(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
-    s = max(s, h)
-    return (oracle.mvc(s) - oracle.mvc(s - h)) / h
-
-
-def _slope_right(oracle: _Oracle, s: float, h: float = 1e-7) -> float:
-    s = min(s, 1.0 - h)
-    return (oracle.mvc(s + h) - oracle.mvc(s)) / h
-
-
 def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, ...]:
-    """:func:`_slope_left` at many points, and the MVC and ``a_lo`` at the top there."""
+    """The MVC's backward-difference slope over ``[s − h, s]`` (over ``[0, h]`` within h of
+    the start) at many points, and the MVC and ``a_lo`` at the top there."""
     sc = np.maximum(s, h)
     k = s.size
     with np.errstate(invalid="ignore"):  # inf − inf where the MVC is unbounded (tested by the caller)
@@ -778,7 +769,8 @@ def _classify(oracle: _Oracle, s: float) -> str:
     top = oracle.top(s)
     if top.a_hi - top.a_lo > 1e-9 * (1 + abs(top.a_hi)):
         return "singular"
-    left, right = _slope_left(oracle, s), _slope_right(oracle, s)
+    at = np.array([s])
+    left, right = float(_slopes_left(oracle, at)[0][0]), float(_slopes_right(oracle, at)[0][0])
     jump = abs(right - left) > 1e-3 * (1 + abs(left) + abs(right))
     return "discontinuity" if jump else "tangent"
 
