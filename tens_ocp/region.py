@@ -79,8 +79,14 @@ def _facet_normals_rows(rows: np.ndarray, scale: np.ndarray | None = None) -> np
     with np.errstate(all="ignore"):
         try:
             y = np.linalg.solve(At, np.broadcast_to(e, At.shape[:-1] + (1,)))[..., 0]
-        except np.linalg.LinAlgError:  # an exactly singular one: all by QR
+        except np.linalg.LinAlgError:  # exactly singular ones (det 0, the same LU): by QR
             y = np.full(rows.shape[:-2] + (n,), np.nan)
+            regular = np.linalg.det(At) != 0
+            if regular.any():
+                try:
+                    y[regular] = np.linalg.solve(At[regular], e)[..., 0]
+                except np.linalg.LinAlgError:
+                    pass
         y = y / np.linalg.norm(y, axis=-1, keepdims=True)
         resid = np.abs(np.matmul(rows, y[..., None])[..., 0]).max(axis=-1, initial=0.0)
         if scale is None:
@@ -502,6 +508,65 @@ def _stack_from_rows(rows: tuple, ok: np.ndarray, scale: np.ndarray, rank_reason
     return stack
 
 
+# Screening of the remembered facets over one Runge–Kutta step (:func:`_may_bind`): a
+# facet is kept where its least slack at the step's two ends is within _BIND_REACH times
+# its change between them (a slack that varies about linearly over the step), or within
+# _BIND_FLOOR of the bounds' size.
+_BIND_REACH = 3.0
+_BIND_FLOOR = 1e-6
+
+
+def _may_bind(rows: tuple, b: np.ndarray) -> np.ndarray | None:
+    """Facets that may bound s̈ between two path points, from their rows at both.
+
+    Parameters
+    ----------
+    rows : tuple of ndarray, each (2, 2F)
+        Unnormalized rows (α, β, γ) of F facets at the two points, the facets with
+        normal y then with −y (:meth:`AdmissibleRegion._candidate_rows`).
+    b : ndarray, shape (B,)
+        Speeds² spanning the queries between the two points.
+
+    Returns
+    -------
+    ndarray of bool, shape (F,), or None
+        The facets to keep; None when a bound is unbounded at either point, or when
+        there are no two points (screening does not apply).
+
+    Notes
+    -----
+    A row bounds s̈ ≤ (γ − βb)/α (α > 0) or ≥ (α < 0); its slack is the distance of its
+    bound from the binding one. Kept: facets whose least slack (over both points and b)
+    is at most ``_BIND_REACH`` times its change between the points plus
+    ``_BIND_FLOOR`` times the size of the bounds; facets with a row that bounds b alone
+    (|α| ≤ 1e-9 |(α, β)|) or whose α changes sign between the points (the bound passes
+    through infinity). A heuristic by design: its misses are caught by certification.
+    """
+    al, be, ga = (np.asarray(x, float) for x in rows)
+    if al.shape[0] != 2:
+        return None
+    F = al.shape[1] // 2
+    nrm = np.hypot(al, be)
+    vel = np.abs(al) <= 1e-9 * np.maximum(nrm, 1e-300)
+    up, dn = (al > 0) & ~vel, (al < 0) & ~vel
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = (ga[:, :, None] - be[:, :, None] * b[None, None, :]) / np.where(vel, 1.0, al)[:, :, None]
+    hi = np.where(up[:, :, None], bound, np.inf).min(axis=1)  # (2, B)
+    lo = np.where(dn[:, :, None], bound, -np.inf).max(axis=1)
+    if not (np.all(np.isfinite(hi)) and np.all(np.isfinite(lo))):
+        return None
+    slack = np.where(up[:, :, None], bound - hi[:, None, :], np.where(dn[:, :, None], lo[:, None, :] - bound, np.inf))
+    per_facet = np.minimum(slack[:, :F], slack[:, F:])  # (2, F, B)
+    least = per_facet.min(axis=(0, 2))
+    change = np.abs(per_facet[0] - per_facet[1])
+    change = np.where(np.isfinite(change), change, np.inf).max(axis=1)
+    size = float(np.max(np.abs(np.concatenate([hi, lo]))))
+    keep = least <= _BIND_REACH * change + _BIND_FLOOR * size
+    keep |= (vel[:, :F] | vel[:, F:]).any(axis=0)
+    keep |= np.sign(al[0, :F]) != np.sign(al[1, :F])
+    return keep
+
+
 class AdmissibleRegion:
     """Admissible (s̈, ṡ²) polygons along a path.
 
@@ -622,18 +687,61 @@ class AdmissibleRegion:
         return _stack_from_rows(rows, ok, scale, rank_reason)
 
     def candidate_halfplanes_many(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray,
-                                  G: np.ndarray, previous: list | None = None) -> list[HalfPlanes | None]:
+                                  G: np.ndarray, previous: list | None = None,
+                                  screen: np.ndarray | None = None) -> list[HalfPlanes | None]:
         """:meth:`candidate_halfplanes` at N points at once (one batched solve for all the
-        facet normals, one stacked normalization); ``previous`` as there, one per point."""
+        facet normals, one stacked normalization); ``previous`` as there, one per point.
+
+        ``screen``: speeds² b spanning the queries to come at these points, which lie
+        between the first and the last (sorted in s, the stage points of one Runge–Kutta
+        step). Then only those two get every remembered facet; the points between get the
+        facets that may bind there (:func:`_may_bind`), marked ``_partial``. Any subset
+        of facets still gives a valid outer polygon, so a facet wrongly left out makes a
+        query's answer fail its certification (and be learnt again), never a wrong curve.
+        """
         if not self._facets:
             return [None] * u.shape[0]
-        lo, hi = self.lower, self.upper
         subs = np.array(list(self._facets))
+        N = u.shape[0]
+        if screen is None or N < 4 or previous is not None:
+            return self._candidates_from(u, v2, v0, G, subs, previous)
+        ends = np.array([0, N - 1])
+        Y_ends, rows_ends = self._candidate_rows(u[ends], v2[ends], v0[ends], G[ends], subs, None)
+        keep = _may_bind(rows_ends, np.asarray(screen, float))
+        if keep is None or keep.sum() > 0.75 * len(subs):
+            return self._candidates_from(u, v2, v0, G, subs, previous)
+        mid = np.arange(1, N - 1)
+        part_subs = subs[keep]
+        Y_mid, rows_mid = self._candidate_rows(u[mid], v2[mid], v0[mid], G[mid], part_subs, None)
+        out = [None] * N
+        for idx, Y0, rows, sb, partial in ((ends, Y_ends, rows_ends, subs, False),
+                                           (mid, Y_mid, rows_mid, part_subs, True)):
+            for k, hp in zip(idx, self._polygons_of(u[idx], v2[idx], rows, Y0, sb)):
+                if partial:
+                    object.__setattr__(hp, "_partial", True)
+                out[k] = hp
+        return out
+
+    def _candidates_from(self, u, v2, v0, G, subs: np.ndarray, previous: list | None) -> list[HalfPlanes]:
+        """Candidate polygons of the facets ``subs`` at every point."""
+        Y0, rows = self._candidate_rows(u, v2, v0, G, subs, previous)
+        return self._polygons_of(u, v2, rows, Y0, subs)
+
+    def _candidate_rows(self, u, v2, v0, G, subs: np.ndarray, previous: list | None) -> tuple[np.ndarray, tuple]:
+        """Facet normals (N, F, n) and the unnormalized rows (α, β, γ), each (N, 2F): the
+        facets with normal y, then with −y."""
+        lo, hi = self.lower, self.upper
         Y0 = self._normals(G, subs, previous)  # (N, F, n)
         Y = np.concatenate([Y0, -Y0], axis=1)
         h = np.einsum("kfn,kn->kf", Y, G @ self.centre_tension) + np.abs(Y @ G) @ ((hi - lo) / 2.0)
         rows = (np.einsum("kfn,kn->kf", Y, u), np.einsum("kfn,kn->kf", Y, v2),
                 h - np.einsum("kfn,kn->kf", Y, v0))
+        return Y0, rows
+
+    @staticmethod
+    def _polygons_of(u, v2, rows: tuple, Y0: np.ndarray, subs: np.ndarray) -> list[HalfPlanes]:
+        """Normalized candidate polygons from :meth:`_candidate_rows`, each knowing its
+        facets (``_subs``) and their normals (``_normals``)."""
         scale = np.maximum(np.abs(u).max(axis=1, initial=0), np.abs(v2).max(axis=1, initial=0))
         hps = _stack_from_rows(rows, np.ones(rows[0].shape, bool), scale, {}).halfplanes(with_tops=False)
         for k, hp in enumerate(hps):

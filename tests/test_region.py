@@ -222,3 +222,74 @@ def test_facet_bases_are_the_saturated_tendons_of_an_independent_lp():
         ok_cold = region.certify_each([(data, pts)])
         assert ok_warm.tolist() == ok_cold.tolist()
     assert checked >= 3
+
+
+def test_facet_normals_isolate_an_exactly_singular_system():
+    """A facet with a zero generator (its LU system exactly singular, as where a tendon's
+    column of G vanishes) is answered by the QR without moving the others off the LU:
+    each other normal equals the one computed alone, bit for bit; the degenerate one is a
+    unit vector orthogonal to its generators (checked against the definition)."""
+    from tens_ocp.region import facet_normals
+
+    rng = np.random.default_rng(5)
+    n = 10
+    gens = rng.normal(size=(4, 6, n, n - 1))
+    gens[1, 2, :, 3] = 0.0
+    y = facet_normals(gens)
+    assert np.all(np.isfinite(y))
+    np.testing.assert_allclose(np.linalg.norm(y, axis=-1), 1.0, atol=1e-14)
+    assert np.abs(np.einsum("...nj,...n->...j", gens, y)).max() < 1e-12 * np.abs(gens).max()
+    for i, j in ((0, 0), (1, 1), (3, 5)):
+        np.testing.assert_array_equal(y[i, j], facet_normals(gens[i, j][None])[0])
+
+
+def test_may_bind_keeps_binding_and_approaching_facets_only():
+    """Facet screening over a step (region._may_bind) on hand-made rows, one facet per
+    column, at the step's two ends (b = 0): facet 0 bounds s̈ ≤ 1 at both ends (binding),
+    facet 1 is 5 above it at both (kept out), facet 2 comes from 1.0 to 0.2 above it
+    (approaching: kept), facet 3 bounds s̈ from below (binding: kept); the mirrored
+    rows (−y) bound nothing that binds. With no lower bound at all: no screening (None)."""
+    from tens_ocp.region import _may_bind
+
+    def rows(slack2):
+        # rows: alpha a + beta b <= gamma; + rows then the − rows (normal −y)
+        al = np.array([1.0, 1.0, 1.0, -1.0])
+        ga = np.array([1.0, 6.0, 1.0 + slack2, 2.0])
+        return np.concatenate([al, -al]), np.zeros(8), np.concatenate([ga, 100.0 + ga])
+
+    r0, r1 = rows(1.0), rows(0.2)
+    keep = _may_bind(tuple(np.stack([a, b]) for a, b in zip(r0, r1)), np.array([0.0]))
+    assert keep.tolist() == [True, False, True, True]
+    al, be, ga = (np.stack([a, b]) for a, b in zip(r0, r1))
+    al[:] = 1.0  # every row bounds from above: the lower bound is −inf
+    assert _may_bind((al, be, ga), np.array([0.0])) is None
+
+
+def test_screened_candidates_between_step_ends_give_the_full_candidates_bounds():
+    """The candidate polygons of one Runge–Kutta step's points with facet screening
+    (only the facets that may bind between the two ends) give the same acceleration bounds
+    at the step's speeds² as the polygons of every remembered facet, which in turn equal
+    the exact LP polygon's (the reference: region.halfplanes_from); the inner points carry
+    fewer facets."""
+    from scipy.integrate._ivp.dop853_coefficients import C
+
+    prob = load_problem("helix-mcmp")
+    region, g, _ = make_region(prob, np.linspace(0, 1, 21))
+    for k in range(0, 21, 2):
+        region.halfplanes_from(g.u[k], g.v2[k], g.v0[k], g.G[k])  # learn the facets
+    s = np.sort(np.unique(0.41 + 4e-3 * np.append(C[1:12], 1.0)))
+    d = region.dynamics.evaluate(s)
+    exact = region.halfplanes_from(d.u[0], d.v2[0], d.v0[0], d.G[0])
+    b = 0.5 * top_of(exact).b_max * np.array([0.98, 1.0, 1.02])
+    full = region.candidate_halfplanes_many(d.u, d.v2, d.v0, d.G)
+    scr = region.candidate_halfplanes_many(d.u, d.v2, d.v0, d.G, screen=b)
+    inner = [hp for hp in scr if hp.__dict__.get("_partial")]
+    assert len(inner) == len(s) - 2 and not scr[0].__dict__.get("_partial")
+    assert all(len(hp._subs) < len(full[0]._subs) for hp in inner)
+    for k in range(len(s)):
+        ref = region.halfplanes_from(d.u[k], d.v2[k], d.v0[k], d.G[k]) if k in (0, 5, len(s) - 1) else None
+        for bb in b:
+            got = scr[k].accel_bounds(bb)
+            assert got == pytest.approx(full[k].accel_bounds(bb), rel=1e-12, abs=1e-12)
+            if ref is not None:  # the candidate's bounds are the exact ones (to certification's 1e-9)
+                assert got == pytest.approx(ref.accel_bounds(bb), rel=1e-9, abs=1e-9)

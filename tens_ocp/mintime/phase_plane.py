@@ -168,19 +168,22 @@ class _Oracle:
         """Is the polygon at ``s`` already built?"""
         return float(min(max(s, 0.0), 1.0)) in self._cache
 
-    def prefetch(self, s: np.ndarray, approximate: bool = False) -> None:
+    def prefetch(self, s: np.ndarray, approximate: bool = False, b: np.ndarray | None = None) -> None:
         """Build the polygons at points about to be queried in one batch (the stage
         abscissae of the next Runge–Kutta step): one mapped evaluation of the path dynamics
         and one stacked polygon build instead of one of each per point.
 
         ``approximate`` points (a retried step, known to ~1e-15) also serve queries within
         ``_NEAR`` of them until the next prefetch. With certified queries (allocation
-        "inf", n ≥ 3) the candidate polygons are prefetched instead, under the same rule.
+        "inf", n ≥ 3) the candidate polygons are prefetched instead, under the same rule;
+        ``b``, speeds² spanning the step's queries, lets the points inside the step get
+        only the facets that may bind there (``screen`` of
+        :meth:`~tens_ocp.region.AdmissibleRegion.candidate_halfplanes_many`).
         """
         pts = np.clip(np.asarray(s, float), 0.0, 1.0)
         self._near = pts if approximate else _NO_POINTS
         if self.region.point_certified:
-            self._prefetch_candidates(pts)
+            self._prefetch_candidates(pts, b)
             return
         new = sorted(set(pts.tolist()) - self._cache.keys())
         if len(new) < 2:
@@ -192,8 +195,9 @@ class _Oracle:
         self._cache.update(zip(new, hps))
         self.evaluations += len(new)
 
-    def _prefetch_candidates(self, pts: np.ndarray) -> None:
-        """Candidate polygons (remembered facets) at the points, built in one batch."""
+    def _prefetch_candidates(self, pts: np.ndarray, b: np.ndarray | None = None) -> None:
+        """Candidate polygons (remembered facets) at the points, built in one batch (the
+        new points screened by the speeds² ``b``, see :meth:`prefetch`)."""
         version = self.region.facet_version
         todo = sorted(x for x in set(pts.tolist()) if self._cand.get(x, (None,))[0] != version)
         if len(todo) < 2 or not self.region.knows_facets:
@@ -209,34 +213,40 @@ class _Oracle:
             built += [(x, hp, o[2]) for x, hp, o in zip(stale, hps, old)]
         if new:
             u, v2, v0, G = self._dynamics_many(np.array(new))
-            hps = self.region.candidate_halfplanes_many(u, v2, v0, G)
+            hps = self.region.candidate_halfplanes_many(u, v2, v0, G, screen=b)
             built += [(x, hp, (u[k], v2[k], v0[k], G[k])) for k, (x, hp) in enumerate(zip(new, hps))]
         if len(self._cand) > 4096:
             self._cand.clear()
         for x, hp, data in built:
             self._cand[x] = (version, hp, data)
 
-    def _candidate(self, s: float) -> tuple[HalfPlanes | None, tuple]:
+    def _candidate(self, s: float, full: bool = False) -> tuple[HalfPlanes | None, tuple]:
+        """The candidate polygon at ``s`` and the path dynamics there; ``full``: with every
+        remembered facet (not a step's screened subset, for queries other than the
+        acceleration bounds at the step's speeds²)."""
         s = float(min(max(s, 0.0), 1.0))
         got = self._cand.get(s)
         if got is None:  # a retried step's point, predicted to within _NEAR?
             x = self._near_point(s)
             if x is not None and x in self._cand:
                 s, got = x, self._cand[x]  # answer (and keep) it as that point
-        if got is not None and got[0] == self.region.facet_version:
+        if got is not None and got[0] == self.region.facet_version and not (
+                full and got[1] is not None and got[1].__dict__.get("_partial")):
             return got[1], got[2]
         data = got[2] if got is not None else self.region.dynamics.at(s)
-        hp = self.region.candidate_halfplanes(*data, previous=None if got is None else got[1])
+        reuse = got is not None and not (got[1] is not None and got[1].__dict__.get("_partial"))
+        hp = self.region.candidate_halfplanes(*data, previous=got[1] if reuse else None)
         if len(self._cand) > 4096:
             self._cand.clear()
         self._cand[s] = (self.region.facet_version, hp, data)
         return hp, data
 
-    def _certified(self, s: float, query):
-        """Run ``query(hp) -> (answer, points)`` on certified candidates, else on the exact hp."""
+    def _certified(self, s: float, query, full: bool = False):
+        """Run ``query(hp) -> (answer, points)`` on certified candidates, else on the exact
+        hp (``full``: see :meth:`_candidate`)."""
         if self.region.point_certified and s not in self._cache:
             for _ in range(6):
-                hp, data = self._candidate(s)
+                hp, data = self._candidate(s, full)
                 if hp is None or not hp.feasible:
                     break
                 answer, points = query(hp)
@@ -299,7 +309,7 @@ class _Oracle:
 
     def top(self, s: float) -> Top:
         if self.region.point_certified:
-            return self._certified(s, _top_query)
+            return self._certified(s, _top_query, full=True)
         if self.fast is not None:
             b, lo, hi = self.tops_many(np.array([s]))
             return Top(float(b[0]), float(lo[0]), float(hi[0]))
@@ -387,7 +397,7 @@ class _Oracle:
             return min(fast[1] - fast[0], b)
         lo, hi = self.bounds(s, b)
         if self.region.point_certified:
-            hp = self._candidate(s)[0] or self.hp(s)
+            hp = self._candidate(s, full=True)[0] or self.hp(s)
         else:
             hp = self.hp(s)
         vel = self._velocity_slack(hp, b)
@@ -506,7 +516,8 @@ class _PredictingDOP853(DOP853):
         def fun_predicted(t, y):
             if self._calls >= 0:
                 if self._calls and self._calls % per_try == 0 and not self.oracle.cached(t):
-                    self.oracle.prefetch(self._points((t - self.t) / self.C[1]), approximate=True)
+                    h = (t - self.t) / self.C[1]
+                    self.oracle.prefetch(self._points(h), approximate=True, b=self._speeds2(h))
                 self._calls += 1
             return inner(t, y)
 
@@ -515,6 +526,14 @@ class _PredictingDOP853(DOP853):
     def _points(self, h: float) -> np.ndarray:
         """Stage abscissae of a step h from ``self.t``, its end and its dense-output stages."""
         return np.concatenate([self.t + self.C[1:] * h, [self.t + h], self.t + self.C_EXTRA * h])
+
+    def _speeds2(self, h: float) -> np.ndarray | None:
+        """Speeds² spanning a step h from ``self.t``: the Euler prediction's range, widened
+        by half its change on each side (three samples, ≥ 0)."""
+        b0, db = float(self.y[0]), float(self.f[0]) * h
+        if not (np.isfinite(b0) and np.isfinite(db)):
+            return None
+        return np.maximum(np.linspace(min(b0, b0 + db) - 0.5 * abs(db), max(b0, b0 + db) + 0.5 * abs(db), 3), 0.0)
 
     def _first_try(self) -> float:
         """The step the next :meth:`_step_impl` tries first (its step-size clipping)."""
@@ -532,7 +551,8 @@ class _PredictingDOP853(DOP853):
             done = self._compiled_step()
             if done is not None:
                 return done
-        self.oracle.prefetch(self._points(self._first_try()))
+        h = self._first_try()
+        self.oracle.prefetch(self._points(h), b=self._speeds2(h))
         self._calls = 0
         try:
             return super()._step_impl()
