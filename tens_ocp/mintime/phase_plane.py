@@ -118,6 +118,7 @@ class _Oracle:
         self.deferred = False  # record the points to certify instead of certifying each query
         # (step mark, path dynamics, points, the candidate's facet normals)
         self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
+        self._try_start = 0  # where the current Runge–Kutta try's queries begin in _pending
         self._mark = 0
         self._batch = _FIRST_BATCH
         self._arc_rewinds = 0
@@ -270,6 +271,15 @@ class _Oracle:
         """The queries from now on belong to the step after ``steps`` accepted ones."""
         self._mark = steps
 
+    def begin_try(self, retry: bool) -> None:
+        """A Runge–Kutta try begins; a ``retry`` follows a rejected one, whose deferred
+        queries are dropped uncertified: its values only chose the next step size (a wrong
+        one can change that choice, not the curve, which the accepted try's values and its
+        dense output's define, and those are certified)."""
+        if retry:
+            del self._pending[self._try_start:]
+        self._try_start = len(self._pending)
+
     def check(self, final: bool) -> int | None:
         """Certify the deferred queries in one batched allocation once ``_batch`` of them
         are pending (or at the ``final`` check). None when all hold (the next batch is
@@ -295,8 +305,10 @@ class _Oracle:
             self.deferred = False
         return first
 
-    def bounds(self, s: float, b: float) -> tuple[float, float]:
-        q = _bounds_query(b)
+    def bounds(self, s: float, b: float, which: str | None = None) -> tuple[float, float]:
+        """The s̈ bounds (lo, hi) at ``(s, b)``; ``which`` ("max" or "min"): only that one
+        is certified (the other is an outer bound, see :func:`_bounds_query`)."""
+        q = _bounds_query(b, which)
         return self._certified(s, q) if self.region.point_certified else self.hp(s).accel_bounds(b)
 
     def _velocity_slack(self, hp: HalfPlanes, b: float) -> float:
@@ -411,7 +423,7 @@ class _Oracle:
 
     def accel(self, s: float, b: float, which: str) -> float:
         # the compiled bounds where they answer (finite), else the exact ones; one rule for both
-        lo, hi = (self.fast and self.fast.point(s, b)) or self.bounds(s, b)
+        lo, hi = (self.fast and self.fast.point(s, b)) or self.bounds(s, b, which)
         if lo > hi:  # slightly outside (RK stage points): continue smoothly through the MVC
             if np.isfinite(lo) and np.isfinite(hi):
                 return 0.5 * (lo + hi)
@@ -431,14 +443,24 @@ def _top_query(hp: HalfPlanes):
     return t, np.array([[t.a_lo, t.b_max], [t.a_hi, t.b_max]])
 
 
-def _bounds_query(b: float):
-    """Query of the acceleration bounds at speed² ``b`` (see :func:`_top_query`)."""
+def _bounds_query(b: float, which: str | None = None):
+    """Query of the acceleration bounds at speed² ``b`` (see :func:`_top_query`).
+
+    ``which`` = "max" (or "min") certifies only hi (lo), what a curve of maximum (minimum)
+    acceleration uses: the outer polygon's hi is at least the true one, so an admissible
+    (hi, b) makes it exact. The other bound is then only an outer one (lo ≤ the true lo),
+    which changes nothing the curve uses: if the true polygon is empty at b, (hi, b) is
+    inadmissible and fails its certification.
+    """
     def q(hp: HalfPlanes):
         lo, hi = hp.accel_bounds(b)
         if lo > hi:  # outside the outer polygon: outside the admissible one too
             return (lo, hi), None
-        if not (np.isfinite(lo) and np.isfinite(hi)):
+        used = hi if which == "max" else lo if which == "min" else None
+        if not (np.isfinite(lo) and np.isfinite(hi)) and not (used is not None and np.isfinite(used)):
             return (lo, hi), np.zeros((0, 2))  # unbounded: let the exact polygon decide
+        if used is not None:
+            return (lo, hi), np.array([[used, b]])
         return (lo, hi), np.array([[lo, b], [hi, b]])
 
     return q
@@ -515,6 +537,8 @@ class _PredictingDOP853(DOP853):
 
         def fun_predicted(t, y):
             if self._calls >= 0:
+                if self._calls % per_try == 0:
+                    self.oracle.begin_try(retry=self._calls > 0)
                 if self._calls and self._calls % per_try == 0 and not self.oracle.cached(t):
                     h = (t - self.t) / self.C[1]
                     self.oracle.prefetch(self._points(h), approximate=True, b=self._speeds2(h))

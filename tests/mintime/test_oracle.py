@@ -1,0 +1,74 @@
+"""The phase-plane solver's region oracle (allocation "inf", n ≥ 3): which answers it
+certifies, and which deferred certifications it drops.
+
+Checked against the exact polygons (region.halfplanes_from, built by LPs) and against the
+definition of the queries' certification points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tens_ocp.mintime.common import make_region
+from tens_ocp.mintime.phase_plane import _bounds_query, _Oracle
+from tens_ocp.problem import load_problem
+from tens_ocp.region import HalfPlanes, top_of
+
+
+def _square() -> HalfPlanes:
+    """−1 ≤ a ≤ 2, 0 ≤ b ≤ 3 (rows normalized)."""
+    return HalfPlanes(np.array([1.0, -1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0, -1.0]),
+                      np.array([2.0, 1.0, 3.0, 0.0]))
+
+
+def test_bounds_query_certifies_only_the_bound_a_curve_uses():
+    """A maximum-acceleration curve uses hi only: its query certifies the one point
+    (hi, b); a minimum one (lo, b); the events' query both; above the polygon nothing."""
+    hp = _square()
+    for which, points in ((None, [[-1.0, 1.0], [2.0, 1.0]]), ("max", [[2.0, 1.0]]), ("min", [[-1.0, 1.0]])):
+        (lo, hi), pts = _bounds_query(1.0, which)(hp)
+        assert (lo, hi) == (-1.0, 2.0)
+        np.testing.assert_array_equal(pts, points)
+    assert _bounds_query(4.0, "max")(hp)[1] is None  # b above 3: outside, nothing to certify
+
+
+def test_bounds_query_with_one_side_unbounded():
+    """No lower bound (a ≤ 2 only): "max" still certifies (2, b); "min" and both sides
+    ask the exact polygon (an empty point set)."""
+    hp = HalfPlanes(np.array([1.0, 0.0]), np.array([0.0, -1.0]), np.array([2.0, 0.0]))
+    np.testing.assert_array_equal(_bounds_query(1.0, "max")(hp)[1], [[2.0, 1.0]])
+    assert _bounds_query(1.0, "min")(hp)[1].shape == (0, 2)
+    assert _bounds_query(1.0)(hp)[1].shape == (0, 2)
+
+
+def test_rejected_try_queries_are_dropped_and_accepted_ones_certified():
+    """Deferred queries of a rejected Runge–Kutta try are dropped (begin_try(retry=True));
+    those of the first try and of the accepted retry stay pending, and checking them
+    certifies answers that equal the exact polygon's bounds."""
+    prob = load_problem("helix-mcmp")
+    region, g, _ = make_region(prob, np.linspace(0, 1, 11))
+    exact = {k: region.halfplanes_from(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in (3, 4, 5, 6)}
+    oracle = _Oracle(region)
+    oracle.defer(True)
+    s = np.linspace(0, 1, 11)
+    b = {k: 0.5 * top_of(hp).b_max for k, hp in exact.items()}
+    oracle.begin_try(retry=False)
+    first = oracle.accel(s[3], b[3], "max")
+    oracle.begin_try(retry=True)  # the first try was rejected: its query is dropped
+    assert len(oracle._pending) == 0
+    answers = {k: oracle.accel(s[k], b[k], "max") for k in (4, 5)}
+    oracle.begin_try(retry=True)  # rejected again
+    for _round in range(6):  # the accepted try, asked again after each failed check (a rewind)
+        oracle.begin_try(retry=False)
+        answers = {k: oracle.accel(s[k], b[k], "max") for k in (5, 6)}
+        assert len(oracle._pending) == 2
+        if oracle.check(final=True) is None:
+            break
+    else:
+        raise AssertionError("the answers were never certified")
+    assert oracle.certified_queries == 2
+    for k, a in answers.items():
+        assert abs(a - exact[k].accel_bounds(b[k])[1]) <= 1e-9 * max(1.0, abs(a))
+    # the dropped answer was never certified (with the facets known then it is an outer,
+    # too-large bound here): it only chose a step size in the solver
+    assert first >= exact[3].accel_bounds(b[3])[1] - 1e-9 * max(1.0, abs(first))
