@@ -752,27 +752,39 @@ class AdmissibleRegion:
     def _normals(self, G: np.ndarray, subs: np.ndarray, previous: list | None) -> np.ndarray:
         """Normals (N, F, n) of the facets ``subs`` at N points with tendon matrices G.
 
-        ``previous[k]`` is a candidate polygon built earlier from the same G[k]: the facets
-        are kept in the order they were learnt, so when its facets are the first ones of
-        ``subs`` their normals are reused and only the newer facets are computed.
+        ``previous[k]`` is a candidate polygon built earlier from the same G[k]. When all of
+        them were built with the same facets, the normals of the facets of ``subs`` among
+        those are taken from them (the same LU solves, so the same numbers) and only the
+        others are computed.
         """
-        F = len(subs)
-        reuse = 0
-        if previous is not None:
-            lengths = []
-            for hp in previous:
-                old = None if hp is None else hp.__dict__.get("_subs")
-                ok = old is not None and len(old) <= F and np.array_equal(old, subs[:len(old)])
-                lengths.append(len(old) if ok else 0)
-            reuse = min(lengths, default=0)
-        new = subs[reuse:]
-        rows = np.swapaxes(G, 1, 2)[:, new]  # the facets' generators as rows, (N, F', n − 1, n)
-        scale = np.abs(G).max(axis=1)[:, new].max(axis=-1, initial=0.0)  # max |generator entry| per facet
-        fresh = _facet_normals_rows(rows, scale) if F > reuse else np.zeros((G.shape[0], 0, G.shape[1]))
-        if reuse == 0:
-            return fresh
-        old = np.stack([hp.__dict__["_normals"][:reuse] for hp in previous])
-        return np.concatenate([old, fresh], axis=1)
+        N, n, F = G.shape[0], G.shape[1], len(subs)
+        idx = self._reusable(subs, previous)
+        if idx is None:
+            if F == 0:
+                return np.zeros((N, 0, n))
+            rows = np.swapaxes(G, 1, 2)[:, subs]  # the facets' generators as rows, (N, F, n − 1, n)
+            scale = np.abs(G).max(axis=1)[:, subs].max(axis=-1, initial=0.0)  # max |generator entry| per facet
+            return _facet_normals_rows(rows, scale)
+        have = idx >= 0
+        Y = np.empty((N, F, n))
+        Y[:, have] = np.stack([hp.__dict__["_normals"] for hp in previous])[:, idx[have]]
+        if not have.all():
+            Y[:, ~have] = self._normals(G, subs[~have], None)
+        return Y
+
+    @staticmethod
+    def _reusable(subs: np.ndarray, previous: list | None) -> np.ndarray | None:
+        """For each facet of ``subs``, its row in the facets every ``previous`` polygon was
+        built with (−1: not there); None when they differ or share no facet."""
+        if not previous or any(hp is None for hp in previous):
+            return None
+        olds = [hp.__dict__.get("_subs") for hp in previous]
+        first = olds[0]
+        if first is None or any(o is None or (o is not first and not np.array_equal(o, first)) for o in olds):
+            return None
+        pos = {f: i for i, f in enumerate(map(tuple, first.tolist()))}
+        idx = np.array([pos.get(f, -1) for f in map(tuple, subs.tolist())], dtype=np.int64)
+        return idx if (idx >= 0).any() else None
 
     def _rows_stack(self, u, v2, v0, G) -> tuple[tuple, np.ndarray, np.ndarray, dict[int, str]]:
         """Unnormalized rows (N, K), their mask, the scale per point and rank-loss reasons."""

@@ -119,6 +119,7 @@ class _Oracle:
         # (step mark, path dynamics, points, the candidate's facet normals)
         self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
         self._try_start = 0  # where the current Runge–Kutta try's queries begin in _pending
+        self._grid_cands: tuple = (None, {})  # (grid, candidate polygon per grid point) of certified_on_grid
         self._mark = 0
         self._batch = _FIRST_BATCH
         self._arc_rewinds = 0
@@ -203,19 +204,23 @@ class _Oracle:
         todo = sorted(x for x in set(pts.tolist()) if self._cand.get(x, (None,))[0] != version)
         if len(todo) < 2 or not self.region.knows_facets:
             return
-        # points seen before (facets learnt since): their dynamics and facet normals are kept
+        # points seen before (facets learnt since, a step asked again after a rewind): their
+        # path dynamics are kept; all the points are screened together (or, without
+        # screening, the stale ones reuse their earlier facet normals)
         stale = [x for x in todo if x in self._cand]
         new = [x for x in todo if x not in self._cand]
-        built = []
-        if stale:
-            old = [self._cand[x] for x in stale]
-            u, v2, v0, G = (np.stack(a) for a in zip(*(o[2] for o in old)))
-            hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=[o[1] for o in old])
-            built += [(x, hp, o[2]) for x, hp, o in zip(stale, hps, old)]
+        data = {x: self._cand[x][2] for x in stale}
         if new:
             u, v2, v0, G = self._dynamics_many(np.array(new))
-            hps = self.region.candidate_halfplanes_many(u, v2, v0, G, screen=b)
-            built += [(x, hp, (u[k], v2[k], v0[k], G[k])) for k, (x, hp) in enumerate(zip(new, hps))]
+            data.update((x, (u[k], v2[k], v0[k], G[k])) for k, x in enumerate(new))
+        groups = [(todo, None)] if b is not None else [(new, None), (stale, [self._cand[x][1] for x in stale])]
+        built = []
+        for xs, previous in groups:
+            if not xs:
+                continue
+            u, v2, v0, G = (np.stack(a) for a in zip(*(data[x] for x in xs)))
+            hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=previous, screen=b)
+            built += [(x, hp, data[x]) for x, hp in zip(xs, hps)]
         if len(self._cand) > 4096:
             self._cand.clear()
         for x, hp, data in built:
@@ -337,6 +342,9 @@ class _Oracle:
         """
         N = len(queries)
         data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(N)]
+        if self._grid_cands[0] is not g:  # candidates of an earlier call on this grid: their normals are reused
+            self._grid_cands = (g, {})
+        cands = self._grid_cands[1]
         answers: list = [None] * N
         todo = [k for k in range(N) if k not in exact]
         if todo and not self.region.knows_facets:
@@ -350,7 +358,10 @@ class _Oracle:
             tentative: dict[int, tuple] = {}
             for i in range(0, len(todo), 256):
                 ks = np.array(todo[i:i + 256])
-                for k, hp in zip(ks, self.region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks])):
+                previous = [cands.get(int(k)) for k in ks]
+                hps = self.region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks], previous=previous)
+                for k, hp in zip(ks, hps):
+                    cands[int(k)] = hp
                     if hp is None or not hp.feasible:
                         continue
                     ans, pts = queries[k](hp)
