@@ -516,6 +516,19 @@ _BIND_REACH = 3.0
 _BIND_FLOOR = 1e-6
 
 
+def _full_rows(hp: "HalfPlanes | None", subs: np.ndarray) -> tuple | None:
+    """The rows (α, β, γ), each (1, 2F), of a candidate polygon built with every facet of
+    ``subs`` and none of its rows dropped (normalized rows: the same bounds), else None."""
+    if hp is None or hp.__dict__.get("_partial"):
+        return None
+    old = hp.__dict__.get("_subs")
+    if old is None or old.shape != subs.shape or not np.array_equal(old, subs):
+        return None
+    if len(hp.alpha) != 2 * len(subs) + 1:  # tiny rows dropped (or no b ≥ 0 row): no row map
+        return None
+    return hp.alpha[None, :-1], hp.beta[None, :-1], hp.gamma[None, :-1]
+
+
 def _may_bind(rows: tuple, b: np.ndarray) -> np.ndarray | None:
     """Facets that may bound s̈ between two path points, from their rows at both.
 
@@ -688,16 +701,20 @@ class AdmissibleRegion:
 
     def candidate_halfplanes_many(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray,
                                   G: np.ndarray, previous: list | None = None,
-                                  screen: np.ndarray | None = None) -> list[HalfPlanes | None]:
+                                  screen: np.ndarray | None = None,
+                                  start: HalfPlanes | None = None) -> list[HalfPlanes | None]:
         """:meth:`candidate_halfplanes` at N points at once (one batched solve for all the
         facet normals, one stacked normalization); ``previous`` as there, one per point.
 
         ``screen``: speeds² b spanning the queries to come at these points, which lie
-        between the first and the last (sorted in s, the stage points of one Runge–Kutta
-        step). Then only those two get every remembered facet; the points between get the
-        facets that may bind there (:func:`_may_bind`), marked ``_partial``. Any subset
+        between the first and the last (the stage points of one Runge–Kutta step, in the
+        order of their distance from its start). Then only those two get every remembered
+        facet; the points between get the facets that may bind there (:func:`_may_bind`),
+        marked ``_partial``. Any subset
         of facets still gives a valid outer polygon, so a facet wrongly left out makes a
         query's answer fail its certification (and be learnt again), never a wrong curve.
+        ``start``: the candidate polygon of every facet at the step's start, which then
+        stands for the first point as the near end of the screen (its rows are reused).
         """
         if not self._facets:
             return [None] * u.shape[0]
@@ -705,12 +722,14 @@ class AdmissibleRegion:
         N = u.shape[0]
         if screen is None or N < 4 or previous is not None:
             return self._candidates_from(u, v2, v0, G, subs, previous)
-        ends = np.array([0, N - 1])
+        near = _full_rows(start, subs)
+        ends = np.array([N - 1] if near is not None else [0, N - 1])
         Y_ends, rows_ends = self._candidate_rows(u[ends], v2[ends], v0[ends], G[ends], subs, None)
-        keep = _may_bind(rows_ends, np.asarray(screen, float))
+        bracket = rows_ends if near is None else tuple(np.vstack([x0, x1]) for x0, x1 in zip(near, rows_ends))
+        keep = _may_bind(bracket, np.asarray(screen, float))
         if keep is None or keep.sum() > 0.75 * len(subs):
             return self._candidates_from(u, v2, v0, G, subs, previous)
-        mid = np.arange(1, N - 1)
+        mid = np.arange(0 if near is not None else 1, N - 1)
         part_subs = subs[keep]
         Y_mid, rows_mid = self._candidate_rows(u[mid], v2[mid], v0[mid], G[mid], part_subs, None)
         out = [None] * N

@@ -286,10 +286,17 @@ def test_screened_candidates_between_step_ends_give_the_full_candidates_bounds()
     inner = [hp for hp in scr if hp.__dict__.get("_partial")]
     assert len(inner) == len(s) - 2 and not scr[0].__dict__.get("_partial")
     assert all(len(hp._subs) < len(full[0]._subs) for hp in inner)
+    # with the polygon of every facet at the step's start 0.41 as the near end: only the
+    # farthest point gets them all
+    d0 = region.dynamics.evaluate(np.array([0.41]))
+    start = region.candidate_halfplanes_many(d0.u, d0.v2, d0.v0, d0.G)[0]
+    from_start = region.candidate_halfplanes_many(d.u, d.v2, d.v0, d.G, screen=b, start=start)
+    assert [hp.__dict__.get("_partial", False) for hp in from_start] == [True] * (len(s) - 1) + [False]
     for k in range(len(s)):
         ref = region.halfplanes_from(d.u[k], d.v2[k], d.v0[k], d.G[k]) if k in (0, 5, len(s) - 1) else None
         for bb in b:
             got = scr[k].accel_bounds(bb)
             assert got == pytest.approx(full[k].accel_bounds(bb), rel=1e-12, abs=1e-12)
+            assert from_start[k].accel_bounds(bb) == pytest.approx(full[k].accel_bounds(bb), rel=1e-12, abs=1e-12)
             if ref is not None:  # the candidate's bounds are the exact ones (to certification's 1e-9)
                 assert got == pytest.approx(ref.accel_bounds(bb), rel=1e-9, abs=1e-9)

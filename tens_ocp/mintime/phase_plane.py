@@ -119,6 +119,7 @@ class _Oracle:
         # (step mark, path dynamics, points, the candidate's facet normals)
         self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
         self._try_start = 0  # where the current Runge–Kutta try's queries begin in _pending
+        self._far_ends: tuple[float, ...] = ()  # the farthest points of the last steps' tries
         self._grid_cands: tuple = (None, {})  # (grid, candidate polygon per grid point) of certified_on_grid
         self._mark = 0
         self._batch = _FIRST_BATCH
@@ -170,7 +171,8 @@ class _Oracle:
         """Is the polygon at ``s`` already built?"""
         return float(min(max(s, 0.0), 1.0)) in self._cache
 
-    def prefetch(self, s: np.ndarray, approximate: bool = False, b: np.ndarray | None = None) -> None:
+    def prefetch(self, s: np.ndarray, approximate: bool = False, b: np.ndarray | None = None,
+                 start: float | None = None) -> None:
         """Build the polygons at points about to be queried in one batch (the stage
         abscissae of the next Runge–Kutta step): one mapped evaluation of the path dynamics
         and one stacked polygon build instead of one of each per point.
@@ -180,12 +182,13 @@ class _Oracle:
         "inf", n ≥ 3) the candidate polygons are prefetched instead, under the same rule;
         ``b``, speeds² spanning the step's queries, lets the points inside the step get
         only the facets that may bind there (``screen`` of
-        :meth:`~tens_ocp.region.AdmissibleRegion.candidate_halfplanes_many`).
+        :meth:`~tens_ocp.region.AdmissibleRegion.candidate_halfplanes_many`), with the
+        polygon at the step's ``start`` as the screen's near end where it has them all.
         """
         pts = np.clip(np.asarray(s, float), 0.0, 1.0)
         self._near = pts if approximate else _NO_POINTS
         if self.region.point_certified:
-            self._prefetch_candidates(pts, b)
+            self._prefetch_candidates(pts, b, start)
             return
         new = sorted(set(pts.tolist()) - self._cache.keys())
         if len(new) < 2:
@@ -197,7 +200,7 @@ class _Oracle:
         self._cache.update(zip(new, hps))
         self.evaluations += len(new)
 
-    def _prefetch_candidates(self, pts: np.ndarray, b: np.ndarray | None = None) -> None:
+    def _prefetch_candidates(self, pts: np.ndarray, b: np.ndarray | None = None, start: float | None = None) -> None:
         """Candidate polygons (remembered facets) at the points, built in one batch (the
         new points screened by the speeds² ``b``, see :meth:`prefetch`)."""
         version = self.region.facet_version
@@ -213,18 +216,33 @@ class _Oracle:
         if new:
             u, v2, v0, G = self._dynamics_many(np.array(new))
             data.update((x, (u[k], v2[k], v0[k], G[k])) for k, x in enumerate(new))
+        if start is not None:  # the screen's ends: the points nearest to and farthest from the step's start
+            todo.sort(key=lambda x: abs(x - start))
         groups = [(todo, None)] if b is not None else [(new, None), (stale, [self._cand[x][1] for x in stale])]
+        at_start = None if start is None else self._at_step_start(start, version)
         built = []
         for xs, previous in groups:
             if not xs:
                 continue
             u, v2, v0, G = (np.stack(a) for a in zip(*(data[x] for x in xs)))
-            hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=previous, screen=b)
+            hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=previous, screen=b, start=at_start)
             built += [(x, hp, data[x]) for x, hp in zip(xs, hps)]
+        if start is not None and b is not None:
+            self._far_ends = (todo[-1],) + self._far_ends[:3]
         if len(self._cand) > 4096:
             self._cand.clear()
         for x, hp, data in built:
             self._cand[x] = (version, hp, data)
+
+    def _at_step_start(self, start: float, version: int) -> HalfPlanes | None:
+        """The current candidate polygon at a step's start, the end of the step before
+        (announced as ``t + h``, which can differ from the solver's ``t`` by some ulps; a
+        retry's h is known to ~1e-15)."""
+        got = self._cand.get(start)
+        if got is None:  # within _NEAR of the far end of one of the last steps' tries?
+            x = next((x for x in self._far_ends if abs(x - start) <= _NEAR), None)
+            got = None if x is None else self._cand.get(x)
+        return got[1] if got is not None and got[0] == version else None
 
     def _candidate(self, s: float, full: bool = False) -> tuple[HalfPlanes | None, tuple]:
         """The candidate polygon at ``s`` and the path dynamics there; ``full``: with every
@@ -552,7 +570,7 @@ class _PredictingDOP853(DOP853):
                     self.oracle.begin_try(retry=self._calls > 0)
                 if self._calls and self._calls % per_try == 0 and not self.oracle.cached(t):
                     h = (t - self.t) / self.C[1]
-                    self.oracle.prefetch(self._points(h), approximate=True, b=self._speeds2(h))
+                    self.oracle.prefetch(self._points(h), approximate=True, b=self._speeds2(h), start=self.t)
                 self._calls += 1
             return inner(t, y)
 
@@ -587,7 +605,7 @@ class _PredictingDOP853(DOP853):
             if done is not None:
                 return done
         h = self._first_try()
-        self.oracle.prefetch(self._points(h), b=self._speeds2(h))
+        self.oracle.prefetch(self._points(h), b=self._speeds2(h), start=self.t)
         self._calls = 0
         try:
             return super()._step_impl()
