@@ -91,7 +91,7 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
                 "(q′ = 0 at a path end is supported) and add their minimum times"))
     if found is not None:  # the same verdict, path point and reason for every method
         lo, hi = problem.tension_bounds()
-        N = getattr(opts, "grid", None) or problem.solver.grid  # the grid it would have used
+        N = requested_grid(problem, method, opts)
         return Solution(problem=problem.name, method=method, status=status, message=found[1],
                         infeasible_at=found[0], tension_lower=lo, tension_upper=hi, s=np.linspace(0.0, 1.0, N),
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
@@ -100,6 +100,24 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
         sol = _explained(problem, method, sol)
     sol.stats.setdefault("wall_s", time.perf_counter() - t0)
     return sol
+
+
+def requested_grid(problem: Problem, method: str, opts: Any) -> int:
+    """The grid ``method`` runs on with ``opts``: its ``grid`` option, else its default.
+
+    The default is the problem's ``[solver] grid`` (path points), except for collocation,
+    whose ``grid`` counts intervals and defaults to
+    :data:`~tens_ocp.mintime.collocation.DEFAULT_INTERVALS`. A Solution refused before the
+    method runs reports this number as its ``grid``, as the method itself would.
+    """
+    grid = getattr(opts, "grid", None)
+    if grid:
+        return int(grid)
+    if method == "collocation":
+        from .collocation import DEFAULT_INTERVALS
+
+        return DEFAULT_INTERVALS
+    return problem.solver.grid
 
 
 def _explained(problem: Problem, method: str, sol: Solution) -> Solution:

@@ -483,7 +483,10 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
         largest limit violation ``decision_violation`` and tendon-equation residual
         ``decision_residual`` (N). ``mvc`` is not formed (nan). An Ipopt failure is a
         failed Solution with Ipopt's status and no time (the NLP is not convex, so a
-        reported local infeasibility is not called a proof).
+        reported local infeasibility is not called a proof). A Solution without a time
+        (infeasible or failed) reports the requested grid: ``s`` is N uniform points for
+        N intervals, so that ``grid`` is N, as :func:`tens_ocp.solve` reports for a
+        problem it refuses before any method runs.
     """
     opts = options or CollocationOptions()
     t_start = time.perf_counter()
@@ -495,21 +498,24 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     n, m = problem.model.n, problem.model.m
     with_lambda = alloc == "2"
     stats: dict[str, Any] = {"intervals": N, "degree": d, "scheme": opts.scheme}
+    requested = np.linspace(0.0, 1.0, N)  # the grid a Solution without a time reports
+
+    def unsolved(status: Status, message: str, infeasible_at: float | None = None) -> Solution:
+        stats["wall_s"] = time.perf_counter() - t_start
+        return not_solved(problem, "collocation", status, message, box, stats, s=requested,
+                          infeasible_at=infeasible_at)
 
     check = dyn.evaluate(np.linspace(0.0, 1.0, max(101, 2 * N + 1)))
     lost = grid_rank_loss(check)
     if lost:
         loss = lost[0][1]
-        stats["wall_s"] = time.perf_counter() - t_start
-        return not_solved(problem, "collocation", Status.INFEASIBLE, loss.message, box, stats,
-                          infeasible_at=loss.s)
+        return unsolved(Status.INFEASIBLE, loss.message, loss.s)
 
     prof, note = _guess(problem, opts, check)
     stats["warm_start"] = note
     T0 = prof.T
     if not (np.isfinite(T0) and T0 > 0):
-        stats["wall_s"] = time.perf_counter() - t_start
-        return not_solved(problem, "collocation", Status.FAILED, f"no usable initial guess ({note})", box, stats)
+        return unsolved(Status.FAILED, f"no usable initial guess ({note})")
 
     co = lagrange_coefficients(d, opts.scheme)
     L = _Layout(N, d, n, m, with_lambda)
@@ -604,10 +610,7 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
             continue
         b_lo, b_hi = end_speed_band(problem, s_end)
         if b_lo > b_hi:
-            stats["wall_s"] = time.perf_counter() - t_start
-            return not_solved(problem, "collocation", Status.INFEASIBLE,
-                              f"no admissible speed at the zero-inertia end s = {s_end:g}", box, stats,
-                              infeasible_at=s_end)
+            return unsolved(Status.INFEASIBLE, f"no admissible speed at the zero-inertia end s = {s_end:g}", s_end)
         lbx[i], ubx[i] = np.sqrt(b_lo) * T0, np.sqrt(b_hi) * T0
     x0 = np.clip(x0, lbx, ubx)
     stats["build_s"] = time.perf_counter() - t_start
@@ -616,10 +619,8 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     if not out.success:
         why = ("Ipopt converged to a point of local infeasibility (the NLP is not convex: this is not a proof "
                "of infeasibility)" if out.infeasible else "Ipopt did not converge")
-        stats["wall_s"] = time.perf_counter() - t_start
-        return not_solved(problem, "collocation", Status.FAILED,
-                          f"{why}: {out.return_status} after {out.iterations} iterations; initial guess {note}",
-                          box, stats)
+        return unsolved(Status.FAILED,
+                        f"{why}: {out.return_status} after {out.iterations} iterations; initial guess {note}")
 
     # ------------------------------------------------------------- unpack
     x = np.array(sol["x"]).ravel()

@@ -265,6 +265,25 @@ def test_gravity_that_cannot_be_held_fails_with_ipopts_message(tmp_path):
     assert "cannot start from rest" in shared.message
 
 
+def test_a_refused_solve_reports_the_requested_grid(problem_file):
+    """tensegrity-link 30° → 230°: G ∝ sin θ vanishes at θ = 180°, s = 0.75, a point of
+    the module's own check grid (so its pre-check, not the shared one, refuses it when the
+    module is called directly). The Solution without a time reports the grid that was
+    asked for, N intervals, checked against the option given (before: 0 from the module,
+    and the problem's 1000 path points from tens_ocp.solve without a grid, where the
+    method runs on its own default of DEFAULT_INTERVALS intervals)."""
+    from tens_ocp.mintime import collocation
+    from tens_ocp.mintime.collocation import DEFAULT_INTERVALS
+
+    prob = load_problem(problem_file("tensegrity-link", ("end_deg = [150.0]", "end_deg = [230.0]")))
+    direct = collocation.solve(prob, CollocationOptions(grid=30))
+    assert direct.status is Status.INFEASIBLE and direct.infeasible_at == pytest.approx(0.75)
+    assert direct.grid == 30 and direct.summary()["grid"] == 30
+    assert solve(prob, method="collocation", grid=40).grid == 40
+    assert solve(prob, method="collocation").grid == DEFAULT_INTERVALS
+    assert solve(prob, method="convex").grid == prob.solver.grid  # path points, unchanged
+
+
 def test_ipopt_failure_is_a_failed_solution():
     sol = solve(load_problem("two-link-arm"), method="collocation", grid=30, max_iter=2)
     assert sol.status is Status.FAILED and math.isnan(sol.T)
