@@ -19,11 +19,12 @@ from dataclasses import dataclass, field, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Hashable
+from typing import Any, Callable, Hashable, Iterator
 
 import numpy as np
 
 from .dips import refined_zeros
+from .dynamics import PathDynamics
 from .errors import ModelError, PathError, ProblemFileError
 from .gridmap import map_eval
 from .model.families import FAMILIES
@@ -60,6 +61,14 @@ CABLE_SAMPLES = 201
 """Uniform samples of s ∈ [0, 1] (both ends included) on which cable lengths are checked."""
 MIN_CABLE_LENGTH_M = 1e-9
 """A cable shorter than this somewhere on the path has coinciding ends (no direction)."""
+REPRESENTABLE = 1e150
+"""Largest magnitude a quantity derived from a problem file may reach (SI units): the
+path and its derivatives, G, the inertia and gravity terms u, v₂, v₀, the tendons'
+largest generalized force and stiffness term, and the boundary speeds² with their
+velocity forces, on the :data:`CABLE_SAMPLES` samples. Its square, 1e300, is still finite
+in double precision (largest 1.8e308), so the products and squares the solvers form stay
+finite; a file value that overflows them (e.g. ``mass_kg = 1e308``: ``u = M q′`` is finite
+but ``v₂`` is not) is an error naming the key."""
 
 
 # ---------------------------------------------------------------------------------------
@@ -737,6 +746,104 @@ def _shortest_cable(model: TendonModel, path: GeometricPath) -> str | None:
             f"undefined there{also_txt}")
 
 
+def _numbers(table: dict[str, Any], dotted: str, shown: str) -> Iterator[tuple[str, float]]:
+    """Every number of a parsed TOML ``table`` with where it is, in the form the errors
+    use (``[model.parameters] key 'mass_kg'``, ``[[model.bars]] #1 'upper' key 'mass_kg'``);
+    lists (also of lists) give one entry per number."""
+    def flat(v: Any) -> Iterator[float]:
+        if isinstance(v, list):
+            for x in v:
+                yield from flat(x)
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            yield float(v)
+
+    for key, value in table.items():
+        if isinstance(value, dict):
+            yield from _numbers(value, f"{dotted}.{key}", f"[{dotted}.{key}]")
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            for i, entry in enumerate(value):
+                name = entry.get("name")
+                label = f"[[{dotted}.{key}]] #{i + 1}" + (f" '{name}'" if isinstance(name, str) else "")
+                yield from _numbers(entry, f"{dotted}.{key}", label)
+        else:
+            for x in flat(value):
+                yield f"{shown} key '{key}'", x
+
+
+def _too_large(data: dict[str, Any], source: str, tables: tuple[str, ...], what: str) -> ProblemFileError:
+    """The error for a derived quantity that overflows, ``what`` saying how (e.g. ``"makes
+    v2 not finite at s = 0"``): it names the number of largest magnitude among the
+    top-level ``tables`` the quantity depends on (overflow needs a large factor; moderate
+    values cannot reach :data:`REPRESENTABLE`)."""
+    found = [x for t in tables if isinstance(data.get(t), dict) for x in _numbers(data[t], t, f"[{t}]")]
+    if not found:  # pragma: no cover - every derived quantity depends on some number
+        return ProblemFileError(f"{source}: {what}")
+    where, value = max(found, key=lambda x: abs(x[1]))
+    return ProblemFileError(
+        f"{source}: {where}: {value:.6g} is too large: it {what} (every quantity derived from the file must "
+        f"stay within ±{REPRESENTABLE:.0e}, so that products and squares of them are finite in double "
+        "precision; this is the largest of the values that quantity depends on)")
+
+
+def _state(x: np.ndarray) -> tuple[int, str] | None:
+    """``(sample, "not finite" | "reach …")`` for the first sample (rows of ``x``) beyond
+    :data:`REPRESENTABLE`, or None."""
+    with np.errstate(invalid="ignore"):
+        bad = ~np.all(np.abs(x.reshape(x.shape[0], -1)) <= REPRESENTABLE, axis=1)
+    if not bad.any():
+        return None
+    k = int(np.argmax(bad))
+    row = x[k].ravel()
+    finite = np.all(np.isfinite(row))
+    return k, "not finite" if not finite else f"reach {float(np.max(np.abs(row))):.3g}"
+
+
+def _derived_dynamics(data: dict[str, Any], source: str, model: TendonModel, path: GeometricPath,
+                      limits: Limits) -> PathDynamics:
+    """The path dynamics of a parsed problem, with every quantity derived from it checked
+    against :data:`REPRESENTABLE` on :data:`CABLE_SAMPLES` samples of s.
+
+    Raises
+    ------
+    ProblemFileError
+        Naming the file value that makes a derived quantity overflow (:func:`_too_large`).
+    """
+    dyn = PathDynamics(model, path)
+    s = np.linspace(0.0, 1.0, CABLE_SAMPLES)
+    with np.errstate(over="ignore", invalid="ignore"):
+        g = dyn.evaluate(s)
+        upper = (1.0 + limits.delta) * (model.yield_forces / 2.0)
+        absG = np.abs(g.G)
+        checks = (
+            ("the path q(s), q′(s), q″(s)", np.concatenate([g.q, g.dq, g.ddq], axis=1), ("path",)),
+            ("the tendon coupling G", g.G, ("model", "path")),
+            ("the path dynamics' inertia terms u = M q′, v₂ = M q″ + V q′",
+             np.concatenate([g.u, g.v2], axis=1), ("model", "path")),
+            ("the path dynamics' gravity term v₀", g.v0, ("model", "path")),
+            ("the tendons' largest generalized force |G| (1 + δ) f_y/2", absG @ upper,
+             ("model", "limits", "path")),
+            ("the tendons' stiffness term G k Gᵀ", (absG ** 2) @ model.stiffness, ("model", "path")),
+        )
+        for what, x, tables in checks:
+            bad = _state(x)
+            if bad is not None:
+                raise _too_large(data, source, tables, f"makes {what} {bad[1]} at s = {s[bad[0]]:.6g}")
+    return dyn
+
+
+def _check_boundary(data: dict[str, Any], source: str, dyn: PathDynamics, boundary: Boundary) -> None:
+    """The boundary path speeds² and their velocity forces ``v2 ṡ²`` within
+    :data:`REPRESENTABLE` (a speed of 1e200 1/s overflows ṡ²)."""
+    for s, v, label in ((0.0, boundary.start_speed_per_s, "start"), (1.0, boundary.end_speed_per_s, "end")):
+        with np.errstate(over="ignore", invalid="ignore"):
+            b = np.float64(v) * np.float64(v)
+            force = np.append(dyn.at(s)[1] * b, b)[None, :]
+        bad = _state(force)
+        if bad is not None:
+            raise _too_large(data, source, ("boundary", "model", "path"),
+                             f"makes the {label} speed ṡ² or its velocity force v₂ ṡ² {bad[1]}")
+
+
 def build_path(spec: PathSpec) -> GeometricPath:
     """Build the :class:`GeometricPath` of a validated :class:`PathSpec`."""
     p = spec.params
@@ -766,23 +873,31 @@ def problem_from_dict(data: dict[str, Any], name: str = "problem", source: str =
         if required not in data:
             raise top.error(required, f"missing required table [{required}]")
     limits, fy = _parse_limits(top.table("limits"))
-    spec, family = _parse_model(top.table("model"), fy)
-    model = TendonModel(spec)
+    try:  # Python's float power raises on overflow (e.g. m a² of a bar 1e200 m long)
+        spec, family = _parse_model(top.table("model"), fy)
+        model = TendonModel(spec)
+    except OverflowError:
+        raise _too_large(data, source, ("model",), "makes the model's inertia overflow") from None
     msg = _min_tension_message(limits, model)
     if msg:
         raise ProblemFileError(f"{source}: {msg}")
-    path_spec, built_path = _parse_path(top.table("path"), model)
-    if built_path is None:
-        built_path = build_path(path_spec)
+    try:
+        path_spec, built_path = _parse_path(top.table("path"), model)
+        if built_path is None:
+            built_path = build_path(path_spec)
+    except OverflowError:
+        raise _too_large(data, source, ("path",), "makes the path overflow") from None
     short = _shortest_cable(model, built_path)
     if short is not None:
         raise ProblemFileError(f"{source}: {short}")
+    dyn = _derived_dynamics(data, source, model, built_path, limits)
     bt = top.table("boundary")
     boundary = Boundary(
         bt.get("start_speed_per_s", "float", 0.0, check=_nonnegative),
         bt.get("end_speed_per_s", "float", 0.0, check=_nonnegative),
     )
     bt.finish()
+    _check_boundary(data, source, dyn, boundary)
     st = top.table("solver")
     solver = SolverDefaults(
         grid=st.get("grid", "int", 1000, check=lambda v: None if v >= MIN_GRID else f"must be >= {MIN_GRID}"),
@@ -791,8 +906,9 @@ def problem_from_dict(data: dict[str, Any], name: str = "problem", source: str =
     st.finish()
     top.finish()
     prob = Problem(name, description, source, spec, family, limits, path_spec, boundary, solver)
-    prob.__dict__["model"] = model  # reuse the model and path built for validation
+    prob.__dict__["model"] = model  # reuse the model, path and path dynamics built for validation
     prob.__dict__["path"] = built_path
+    prob.__dict__["_cache"] = {"dynamics": dyn}  # the key of tens_ocp.mintime.common.path_dynamics
     return prob
 
 

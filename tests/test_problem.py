@@ -140,6 +140,63 @@ def test_bad_problem_files_give_clear_messages(tmp_path, capsys, case):
     assert err.count("\n") == 1 and "Traceback" not in err and str(path) in err
 
 
+OVERFLOW_EDITS = [
+    # (id, base text, old, new, key the message must name, derived quantity it must name)
+    ("mass-1e308", GOOD_FAMILY, "mass_kg = 1.0", "mass_kg = 1e308",
+     r"\[model.parameters\] key 'mass_kg': 1e\+308 is too large", "inertia terms"),
+    ("bar-mass-1e308", GOOD_GENERIC, "mass_kg = 0.6", "mass_kg = 1e308",
+     r"\[\[model.bars\]\] #2 'fore' key 'mass_kg': 1e\+308 is too large", "inertia terms"),
+    ("length-1e200", GOOD_FAMILY, "bar_length_m = 0.8660254037844386", "bar_length_m = 1e200",
+     r"\[model.parameters\] key 'bar_length_m': 1e\+200 is too large", "inertia overflow"),
+    ("yield-1e308", GOOD_FAMILY, "yield_force_n = 10.0", "yield_force_n = 1e308",
+     r"\[limits\] key 'yield_force_n': 1e\+308 is too large", "largest generalized force"),
+    ("anchor-1e308", GOOD_GENERIC, "position_m = [-0.8, -0.2]", "position_m = [-1e308, -0.2]",
+     r"\[\[model.anchors\]\] #4 'far-left' key 'position_m': -1e\+308 is too large", "tendon coupling G"),
+    ("gravity-1e308", GOOD_GENERIC, "gravity_m_per_s2 = [0.0, -9.80665]", "gravity_m_per_s2 = [0.0, -1e308]",
+     r"\[model\] key 'gravity_m_per_s2': -1e\+308 is too large", "gravity term"),
+    ("angle-1e308", GOOD_FAMILY, "end_deg = [150.0]", "end_deg = [1e308]",
+     r"\[path\] key 'end_deg': 1e\+308 is too large", "the path q(s)"),
+    ("speed-1e200", GOOD_FAMILY, "start_speed_per_s = 0.0", "start_speed_per_s = 1e200",
+     r"\[boundary\] key 'start_speed_per_s': 1e\+200 is too large", "start speed"),
+]
+
+
+@pytest.mark.parametrize("case", OVERFLOW_EDITS, ids=[c[0] for c in OVERFLOW_EDITS])
+def test_values_whose_derived_quantities_overflow_are_file_errors(tmp_path, capsys, case):
+    """Finite values so large that a quantity derived from them is not finite (or beyond
+    REPRESENTABLE = 1e150, whose square is still a double): one line naming the file, the
+    key and the derived quantity, exit status 2 for every command, as any bad key. Checked
+    against the key edited. Before: mass_kg = 1e308 loaded (u = M q′ = 5.2e307 is finite,
+    v₂ is not) and `solve` reported 'the path acceleration is unbounded' (exit 1), a bar
+    1e200 m long and a start speed of 1e200 1/s raised a Python OverflowError traceback,
+    f_y = 1e308 gave infinite tension limits and far anchors 'SVD did not converge'."""
+    _id, base, old, new, key, quantity = case
+    assert old in base, f"test table out of date: {old!r} not in the base file"
+    path = tmp_path / f"{_id}.toml"
+    path.write_text(base.replace(old, new, 1))
+    with pytest.raises(ProblemFileError, match=key) as info:
+        load_problem(str(path))
+    msg = str(info.value)
+    assert msg.startswith(str(path)) and "\n" not in msg and quantity in msg
+    for command in ("show", "solve"):
+        assert main([command, str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err and "too large" in err
+
+
+def test_large_but_representable_values_still_load(tmp_path):
+    """Negative control: a 1e100 kg bar keeps every derived quantity below 1e150 (u ~ 5e99
+    kg m²): accepted, and its minimum time scales as √m (T = 1.004 s × 1e50; measured
+    within 8e-6 relative, the solver's absolute tolerances do not scale with the mass)."""
+    path = tmp_path / "heavy.toml"
+    path.write_text(GOOD_FAMILY.replace("mass_kg = 1.0", "mass_kg = 1e100"))
+    from tens_ocp.mintime import solve
+
+    sol = solve(load_problem(str(path)), method="phase-plane", grid=200)
+    light = solve(load_problem("tensegrity-link"), method="phase-plane", grid=200)
+    assert sol.ok and sol.T == pytest.approx(light.T * 1e50, rel=1e-4)
+
+
 def test_unknown_problem_name_lists_the_named_ones(capsys):
     with pytest.raises(ProblemFileError, match=r"unknown problem 'nope'; named problems: .*tensegrity-link"):
         load_problem("nope")
