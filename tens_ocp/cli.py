@@ -18,7 +18,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import __version__
-from .errors import ProblemFileError, TensOcpError
+from .errors import OptionError, ProblemFileError, TensOcpError
 from .progress import progress
 
 __all__ = ["main"]
@@ -496,7 +496,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--allocation", choices=list(ALLOCATION_METHODS), default=None,
                     help="real-time allocation (default: the problem's)")
     sp.add_argument("--delta", type=_delta, default=None, help="plan the reference with this delta in (0, 1] (default: the problem's)")
-    sp.add_argument("--rate-hz", type=_positive, default=None, help="digital control rate, > 0 (default: continuous-time feedback)")
+    sp.add_argument("--rate-hz", type=_positive, default=None,
+                    help="digital control rate, > 0, whose period 1/F must not exceed the run (the maneuver "
+                         "plus T/4 of settling for a rest-to-rest one; a slower loop is a bad option, exit 2); "
+                         "the run ends at the first sample at or after it (default: continuous-time feedback)")
     sp.add_argument("--robust-input", choices=["saturation", "sign"], default="saturation",
                     help="robust law: boundary layer (default) or sign (needs --rate-hz)")
     sp.add_argument("--anti-windup", action="store_true",
@@ -535,7 +538,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ProblemFileError as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except _BadOption as exc:
+    except (_BadOption, OptionError) as exc:  # OptionError: found by the library once it ran
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # an output path that cannot be written (--out a file, no permission)

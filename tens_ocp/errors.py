@@ -14,6 +14,7 @@ __all__ = [
     "PathError",
     "InfeasibleError",
     "SolverError",
+    "OptionError",
 ]
 
 
@@ -46,3 +47,12 @@ class InfeasibleError(TensOcpError, ValueError):
 
 class SolverError(TensOcpError, RuntimeError):
     """A numerical solver crashed or returned something unusable."""
+
+
+class OptionError(TensOcpError, ValueError):
+    """An option value the computation cannot use, found only once it has started (e.g. a
+    digital control period longer than the planned run).
+
+    Options that can be judged alone raise a plain ``ValueError`` before any work; the
+    command line exits with status 2 (a bad option) for both.
+    """

@@ -22,7 +22,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..errors import TensOcpError
+from ..errors import OptionError, TensOcpError
 from ..problem import Problem, load_problem
 from ..progress import progress as show_progress
 from .tracking import TrackingResult, track
@@ -146,6 +146,8 @@ def delta_sweep(
     ------
     ValueError
         An empty list or a δ outside (0, 1] (the problem's own check names the key).
+    OptionError
+        An option one of the plans cannot take (e.g. a control period longer than its run).
     """
     from ..mintime import solve
 
@@ -167,6 +169,8 @@ def delta_sweep(
             continue
         try:
             run = track(pd, controller, reference=sol, **track_options)
+        except OptionError:  # an option this plan cannot take is the caller's error, not a row
+            raise
         except TensOcpError as exc:
             out.rows.append(DeltaSweepRow(d, float(sol.T), "failed", nan, nan, nan, nan, nan, nan, nan, str(exc)))
             out.runs.append(None)

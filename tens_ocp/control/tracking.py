@@ -35,7 +35,7 @@ from scipy.integrate import solve_ivp, trapezoid
 
 from ..allocation import RealTimeAllocator, allocate_batch, batch_range_and_null_space
 from ..gridmap import map_eval, point_eval
-from ..errors import TensOcpError
+from ..errors import OptionError, TensOcpError
 from ..linalg import pseudo_inverse
 from ..model import TendonModel
 from ..problem import Problem, load_problem
@@ -58,6 +58,10 @@ logger = logging.getLogger(__name__)
 class TrackingMetrics:
     """Scalar measures of one closed-loop run (coordinate units: rad for angles, m for
     positions; tensions in N).
+
+    The tension measures count the commands the plant received: a digital run's final
+    sample has a command computed at that state that no period follows, and it is left
+    out (it stays in :attr:`TrackingResult.tensions_cmd`).
 
     Attributes
     ----------
@@ -83,7 +87,8 @@ class TrackingMetrics:
     max_tension_n, min_tension_n : float
         Extremes of the commanded tensions (before clipping).
     effort_n2_s : float
-        Control effort ``∫ ‖t_applied‖₂² dt``.
+        Control effort ``∫ ‖t_applied‖₂² dt`` (digital runs: each applied vector held over
+        its period).
     chattering_n_per_s : float
         Total variation of the commanded tensions per second, ``Σ_k ‖t_{k+1} − t_k‖₁ / T``:
         small for smooth laws, large when the sign law chatters.
@@ -407,7 +412,10 @@ def track(
         Real-time allocation method (``"inf"``, ``"2"``, ``"inf-min-force"``,
         ``"2-min-force"``); default: the problem's.
     rate_hz : float, optional
-        Digital control rate; ``None`` runs continuous-time feedback.
+        Digital control rate; ``None`` runs continuous-time feedback. Its period ``1/rate``
+        must not exceed the run (``T + settle_s``): a slower loop would hold its first
+        command through the whole run. The run ends at the first sample at or after
+        ``T + settle_s``.
     settle_s : float, optional
         Time simulated after the maneuver (reference at rest); default ``T/4`` for
         rest-to-rest maneuvers, 0 otherwise.
@@ -436,6 +444,9 @@ def track(
     TensOcpError
         The reference maneuver is infeasible or failed, or the gain condition (5) cannot
         hold (``ḡ ≥ 1``).
+    OptionError
+        A control period ``1/rate_hz`` longer than the run ``T + settle_s`` (known once the
+        reference is planned).
     ValueError
         Bad options (unknown controller or allocation, the sign law in a continuous run,
         non-positive rate, wrong initial-error shape).
@@ -500,6 +511,8 @@ def track(
     if settle_s < 0.0:
         raise ValueError(f"settle_s must be >= 0, got {settle_s}")
     t_end = T + float(settle_s)
+    if rate_hz is not None:
+        _check_period(float(rate_hz), T, float(settle_s))
     q0, v0, _ = ref.at(0.0)
     x0 = np.concatenate([q0 + z0, v0, np.zeros(n)])
 
@@ -515,6 +528,24 @@ def track(
                         control_wall_s=loop.wall, allocation_wall_s=alloc.wall,
                         allocation_routes=str(alloc.rt.route_counts))
     return result
+
+
+def _check_period(rate_hz: float, T: float, settle_s: float) -> None:
+    """Refuse a digital loop whose period is longer than the run it controls.
+
+    Raises
+    ------
+    OptionError
+        If ``1/rate_hz > T + settle_s``: the first command would be held through the whole
+        run, an open-loop experiment rather than feedback.
+    """
+    horizon = T + settle_s
+    if 1.0 / rate_hz > horizon:
+        raise OptionError(
+            f"rate_hz (--rate-hz) = {rate_hz:g} Hz: its sample period {1.0 / rate_hz:.6g} s is longer than "
+            f"the run it controls, {horizon:.6g} s (the maneuver T = {T:.6g} s plus the settle time "
+            f"{settle_s:.6g} s): the loop would hold its first command through the whole run; give a rate "
+            f">= {1.0 / horizon:.6g} Hz")
 
 
 def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rtol: float, atol: float):
@@ -598,6 +629,13 @@ class _Record:
     lyapunov: np.ndarray
     required: np.ndarray
     g_bar: np.ndarray
+    applied: int = -1
+    """Leading samples whose commands the plant received (-1: all). A digital run's final
+    sample has a command, computed at that state, that no period follows."""
+
+    def sent(self, x: np.ndarray) -> np.ndarray:
+        """The rows of a per-sample array ``x`` whose commands the plant received."""
+        return x if self.applied < 0 else x[:self.applied]
 
 
 def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None = None) -> _Record:
@@ -606,7 +644,9 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None
     ``controls[k]`` is what the loop applied at sample k (digital runs: the very tensions
     the plant received, and no second pass through the stateful real-time allocator);
     samples without one (continuous runs, a digital run's final sample) are evaluated here.
+    With ``controls`` given, only those samples count as applied (:attr:`_Record.applied`).
     """
+    applied = -1 if controls is None else len(controls)
     controls = controls or []
     n = loop.true.n
     robust = isinstance(loop.law, _BoundRobust)
@@ -639,7 +679,7 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None
     K = times.size
     return _Record(times, X[:, :n], X[:, n:2 * n], arr("q_ref", (K, n)), arr("z", (K, n)),
                    arr("t_cmd", (K, loop.true.m)), arr("t_app", (K, loop.true.m)),
-                   arr("r", (0, n)), arr("V", (0,)), arr("req", (0,)), arr("gbar", (0,)))
+                   arr("r", (0, n)), arr("V", (0,)), arr("req", (0,)), arr("gbar", (0,)), applied)
 
 
 #: Clipping by less than this fraction of the largest yield force is not counted as
@@ -665,8 +705,14 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
     dt = np.diff(t)
     # a sample's saturation flag stands for the interval that follows it
     sat_s = float(np.sum(dt[sat[:-1]])) if t.size > 1 else 0.0
-    effort = float(trapezoid((rec.t_app ** 2).sum(axis=1), t)) if t.size > 1 else 0.0
-    tv = float(np.abs(np.diff(rec.t_cmd, axis=0)).sum()) / duration if duration > 0 else 0.0
+    # the commands the plant received: a digital run's final one is never applied
+    cmd, app = rec.sent(rec.t_cmd), rec.sent(rec.t_app)
+    power = (app ** 2).sum(axis=1)
+    if rec.applied < 0:  # continuous: the tensions vary along the run
+        effort = float(trapezoid(power, t)) if t.size > 1 else 0.0
+    else:  # digital: each held over the period that follows its sample
+        effort = float(np.sum(power[:dt.size] * dt[:power.size]))
+    tv = float(np.abs(np.diff(cmd, axis=0)).sum()) / duration if duration > 0 else 0.0
     switches = 0.0
     if rec.r.size and duration > 0:
         # components at round-off level (exact-model runs) have no meaningful sign
@@ -680,9 +726,9 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
         final_error=float(absz[-1].max()),
         saturated_s=sat_s,
         saturated_fraction=sat_s / duration if duration > 0 else 0.0,
-        max_clipped_n=float(np.abs(rec.t_cmd - rec.t_app).max()) if rec.t_cmd.size else 0.0,
-        max_tension_n=float(rec.t_cmd.max()),
-        min_tension_n=float(rec.t_cmd.min()),
+        max_clipped_n=float(np.abs(cmd - app).max()) if cmd.size else 0.0,
+        max_tension_n=float(cmd.max()) if cmd.size else float("nan"),
+        min_tension_n=float(cmd.min()) if cmd.size else float("nan"),
         effort_n2_s=effort,
         chattering_n_per_s=tv,
         sign_switches_per_s=switches,

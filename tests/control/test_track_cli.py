@@ -52,3 +52,12 @@ def test_track_bad_input_exits_nonzero(capsys, argv, message):
 def test_track_infeasible_reference_exits_nonzero(capsys):
     assert main(["track", "two-link-arm", "--delta", "0.5"]) == 1
     assert "no reference to track" in capsys.readouterr().err
+
+
+def test_track_rate_slower_than_the_run_is_a_bad_option(capsys):
+    """--rate-hz 0.01 on tensegrity-link (T = 1.004 s, run 1.255 s with T/4 of settling):
+    exit 2 (a bad option) with one line naming --rate-hz and the run; before, exit 0 after
+    simulating 100 s."""
+    assert main(["track", "tensegrity-link", "--grid", "100", "--rate-hz", "0.01"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--rate-hz" in err and "longer than the run it controls" in err

@@ -406,3 +406,42 @@ def test_digital_run_records_the_tensions_the_plant_received(plans, monkeypatch)
     held = np.array(received[::4])  # substeps = 1: four stages per control period
     assert held.shape == res.tensions_applied[:-1].shape
     np.testing.assert_array_equal(held, res.tensions_applied[:-1])
+
+
+def test_control_period_longer_than_the_run_is_a_bad_option(plans):
+    """0.01 Hz on the δ = 0.8 link plan (T = 1.225 s, settle T/4: a 1.53 s run): the
+    period of 100 s would hold the first command through the whole run (before, the run
+    was simulated for 100 s and reported 'ok'). Refused with an OptionError (a
+    ValueError) that names rate_hz and the run; checked against T_reference_s of a run at
+    the slowest accepted rate, 1/(1.25 T)."""
+    from tens_ocp.errors import OptionError
+
+    prob, sol = plans["tensegrity-link"]
+    with pytest.raises(OptionError, match=r"rate_hz \(--rate-hz\) = 0.01 Hz: its sample period 100 s is "
+                                          r"longer than the run it controls, 1.53"):
+        track(prob, reference=sol, rate_hz=0.01)
+    slowest = 1.0 / (1.25 * reference_from_solution(sol).T)
+    run = track(prob, reference=sol, rate_hz=slowest * (1 + 1e-9))
+    assert run.t.size == 2 and run.T_reference_s == pytest.approx(1.0 / (1.25 * slowest))
+    # 1.43 s: within the 1.53 s run, beyond T alone when there is no settling
+    assert track(prob, reference=sol, rate_hz=0.7).t.size == 3
+    with pytest.raises(OptionError, match="settle time 0 s"):
+        track(prob, reference=sol, rate_hz=0.7, settle_s=0.0)
+
+
+def test_digital_metrics_leave_out_the_final_command_that_is_never_applied(plans):
+    """A 1 Hz loop on the δ = 0.8 link plan: samples at 0, 1 and 2 s; the command computed
+    at t = 2 s, the end of the run, reaches no plant (measured: clipped by 5447 N, while
+    the two applied ones are clipped by at most 535 N). The tension measures are checked
+    against the recorded commands of the applied samples, and the effort against the
+    zero-order hold Σ ‖t_app,k‖² (t_{k+1} − t_k). Before, max_clipped_n was 5447 N."""
+    prob, sol = plans["tensegrity-link"]
+    res = track(prob, reference=sol, rate_hz=1.0)
+    m = res.metrics
+    cmd, app = res.tensions_cmd[:-1], res.tensions_applied[:-1]
+    assert res.t.size == 3
+    assert np.abs(res.tensions_cmd[-1] - res.tensions_applied[-1]).max() > 5 * m.max_clipped_n  # has teeth
+    assert m.max_clipped_n == np.abs(cmd - app).max()
+    assert (m.max_tension_n, m.min_tension_n) == (cmd.max(), cmd.min())
+    assert m.effort_n2_s == pytest.approx(np.sum((app ** 2).sum(axis=1) * np.diff(res.t)), rel=1e-12)
+    assert m.chattering_n_per_s == pytest.approx(np.abs(np.diff(cmd, axis=0)).sum() / res.t[-1], rel=1e-12)
