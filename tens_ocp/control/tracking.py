@@ -401,8 +401,9 @@ def track(
         :class:`~tens_ocp.control.laws.ComputedTorque` (seed eq. 1, integral action) or
         :class:`~tens_ocp.control.laws.RobustLyapunov` (seed §6), with default gains.
     reference : Solution, optional
-        The trajectory to follow; default: the phase-plane min-time solution of
-        ``problem`` (with its limits) on ``grid`` points.
+        The trajectory to follow, a solution of a problem with ``problem``'s coordinates
+        and tendons; default: the phase-plane min-time solution of ``problem`` (with its
+        limits) on ``grid`` points.
     uncertainty : Uncertainty or float, optional
         Errors of the controller's model; a float is a relative mass error.
     disturbance : Disturbance or float, optional
@@ -417,8 +418,8 @@ def track(
         command through the whole run. The run ends at the first sample at or after
         ``T + settle_s``.
     settle_s : float, optional
-        Time simulated after the maneuver (reference at rest); default ``T/4`` for
-        rest-to-rest maneuvers, 0 otherwise.
+        Time simulated after the maneuver (reference at rest), finite and >= 0; default
+        ``T/4`` for rest-to-rest maneuvers, 0 otherwise.
     initial_error : float or ndarray, shape (n,)
         ``z(0)`` added to the start configuration (coordinate units).
     samples : int
@@ -449,7 +450,8 @@ def track(
         reference is planned).
     ValueError
         Bad options (unknown controller or allocation, the sign law in a continuous run,
-        non-positive rate, wrong initial-error shape).
+        non-positive rate, wrong initial-error shape, a non-finite or negative settle
+        time, a reference of another structure).
     """
     wall0 = time.perf_counter()
     prob = load_problem(problem) if isinstance(problem, str) else problem
@@ -461,6 +463,8 @@ def track(
         raise ValueError(f"rate_hz must be a positive number, got {rate_hz}")
     if samples < 2 or substeps < 1:
         raise ValueError(f"samples must be >= 2 and substeps >= 1, got {samples} and {substeps}")
+    if settle_s is not None and not (math.isfinite(settle_s) and settle_s >= 0.0):
+        raise ValueError(f"settle_s must be a finite number of seconds >= 0, got {settle_s}")
     unc = Uncertainty.coerce(uncertainty)
     dist = Disturbance.coerce(disturbance)
     method = allocation or prob.limits.allocation
@@ -473,6 +477,8 @@ def track(
 
         opts = {} if grid is None else {"grid": grid}
         reference = solve(prob, method="phase-plane", **opts)
+    else:
+        _check_reference(prob, reference)
     if not reference.ok:
         raise TensOcpError(f"{prob.name}: no reference to track: {reference.message}")
     ref = reference_from_solution(reference)
@@ -508,8 +514,6 @@ def track(
     if settle_s > 0.0 and not ref.end_at_rest:
         raise ValueError(f"settle_s = {settle_s:g} s needs a maneuver that ends at rest; this one ends "
                          f"at ṡ = {ref.end_speed:.4g} 1/s and the reference is not defined after T")
-    if settle_s < 0.0:
-        raise ValueError(f"settle_s must be >= 0, got {settle_s}")
     t_end = T + float(settle_s)
     if rate_hz is not None:
         _check_period(float(rate_hz), T, float(settle_s))
@@ -528,6 +532,29 @@ def track(
                         control_wall_s=loop.wall, allocation_wall_s=alloc.wall,
                         allocation_routes=str(alloc.rt.route_counts))
     return result
+
+
+def _check_reference(prob: Problem, reference: Solution) -> None:
+    """Refuse a ``reference`` solved for a structure other than ``prob``'s.
+
+    The reference is followed along its own problem's path, in that problem's
+    coordinates, and planned for its tendons: both must be ``prob``'s (same names in the
+    same order). A solution without its problem is left to :func:`reference_from_solution`.
+
+    Raises
+    ------
+    ValueError
+        Naming ``reference`` and what differs.
+    """
+    src = reference.source
+    if src is None:
+        return
+    for what, mine, theirs in (("coordinates", prob.model.coordinate_names, src.model.coordinate_names),
+                               ("tendons", prob.model.tendon_names, src.model.tendon_names)):
+        if tuple(mine) != tuple(theirs):
+            raise ValueError(f"reference: the solution of {reference.problem!r} has the {what} "
+                             f"({', '.join(theirs)}), {prob.name!r} has ({', '.join(mine)}): pass a "
+                             "solution of this problem (tens_ocp.solve(problem))")
 
 
 def _check_period(rate_hz: float, T: float, settle_s: float) -> None:

@@ -133,6 +133,8 @@ class Disturbance:
             raise ValueError(f"disturbance fraction must be >= 0, got {self.fraction}")
         if self.frequency_hz is not None and not (math.isfinite(self.frequency_hz) and self.frequency_hz >= 0.0):
             raise ValueError(f"disturbance frequency must be >= 0 Hz, got {self.frequency_hz}")
+        if self.amplitude is not None:
+            _check_amplitude(self.amplitude)
 
     @classmethod
     def coerce(cls, value: "Disturbance | float | None") -> "Disturbance":
@@ -150,6 +152,23 @@ class Disturbance:
             amp = self.fraction * np.abs(tau_peak)
         f = 4.0 / T if self.frequency_hz is None else float(self.frequency_hz)
         return DisturbanceSignal(amp, f, 2.0 * np.pi * np.arange(n) / n)
+
+
+def _check_amplitude(amplitude: object) -> None:
+    """``Disturbance.amplitude``: a sequence of finite numbers (one per coordinate).
+
+    Raises
+    ------
+    ValueError
+        Naming the amplitude and what it got.
+    """
+    try:
+        amp = np.asarray(amplitude, dtype=float)
+    except (TypeError, ValueError):
+        amp = None
+    if amp is None or amp.ndim != 1 or amp.size == 0 or not np.all(np.isfinite(amp)):
+        raise ValueError("disturbance amplitude must be a sequence of finite numbers, one per coordinate "
+                         f"(N·m for angles, N for positions), got {amplitude!r}")
 
 
 @dataclass(frozen=True)

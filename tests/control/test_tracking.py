@@ -445,3 +445,28 @@ def test_digital_metrics_leave_out_the_final_command_that_is_never_applied(plans
     assert (m.max_tension_n, m.min_tension_n) == (cmd.max(), cmd.min())
     assert m.effort_n2_s == pytest.approx(np.sum((app ** 2).sum(axis=1) * np.diff(res.t)), rel=1e-12)
     assert m.chattering_n_per_s == pytest.approx(np.abs(np.diff(cmd, axis=0)).sum() / res.t[-1], rel=1e-12)
+
+
+def test_arguments_the_run_cannot_use_are_named():
+    """Each a ValueError naming the argument, before any simulation. Before: a
+    two-link-arm solution tracked on tensegrity-link (other coordinates) raised numpy's
+    'could not broadcast input array from shape (402,) into shape (201,)'; on
+    two-link-pulley-arm (the same coordinates, other tendons) it ran and reported 'ok'
+    with a 1.8 rad error; settle_s = nan and a nan disturbance amplitude both ended in
+    the allocator's 'G must be finite (no NaN or inf)'. Checked against the names the
+    messages must carry (the argument, and the differing coordinates or tendons)."""
+    arm = tens_ocp.solve("two-link-arm", method="phase-plane", grid=200)
+    with pytest.raises(ValueError, match=r"^reference: the solution of 'two-link-arm' has the coordinates "
+                                         r"\(upper.theta, fore.theta\), 'tensegrity-link' has \(bar.theta\)"):
+        track("tensegrity-link", reference=arm)
+    with pytest.raises(ValueError, match=r"^reference: .* has the tendons \(upper-left, .*\), "
+                                         r"'two-link-pulley-arm' has \(shoulder-ccw, "):
+        track("two-link-pulley-arm", reference=arm)
+    with pytest.raises(ValueError, match=r"^settle_s must be a finite number of seconds >= 0, got nan"):
+        track("tensegrity-link", grid=100, settle_s=float("nan"))
+    with pytest.raises(ValueError, match=r"^disturbance amplitude must be a sequence of finite numbers.*\(nan,\)"):
+        Disturbance(amplitude=(float("nan"),))
+    # control: the same structure in another problem (pulley-link's one angle and t1, t2)
+    # is a path to follow like any other
+    pulley = tens_ocp.solve("pulley-link", method="phase-plane", grid=200)
+    assert track("tensegrity-link", reference=pulley, settle_s=0.0).ok
