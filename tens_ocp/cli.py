@@ -291,9 +291,12 @@ def _track_setup(args: argparse.Namespace):
 def _track_options(args: argparse.Namespace, prob):
     from .control.laws import ComputedTorque, RobustLyapunov
     from .control.uncertainty import Uncertainty
+    from .problem import ALLOCATIONS
 
     if args.delta is not None:
         prob = prob.with_limits(delta=args.delta)
+    if args.allocation in ALLOCATIONS:  # the plan and the real-time allocator alike
+        prob = prob.with_limits(allocation=args.allocation)
     if args.controller == "robust":
         if args.anti_windup:
             raise ValueError("--anti-windup applies to --controller computed-torque only (the robust law has no integral)")
@@ -351,7 +354,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
     else:
         m = res.metrics
         print(f"{prob.name}: {res.controller}, {res.mode}, allocation '{res.allocation}', reference "
-              f"planned with delta = {res.delta:g} (T = {res.T_reference_s:.6g} s): {res.status}")
+              f"planned with delta = {res.delta:g} and allocation '{res.plan_allocation}' "
+              f"(T = {res.T_reference_s:.6g} s): {res.status}")
         print(f"  {res.uncertainty.describe()}; disturbance bound {res.disturbance_bound:.3g}")
         if m is not None:
             print(f"  error: max {m.max_error:.3g} ({m.worst_coordinate}), rms {m.rms_error:.3g}, "
@@ -494,7 +498,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="external force: amplitude relative to the peak reference force, sinusoid at HZ "
                          "(default 4/T; @0 is a constant bias); default none (0.05 with --delta-sweep)")
     sp.add_argument("--allocation", choices=list(ALLOCATION_METHODS), default=None,
-                    help="real-time allocation (default: the problem's)")
+                    help="allocation (default: the problem's): 'inf' and '2' apply to the plan (as "
+                         "[limits] allocation) and to the real-time allocator alike; the min-force methods "
+                         "to the real-time allocator only, the plan keeping the problem's")
     sp.add_argument("--delta", type=_delta, default=None, help="plan the reference with this delta in (0, 1] (default: the problem's)")
     sp.add_argument("--rate-hz", type=_positive, default=None,
                     help="digital control rate, > 0, whose period 1/F must not exceed the run (the maneuver "

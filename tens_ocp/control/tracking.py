@@ -119,7 +119,9 @@ class TrackingResult:
 
     Attributes
     ----------
-    problem, controller, allocation : str
+    problem, controller : str
+    allocation : str
+        The real-time allocation method of the controller.
     delta : float
         The tension-limit fraction the reference was planned with.
     T_reference_s : float
@@ -164,6 +166,9 @@ class TrackingResult:
         Why a completed run may not be a good one: tendons saturated for more than
         ``SATURATED_WARN`` of the run (with the remedy when the plan has no tension
         reserve), or a largest error beyond the whole motion of the reference.
+    plan_allocation : str
+        The allocation the reference was planned with (``"inf"`` or ``"2"``, its
+        Solution's).
     """
 
     problem: str
@@ -194,6 +199,7 @@ class TrackingResult:
     coordinate_names: tuple[str, ...] = ()
     tendon_names: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    plan_allocation: str = ""
 
     @property
     def ok(self) -> bool:
@@ -205,6 +211,7 @@ class TrackingResult:
             "problem": self.problem,
             "controller": self.controller,
             "allocation": self.allocation,
+            "plan_allocation": self.plan_allocation,
             "delta": self.delta,
             "T_reference_s": self.T_reference_s,
             "duration_s": float(self.t[-1]) if self.t.size else 0.0,
@@ -785,7 +792,7 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
         filtered_error=rec.r, lyapunov=rec.lyapunov, gain_holds=gain_holds, required_gain=rec.required, metrics=metrics, gain=gain,
         uncertainty=unc, disturbance_bound=d_w.bound,
         coordinate_names=loop.true.coordinate_names, tendon_names=loop.true.tendon_names,
-        warnings=warnings,
+        warnings=warnings, plan_allocation=reference.allocation,
     )
 
 

@@ -61,3 +61,25 @@ def test_track_rate_slower_than_the_run_is_a_bad_option(capsys):
     assert main(["track", "tensegrity-link", "--grid", "100", "--rate-hz", "0.01"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--rate-hz" in err and "longer than the run it controls" in err
+
+
+def test_track_allocation_applies_to_the_plan_too(capsys, problem_file):
+    """--allocation 2: the reference is the phase-plane plan with allocation '2' (η = η₂*),
+    checked against tens_ocp.solve of the problem with that allocation (T = 1.177 s on
+    tensegrity-link, against 1.004 s with 'inf'); the exact-model loop then tracks it
+    without saturation (before: the 'inf' plan, which η₂* cannot realise, saturated 99 %
+    of the run with a 1.2 rad error). A min-force method has no plan counterpart: the
+    plan keeps the problem's allocation."""
+    import tens_ocp
+
+    assert main(["track", "tensegrity-link", "--grid", "300", "--allocation", "2", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    plan = tens_ocp.solve(tens_ocp.load_problem("tensegrity-link").with_limits(allocation="2"),
+                          method="phase-plane", grid=300)
+    assert data["allocation"] == data["plan_allocation"] == "2"
+    assert data["T_reference_s"] == pytest.approx(plan.T, rel=1e-6)  # the reference's re-integration
+    assert data["metrics"]["saturated_s"] == 0.0 and data["metrics"]["max_error"] < 1e-6
+    f = problem_file("tensegrity-link", ('allocation = "inf"', 'allocation = "inf"\nmin_tension_n = 0.5'))
+    assert main(["track", str(f), "--grid", "300", "--allocation", "inf-min-force", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["allocation"] == "inf-min-force" and data["plan_allocation"] == "inf"
