@@ -375,6 +375,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
             print(f"  warning: {w}")
         for f in files:
             print(f"  wrote {f}")
+    if not res.ok:  # the run failed, or did not follow the plan (the JSON's status says so too)
+        print(f"tens-ocp: error: {prob.name}: {res.message}", file=sys.stderr)
     return EXIT_OK if res.ok else EXIT_FAIL
 
 
@@ -516,7 +518,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--grid", type=_grid_points, default=None, help="path grid of the phase-plane reference, >= 3 (default: the problem's)")
     sp.add_argument("--delta-sweep", type=_delta, nargs="*", default=None, metavar="D",
                     help="plan with each delta (default 0.5 ... 1.0) and report min time, tracking error and saturation")
-    sp.add_argument("--json", action="store_true", help="print one JSON object")
+    sp.add_argument("--json", action="store_true",
+                    help="print one JSON object; its 'status' is 'ok', or 'failed' (exit 1, the reason on "
+                         "stderr) when the run broke off or did not follow the plan: a final error above "
+                         "10 %% of the reference's whole motion")
     sp.add_argument("--plot", action="store_true", help="write error and tension plots (or the sweep plot)")
     sp.add_argument("--out", default="results", help="output folder (default: results; files go to OUT/NAME/)")
     sp.set_defaults(func=_cmd_track)

@@ -127,8 +127,9 @@ class TrackingResult:
     T_reference_s : float
         Duration of the reference maneuver (its minimum time).
     status : str
-        ``"ok"`` (the run reached its end) or ``"failed"`` (integration failure or a
-        non-finite state; ``message`` says where).
+        ``"ok"`` (the run reached its end and followed the plan) or ``"failed"``
+        (integration failure or a non-finite state, or a final error beyond
+        :data:`FOLLOW_RTOL` of the reference's whole motion; ``message`` says which).
     message : str
     mode : str
         ``"continuous"`` or ``"digital F Hz"``.
@@ -784,6 +785,10 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
     metrics = _metrics(rec, loop.fy, loop.true.coordinate_names) if rec.t.size else None
     delta = reference.source.limits.delta if reference.source is not None else prob.limits.delta
     warnings = _warnings(metrics, rec, float(delta)) if metrics is not None else ()
+    if status == "ok" and metrics is not None:
+        off = _off_plan(rec, loop.true.coordinate_names)
+        if off is not None:
+            status, message = "failed", off
     return TrackingResult(
         problem=prob.name, controller=law_spec.name, allocation=loop.alloc.method, delta=float(delta),
         T_reference_s=loop.ref.T, status=status, message=message, mode=mode,
@@ -799,6 +804,32 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
 SATURATED_WARN = 0.05
 """Fraction of a run with clipped tensions above which :class:`TrackingResult` warns."""
 
+FOLLOW_RTOL = 0.1
+"""A run that reaches its end follows the plan when its final error (after the settle
+time) is at most this fraction of the reference's whole motion (the largest range of a
+coordinate along it); beyond, its status is ``"failed"``. Conservative: the documented
+runs that track (10 % mass error and 5 % disturbance on plans with δ = 0.8) end within
+0.04 % (link) and 0.1 % (arm) of their motion, the exact-model runs of the named problems
+with default options within 4e-5 %; plans with δ = 1 under the same errors end 41 %
+(link) and 14 % (arm) off, after 98.5 % and 96 % of the run saturated."""
+
+
+def _motion(rec: "_Record") -> float:
+    """The reference's whole motion: the largest range of a coordinate along it."""
+    return float(np.max(np.ptp(rec.q_ref, axis=0), initial=0.0)) if rec.q_ref.size else 0.0
+
+
+def _off_plan(rec: "_Record", names: tuple[str, ...]) -> str | None:
+    """Why a completed run did not follow the plan (:data:`FOLLOW_RTOL`), or None."""
+    motion = _motion(rec)
+    end = np.abs(rec.z[-1])
+    final = float(end.max())
+    if not final > FOLLOW_RTOL * motion:
+        return None
+    worst = names[int(np.argmax(end))] if names else "?"
+    return (f"the structure did not follow the plan: its final error {final:.3g} ({worst}) is more than "
+            f"{100 * FOLLOW_RTOL:g} % of the reference's whole motion {motion:.3g} (rad or m)")
+
 
 def _warnings(m: TrackingMetrics, rec: "_Record", delta: float) -> tuple[str, ...]:
     """The :attr:`TrackingResult.warnings` of a run."""
@@ -809,7 +840,7 @@ def _warnings(m: TrackingMetrics, rec: "_Record", delta: float) -> tuple[str, ..
                f" The plan's reserve (δ = {delta:g}) does not cover the feedback: lower δ.")
         out.append(f"the tendons were saturated {100 * m.saturated_fraction:.3g} % of the run (clipped by up "
                    f"to {m.max_clipped_n:.3g} N): the loop could not apply what it commanded.{why}")
-    motion = float(np.max(np.ptp(rec.q_ref, axis=0), initial=0.0))
+    motion = _motion(rec)
     if motion > 0 and m.max_error > motion:
         out.append(f"the largest tracking error ({m.max_error:.3g}, {m.worst_coordinate}) exceeds the whole "
                    f"motion of the reference ({motion:.3g}): the structure did not follow the plan")

@@ -83,3 +83,21 @@ def test_track_allocation_applies_to_the_plan_too(capsys, problem_file):
     assert main(["track", str(f), "--grid", "300", "--allocation", "inf-min-force", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["allocation"] == "inf-min-force" and data["plan_allocation"] == "inf"
+
+
+def test_track_that_does_not_follow_the_plan_exits_1(capsys):
+    """tensegrity-link planned with δ = 1 (no tension reserve) under a 10 % mass error and a
+    5 % disturbance: saturated 98.5 % of the run, it ends 0.85 rad off a 2.09 rad turn,
+    beyond FOLLOW_RTOL = 10 % of the motion (results/README.md: 'the clipped loop loses
+    the reference'). JSON status 'failed', one line on stderr, exit 1 (before: 'ok', exit
+    0). The same errors on the δ = 0.8 plan end 7.5e-4 rad off: ok, exit 0."""
+    argv = ["track", "tensegrity-link", "--grid", "300", "--uncertainty", "0.1", "--disturbance", "0.05", "--json"]
+    assert main(argv) == 1
+    out, err = capsys.readouterr()
+    data = json.loads(out)
+    assert data["status"] == "failed" and "did not follow the plan" in data["message"]
+    assert data["metrics"]["saturated_fraction"] > 0.9 and data["metrics"]["final_error"] > 0.1 * 2.09
+    assert err.count("\n") == 1 and "did not follow the plan: its final error 0.85" in err
+    assert main([*argv, "--delta", "0.8"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "ok" and data["metrics"]["final_error"] < 1e-3

@@ -331,8 +331,10 @@ def test_anti_windup_limits_the_damage_of_a_plan_without_reserve():
     # measured: max error 0.86 rad vs 0.34 rad, |t| up to 7e6 N vs 4e2 N
     assert aw.metrics.max_error < 0.5 * plain.metrics.max_error
     assert np.abs(aw.tensions_cmd).max() < 1e-2 * np.abs(plain.tensions_cmd).max()
-    # the run completes, but says why it is not a good one and what to change
-    assert plain.ok and any("saturated" in w and "no reserve" in w for w in plain.warnings)
+    # the run completes but ends 0.85 rad off a 2.09 rad turn: it did not follow the plan
+    # (FOLLOW_RTOL), and the warnings say why and what to change
+    assert plain.status == "failed" and "did not follow the plan" in plain.message
+    assert any("saturated" in w and "no reserve" in w for w in plain.warnings)
     # 0.86 rad on a 2.09 rad turn: large, but not beyond the motion itself
     assert not any("exceeds the whole motion" in w for w in plain.warnings)
 
@@ -470,3 +472,20 @@ def test_arguments_the_run_cannot_use_are_named():
     # is a path to follow like any other
     pulley = tens_ocp.solve("pulley-link", method="phase-plane", grid=200)
     assert track("tensegrity-link", reference=pulley, settle_s=0.0).ok
+
+
+def test_a_run_that_ends_off_the_plan_has_failed():
+    """FOLLOW_RTOL on synthetic records (a real failing run: tests/control/test_track_cli.py):
+    a final error of 10 % of the reference's whole motion still follows it, just above
+    does not; the coordinate named is the one with the largest final error."""
+    from types import SimpleNamespace
+
+    from tens_ocp.control.tracking import FOLLOW_RTOL, _off_plan
+
+    q_ref = np.array([[0.0, 0.0], [1.0, 2.0]])  # motion 2 (the second coordinate's range)
+    names = ("upper.theta", "fore.theta")
+    at = SimpleNamespace(q_ref=q_ref, z=np.array([[0.0, 0.0], [0.05, -FOLLOW_RTOL * 2.0]]))
+    assert FOLLOW_RTOL == 0.1 and _off_plan(at, names) is None
+    off = SimpleNamespace(q_ref=q_ref, z=np.array([[0.0, 0.0], [-0.2001, 0.05]]))
+    assert _off_plan(off, names) == ("the structure did not follow the plan: its final error 0.2 (upper.theta) "
+                                     "is more than 10 % of the reference's whole motion 2 (rad or m)")
