@@ -293,6 +293,9 @@ def _track_options(args: argparse.Namespace, prob):
     from .control.uncertainty import Uncertainty
     from .problem import ALLOCATIONS
 
+    if args.delta is not None and args.delta_sweep is not None:
+        raise ValueError("--delta and --delta-sweep exclude each other: the sweep plans with each of its "
+                         "deltas (give the values to --delta-sweep)")
     if args.delta is not None:
         prob = prob.with_limits(delta=args.delta)
     if args.allocation in ALLOCATIONS:  # the plan and the real-time allocator alike
@@ -503,7 +506,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="allocation (default: the problem's): 'inf' and '2' apply to the plan (as "
                          "[limits] allocation) and to the real-time allocator alike; the min-force methods "
                          "to the real-time allocator only, the plan keeping the problem's")
-    sp.add_argument("--delta", type=_delta, default=None, help="plan the reference with this delta in (0, 1] (default: the problem's)")
+    sp.add_argument("--delta", type=_delta, default=None,
+                    help="plan the reference with this delta in (0, 1] (default: the problem's; not with --delta-sweep)")
     sp.add_argument("--rate-hz", type=_positive, default=None,
                     help="digital control rate, > 0, whose period 1/F must not exceed the run (the maneuver "
                          "plus T/4 of settling for a rest-to-rest one; a slower loop is a bad option, exit 2); "

@@ -176,6 +176,9 @@ def test_track_options_out_of_range_name_the_option(argv, option, capsys):
     (["track", "tensegrity-link", "--controller", "robust", "--anti-windup"], "--anti-windup applies to"),
     (["track", "tensegrity-link", "--controller", "robust", "--robust-input", "sign"], "give --rate-hz"),
     (["track", "tensegrity-link", "--allocation", "inf-min-force"], "needs [limits] min_tension_n"),
+    # --delta was ignored by the sweep, which plans with its own deltas (exit 0 before)
+    (["track", "tensegrity-link", "--delta", "0.5", "--delta-sweep", "0.9"], "--delta and --delta-sweep exclude"),
+    (["track", "tensegrity-link", "--delta", "0.5", "--delta-sweep"], "--delta and --delta-sweep exclude"),
     (["show", "tensegrity-link", "--samples", "0"], "argument --samples: must be >= 2"),
     (["figure", "fig7b", "--max-stages", "0"], "--max-stages must be >= 1"),
 ])
