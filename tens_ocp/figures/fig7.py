@@ -139,6 +139,58 @@ def make_fig7a(
     return FigureOutput(name="fig7a", data=data, files=[png, js], summary=summary)
 
 
+def _optimum_range(stages: list[int], n: int) -> tuple[int, float]:
+    """The numbers of stages where a curve's minimum can lie when its sampled minimum is at
+    ``n``, a curve with one minimum (seed remark (i)) assumed: up to the neighbouring
+    samples, and unbounded above at the end of the sweep (n is then only a lower bound).
+
+    Returns
+    -------
+    (low, high) : the bounds, ``high = inf`` at the end of the range.
+    """
+    k = stages.index(n)
+    low = stages[k - 1] + 1 if k > 0 else 1
+    high = stages[k + 1] - 1 if k + 1 < len(stages) else math.inf
+    return low, high
+
+
+def _range_text(r: tuple[int, float]) -> str:
+    low, high = r
+    if high == low:
+        return f"n = {low}"
+    return f"n ≥ {low}" if math.isinf(high) else f"n in {low}..{int(high)}"
+
+
+def _remark_ii(stages: list[int], levels: list[float], opts: list[int | None]) -> str:
+    """The verdict on seed remark (ii), 'less noisy actuators lead to more stages': the
+    optimal n does not increase with the noise, pair by pair of neighbouring levels.
+
+    "holds" if every pair is ordered so by the data, "does not hold" if some pair is
+    ordered the other way, else "not judged (reason)": a pair whose ranges of possible
+    optima (:func:`_optimum_range`) overlap, e.g. both minima at the end of a short sweep,
+    or a level without a minimum.
+    """
+    if len(levels) < 2:
+        return "not judged (one noise level: nothing to compare)"
+    missing = [f"{v:g}" for v, o in zip(levels, opts) if o is None]
+    if missing:
+        return f"not judged (no minimum for σa² = {', '.join(missing)} m²: infeasible for every n)"
+    ranges = [_optimum_range(stages, o) for o in opts]
+    against, open_pairs = [], []
+    for (a, ra), (b, rb) in zip(zip(levels, ranges), zip(levels[1:], ranges[1:])):
+        pair = f"σa² = {a:g} ({_range_text(ra)}) vs {b:g} m² ({_range_text(rb)})"
+        if ra[1] < rb[0]:
+            against.append(pair)
+        elif not ra[0] >= rb[1]:
+            open_pairs.append(pair)
+    if against:
+        return f"does not hold ({'; '.join(against)})"
+    if open_pairs:
+        return (f"not judged (the sweep n ≤ {max(stages)} cannot order {'; '.join(open_pairs)}: "
+                "extend or refine it)")
+    return "holds"
+
+
 def _curve_remarks(study: EnergyStudy, curves: dict[float, list[EnergyPoint]]) -> tuple[dict[str, int | None], list[str]]:
     n_opt: dict[str, int | None] = {}
     lines = []
@@ -157,7 +209,6 @@ def _curve_remarks(study: EnergyStudy, curves: dict[float, list[EnergyPoint]]) -
     levels = sorted(curves)
     opts = [n_opt[f"{v:g}"] for v in levels]
     interior = [o is not None and min(study.stages) < o < n_max for o in opts]
-    monotone = all(a is not None and b is not None and a >= b for a, b in zip(opts, opts[1:]))
     lines.append(
         "seed remark (i) 'an optimal number of stages exists': "
         + ("holds for every noise level" if all(interior) else
@@ -165,7 +216,7 @@ def _curve_remarks(study: EnergyStudy, curves: dict[float, list[EnergyPoint]]) -
     )
     lines.append(
         "seed remark (ii) 'less noisy actuators lead to more stages': "
-        + ("holds" if monotone else "does not hold")
+        + _remark_ii(sorted(study.stages), levels, opts)
         + f" (optimal n by increasing noise: {opts}; a minimum at n = {n_max} means ≥ {n_max})"
     )
     return n_opt, lines

@@ -47,3 +47,33 @@ def test_fig7b_max_stages_is_a_short_sweep(tmp_path: Path) -> None:
     assert all(c["n"] == [1, 2] for c in data["curves"].values()) and out.files
     with pytest.raises(ValueError, match="fig7b only"):
         make_figure("fig7a", tmp_path, max_stages=2)
+
+
+def _remark_ii_line(stages, minima):
+    """The remark (ii) line of fig7b's summary for curves with their minimum at ``minima``
+    (noise level -> n), built from synthetic points (energy (n − n_min)² + 1)."""
+    from types import SimpleNamespace
+
+    from tens_ocp.figures.fig7 import _curve_remarks
+
+    study = EnergyStudy(stages=tuple(stages), actuator_noise_m2=tuple(minima), sdp_max_stages=0)
+    curves = {v: [SimpleNamespace(n=n, energy_m2=float((n - k) ** 2 + 1)) for n in stages]
+              for v, k in minima.items()}
+    (line,) = [x for x in _curve_remarks(study, curves)[1] if "remark (ii)" in x]
+    return line.split("more stages': ", 1)[1]
+
+
+def test_fig7b_remark_ii_is_not_judged_where_the_sweep_cannot_order_the_optima() -> None:
+    """Seed remark (ii): the optimal n does not increase with the actuator noise. A minimum
+    at the end of the sweep only says n ≥ n_max, so two such levels cannot be ordered.
+    Before, `figure fig7b --max-stages 2` (every minimum at n = 2) printed 'holds'.
+    Checked against the orders the minima allow: judged where they are decided."""
+    assert _remark_ii_line([1, 2], {2e-7: 2, 2e-6: 2}).startswith(
+        "not judged (the sweep n ≤ 2 cannot order σa² = 2e-07 (n ≥ 2) vs 2e-06 m² (n ≥ 2)")
+    five = [1, 2, 3, 4, 5]
+    assert _remark_ii_line(five, {2e-7: 4, 2e-6: 2}).startswith("holds")
+    assert _remark_ii_line(five, {2e-7: 5, 2e-6: 2}).startswith("holds")  # ≥ 5 against 2: decided
+    assert _remark_ii_line(five, {2e-7: 2, 2e-6: 4}).startswith(
+        "does not hold (σa² = 2e-07 (n = 2) vs 2e-06 m² (n = 4))")
+    # the shipped sweep's minima (results/fig7b.json): 2e-8 and 2e-7 both at n = 20
+    assert _remark_ii_line(list(range(1, 21)), {2e-8: 20, 2e-7: 20, 2e-6: 3}).startswith("not judged")
