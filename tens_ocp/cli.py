@@ -75,11 +75,13 @@ def show_data(name: str, samples: int = 101) -> dict[str, Any]:
     from .model.analysis import network_report
     from .problem import load_problem
 
+    from .mintime.common import RANK_RTOL, rank_loss, rank_scale
+
     prob = load_problem(name)
     model, path = prob.model, prob.path
-    rep = network_report(model, path, samples)
-    from .mintime.common import rank_loss
-
+    scale = rank_scale(prob)
+    tol = RANK_RTOL * scale  # one rank rule: the one of the verdict below, which every method uses
+    rep = network_report(model, path, samples, tol=tol)
     loss = rank_loss(prob)  # the continuous-path verdict every method uses
     lo, hi = prob.tension_bounds()
     spec = prob.model_spec
@@ -113,6 +115,7 @@ def show_data(name: str, samples: int = 101) -> dict[str, Any]:
                      "end_speed_per_s": prob.boundary.end_speed_per_s},
         "rank_G": {"min": int(rep.rank.min()), "max": int(rep.rank.max())},
         "nullity_G": {"min": int(rep.nullity.min()), "max": int(rep.nullity.max())},
+        "rank_tolerance": {"tolerance": tol, "rtol": RANK_RTOL, "scale": scale},
         "full_row_rank_along_path": rep.full_row_rank and loss is None,
         "rank_loss": None if loss is None else {"s": loss.s, "sigma_min": loss.sigma_min, "scale": loss.scale,
                                                 "reason": loss.reason},
@@ -148,9 +151,12 @@ def _cmd_show(args: argparse.Namespace) -> int:
     r, nu = data["rank_G"], data["nullity_G"]
     rank_txt = f"{r['min']}" if r["min"] == r["max"] else f"{r['min']}..{r['max']}"
     nul_txt = f"{nu['min']}" if nu["min"] == nu["max"] else f"{nu['min']}..{nu['max']}"
+    tol = data["rank_tolerance"]
     print(f"rank G       {rank_txt} along the path ({data['path']['samples']} samples); "
           f"null-space dimension rho(G) = {nul_txt}; "
           + ("full row rank everywhere" if data["full_row_rank_along_path"] else "NOT full row rank everywhere"))
+    print(f"             singular values <= {tol['tolerance']:.3g} count as zero ({tol['rtol']:g} x "
+          f"{tol['scale']:.3g}, the largest along the path)")
     if data["rank_loss"] is not None:
         rl = data["rank_loss"]
         print(f"             at s = {rl['s']:.6g}: {rl['reason']}; every method reports the maneuver infeasible")

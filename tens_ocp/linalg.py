@@ -17,13 +17,21 @@ def rank_tolerance(singular_values: np.ndarray, shape: tuple[int, int]) -> float
     return max(shape) * np.finfo(float).eps * smax * 10.0
 
 
-def numerical_rank(G: np.ndarray) -> int:
-    """Numerical rank of ``G`` from its singular values."""
+def numerical_rank(G: np.ndarray, tol: float | None = None) -> int:
+    """Numerical rank of ``G``: its singular values above ``tol``.
+
+    Parameters
+    ----------
+    G : ndarray, shape (n, m)
+    tol : float, optional
+        Absolute threshold (a singular value ``≤ tol`` counts as zero); default
+        :func:`rank_tolerance` of ``G`` itself.
+    """
     G = np.asarray(G, float)
     if G.size == 0:
         return 0
     s = np.linalg.svd(G, compute_uv=False)
-    return int(np.sum(s > rank_tolerance(s, G.shape)))
+    return int(np.sum(s > (rank_tolerance(s, G.shape) if tol is None else tol)))
 
 
 def range_and_null_space(G: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:

@@ -48,6 +48,33 @@ def test_show_reports_the_rank_loss_the_solvers_use(problem_file, capsys):
     assert data["rank_loss"]["s"] == pytest.approx(150 / 157, abs=1e-8)
 
 
+def test_show_counts_rank_with_the_solvers_tolerance(problem_file, capsys):
+    """30° → 180° − 1e-9°: at the last sample, s = 1, σ_min(G) = 2.1e-11, above the
+    per-sample LAPACK threshold (~1e-15) but below the solvers' 1e-9 × the largest σ
+    along the path. Before, show printed 'rank G 1 along the path' next to 'NOT full row
+    rank everywhere' at s = 1. One rule now, shown: checked against σ computed here on the
+    401 samples of the rank check and RANK_RTOL."""
+    import numpy as np
+
+    from tens_ocp.mintime.common import RANK_RTOL
+    from tens_ocp.problem import load_problem
+
+    f = problem_file("tensegrity-link", ("end_deg = [150.0]", "end_deg = [179.999999999]"))
+    assert main(["show", str(f), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    prob = load_problem(str(f))
+    G = np.array([np.array(prob.model.G(prob.path(s))) for s in np.linspace(0.0, 1.0, 401)])
+    scale = float(np.linalg.svd(G, compute_uv=False).max())
+    assert data["rank_tolerance"] == {"tolerance": pytest.approx(RANK_RTOL * scale, rel=1e-12),
+                                      "rtol": RANK_RTOL, "scale": pytest.approx(scale, rel=1e-12)}
+    assert data["rank_G"] == {"min": 0, "max": 1}  # the sample at s = 1 has lost rank
+    assert data["full_row_rank_along_path"] is False and data["rank_loss"]["s"] == 1.0
+    assert main(["show", str(f)]) == 0
+    out = capsys.readouterr().out
+    assert "rank G       0..1 along the path" in out
+    assert f"singular values <= {RANK_RTOL * scale:.3g} count as zero (1e-09 x {scale:.3g}" in out
+
+
 def test_show_detects_missing_self_stress(tmp_path, capsys):
     """Two pulley tendons pulling the same way: G = r[1, 1] has no positive null vector."""
     f = tmp_path / "same-way.toml"

@@ -14,7 +14,7 @@ from ..solution import Solution, Status, SwitchingPoint
 
 __all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
            "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "end_speed_band",
-           "boundary_diagnosis", "grid_rank_loss", "interior_rest", "RANK_RTOL"]
+           "boundary_diagnosis", "grid_rank_loss", "interior_rest", "rank_scale", "RANK_RTOL"]
 
 RANK_RTOL = 1e-9
 """G has lost rank where its smallest singular value is at most this times the largest
@@ -81,13 +81,28 @@ def rank_loss(problem: Problem) -> RankLoss | None:
     return problem.cached("rank_loss", lambda: _rank_loss(problem))
 
 
+def rank_scale(problem: Problem) -> float:
+    """The scale of the rank rule: the largest singular value of G(s) on the 401 samples
+    of :func:`rank_loss` (G has lost rank where ``σ_min ≤ RANK_RTOL · rank_scale``).
+    ``tens-ocp show`` counts the rank of its samples with the same threshold."""
+    return float(_rank_samples(problem)[1][:, 0].max())
+
+
+def _rank_samples(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """``(s, σ(G(s)))`` on the 401 uniform samples of the rank check, the n singular values
+    of each descending (cached on the problem)."""
+    def sample() -> tuple[np.ndarray, np.ndarray]:
+        grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
+        return grid, _singular_values(path_dynamics(problem).evaluate(grid).G)
+
+    return problem.cached("rank_samples", sample)
+
+
 def _rank_loss(problem: Problem) -> RankLoss | None:
     dyn = path_dynamics(problem)
     if problem.model.m < problem.model.n:
         return RankLoss(0.0, 0.0, 0.0, (problem.model.m, problem.model.n))
-    grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
-    G = dyn.evaluate(grid).G
-    sv = _singular_values(G)  # (K, n), descending, zeros when m < n
+    grid, sv = _rank_samples(problem)  # (K, n), descending, zeros when m < n
     scale = float(sv[:, 0].max())
     smin = sv[:, -1]
     found: list[RankLoss] = []

@@ -73,13 +73,16 @@ class NetworkReport:
     s : ndarray, shape (N,)
         Path samples.
     rank : ndarray of int, shape (N,)
-        Numerical rank of G(q(s)).
+        Numerical rank of G(q(s)): its singular values above ``tolerance``.
     nullity : ndarray of int, shape (N,)
         ρ(G) = m − rank.
     full_row_rank : bool
         rank == n at every sample.
     self_stress : dict
         ``{"start": SelfStress, "middle": ..., "end": ...}`` at s = 0, ½, 1.
+    tolerance : float or None
+        The absolute threshold the ranks were counted with; None: each sample's own
+        :func:`~tens_ocp.linalg.rank_tolerance`.
     """
 
     s: np.ndarray
@@ -87,15 +90,23 @@ class NetworkReport:
     nullity: np.ndarray
     full_row_rank: bool
     self_stress: dict[str, SelfStress]
+    tolerance: float | None = None
 
 
-def network_report(model: TendonModel, path: GeometricPath, samples: int = 101) -> NetworkReport:
-    """Rank of G and ρ(G) at ``samples`` points of the path, self-stress at start/middle/end."""
+def network_report(model: TendonModel, path: GeometricPath, samples: int = 101,
+                   tol: float | None = None) -> NetworkReport:
+    """Rank of G and ρ(G) at ``samples`` points of the path, self-stress at start/middle/end.
+
+    ``tol`` is the absolute rank threshold (a singular value ``≤ tol`` is zero); by default
+    each sample's own :func:`~tens_ocp.linalg.rank_tolerance`. ``tens-ocp show`` passes the
+    solvers' rule, ``RANK_RTOL`` times the largest singular value of G along the path
+    (:func:`tens_ocp.mintime.common.rank_scale`), so that its ranks and its verdict agree.
+    """
     s = np.linspace(0.0, 1.0, samples)
     q = path.evaluate(s)[0]
     Gs = map_eval(model.G, q)[0]
-    ranks = np.array([numerical_rank(Gk) for Gk in Gs])
+    ranks = np.array([numerical_rank(Gk, tol) for Gk in Gs])
     stresses = {}
     for label, sk in (("start", 0.0), ("middle", 0.5), ("end", 1.0)):
         stresses[label] = self_stress(np.array(model.G(path(sk))))
-    return NetworkReport(s, ranks, model.m - ranks, bool(np.all(ranks == model.n)), stresses)
+    return NetworkReport(s, ranks, model.m - ranks, bool(np.all(ranks == model.n)), stresses, tol)
