@@ -72,10 +72,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def show_data(name: str, samples: int = 101) -> dict[str, Any]:
     """The data ``tens-ocp show`` prints, as a dictionary."""
+    from .mintime.common import RANK_RTOL, rank_loss, rank_scale
     from .model.analysis import network_report
     from .problem import load_problem
-
-    from .mintime.common import RANK_RTOL, rank_loss, rank_scale
 
     prob = load_problem(name)
     model, path = prob.model, prob.path

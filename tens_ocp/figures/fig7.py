@@ -155,6 +155,7 @@ def _optimum_range(stages: list[int], n: int) -> tuple[int, float]:
 
 
 def _range_text(r: tuple[int, float]) -> str:
+    """``n = 3``, ``n ≥ 20`` or ``n in 2..4`` for a range of :func:`_optimum_range`."""
     low, high = r
     if high == low:
         return f"n = {low}"
