@@ -18,7 +18,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import __version__
-from .errors import ProblemFileError, TensOcpError
+from .errors import OptionError, ProblemFileError, TensOcpError
 from .progress import progress
 
 __all__ = ["main"]
@@ -72,14 +72,15 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def show_data(name: str, samples: int = 101) -> dict[str, Any]:
     """The data ``tens-ocp show`` prints, as a dictionary."""
+    from .mintime.common import RANK_RTOL, rank_loss, rank_scale
     from .model.analysis import network_report
     from .problem import load_problem
 
     prob = load_problem(name)
     model, path = prob.model, prob.path
-    rep = network_report(model, path, samples)
-    from .mintime.common import rank_loss
-
+    scale = rank_scale(prob)
+    tol = RANK_RTOL * scale  # one rank rule: the one of the verdict below, which every method uses
+    rep = network_report(model, path, samples, tol=tol)
     loss = rank_loss(prob)  # the continuous-path verdict every method uses
     lo, hi = prob.tension_bounds()
     spec = prob.model_spec
@@ -113,6 +114,7 @@ def show_data(name: str, samples: int = 101) -> dict[str, Any]:
                      "end_speed_per_s": prob.boundary.end_speed_per_s},
         "rank_G": {"min": int(rep.rank.min()), "max": int(rep.rank.max())},
         "nullity_G": {"min": int(rep.nullity.min()), "max": int(rep.nullity.max())},
+        "rank_tolerance": {"tolerance": tol, "rtol": RANK_RTOL, "scale": scale},
         "full_row_rank_along_path": rep.full_row_rank and loss is None,
         "rank_loss": None if loss is None else {"s": loss.s, "sigma_min": loss.sigma_min, "scale": loss.scale,
                                                 "reason": loss.reason},
@@ -148,9 +150,12 @@ def _cmd_show(args: argparse.Namespace) -> int:
     r, nu = data["rank_G"], data["nullity_G"]
     rank_txt = f"{r['min']}" if r["min"] == r["max"] else f"{r['min']}..{r['max']}"
     nul_txt = f"{nu['min']}" if nu["min"] == nu["max"] else f"{nu['min']}..{nu['max']}"
+    tol = data["rank_tolerance"]
     print(f"rank G       {rank_txt} along the path ({data['path']['samples']} samples); "
           f"null-space dimension rho(G) = {nul_txt}; "
           + ("full row rank everywhere" if data["full_row_rank_along_path"] else "NOT full row rank everywhere"))
+    print(f"             singular values <= {tol['tolerance']:.3g} count as zero ({tol['rtol']:g} x "
+          f"{tol['scale']:.3g}, the largest along the path)")
     if data["rank_loss"] is not None:
         rl = data["rank_loss"]
         print(f"             at s = {rl['s']:.6g}: {rl['reason']}; every method reports the maneuver infeasible")
@@ -291,9 +296,15 @@ def _track_setup(args: argparse.Namespace):
 def _track_options(args: argparse.Namespace, prob):
     from .control.laws import ComputedTorque, RobustLyapunov
     from .control.uncertainty import Uncertainty
+    from .problem import ALLOCATIONS
 
+    if args.delta is not None and args.delta_sweep is not None:
+        raise ValueError("--delta and --delta-sweep exclude each other: the sweep plans with each of its "
+                         "deltas (give the values to --delta-sweep)")
     if args.delta is not None:
         prob = prob.with_limits(delta=args.delta)
+    if args.allocation in ALLOCATIONS:  # the plan and the real-time allocator alike
+        prob = prob.with_limits(allocation=args.allocation)
     if args.controller == "robust":
         if args.anti_windup:
             raise ValueError("--anti-windup applies to --controller computed-torque only (the robust law has no integral)")
@@ -351,7 +362,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
     else:
         m = res.metrics
         print(f"{prob.name}: {res.controller}, {res.mode}, allocation '{res.allocation}', reference "
-              f"planned with delta = {res.delta:g} (T = {res.T_reference_s:.6g} s): {res.status}")
+              f"planned with delta = {res.delta:g} and allocation '{res.plan_allocation}' "
+              f"(T = {res.T_reference_s:.6g} s): {res.status}")
         print(f"  {res.uncertainty.describe()}; disturbance bound {res.disturbance_bound:.3g}")
         if m is not None:
             print(f"  error: max {m.max_error:.3g} ({m.worst_coordinate}), rms {m.rms_error:.3g}, "
@@ -371,6 +383,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
             print(f"  warning: {w}")
         for f in files:
             print(f"  wrote {f}")
+    if not res.ok:  # the run failed, or did not follow the plan (the JSON's status says so too)
+        print(f"tens-ocp: error: {prob.name}: {res.message}", file=sys.stderr)
     return EXIT_OK if res.ok else EXIT_FAIL
 
 
@@ -494,9 +508,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help="external force: amplitude relative to the peak reference force, sinusoid at HZ "
                          "(default 4/T; @0 is a constant bias); default none (0.05 with --delta-sweep)")
     sp.add_argument("--allocation", choices=list(ALLOCATION_METHODS), default=None,
-                    help="real-time allocation (default: the problem's)")
-    sp.add_argument("--delta", type=_delta, default=None, help="plan the reference with this delta in (0, 1] (default: the problem's)")
-    sp.add_argument("--rate-hz", type=_positive, default=None, help="digital control rate, > 0 (default: continuous-time feedback)")
+                    help="allocation (default: the problem's): 'inf' and '2' apply to the plan (as "
+                         "[limits] allocation) and to the real-time allocator alike; the min-force methods "
+                         "to the real-time allocator only, the plan keeping the problem's")
+    sp.add_argument("--delta", type=_delta, default=None,
+                    help="plan the reference with this delta in (0, 1] (default: the problem's; not with --delta-sweep)")
+    sp.add_argument("--rate-hz", type=_positive, default=None,
+                    help="digital control rate, > 0, whose period 1/F must not exceed the run (the maneuver "
+                         "plus T/4 of settling for a rest-to-rest one; a slower loop is a bad option, exit 2); "
+                         "the run ends at the first sample at or after it (default: continuous-time feedback)")
     sp.add_argument("--robust-input", choices=["saturation", "sign"], default="saturation",
                     help="robust law: boundary layer (default) or sign (needs --rate-hz)")
     sp.add_argument("--anti-windup", action="store_true",
@@ -507,7 +527,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--grid", type=_grid_points, default=None, help="path grid of the phase-plane reference, >= 3 (default: the problem's)")
     sp.add_argument("--delta-sweep", type=_delta, nargs="*", default=None, metavar="D",
                     help="plan with each delta (default 0.5 ... 1.0) and report min time, tracking error and saturation")
-    sp.add_argument("--json", action="store_true", help="print one JSON object")
+    sp.add_argument("--json", action="store_true",
+                    help="print one JSON object; its 'status' is 'ok', or 'failed' (exit 1, the reason on "
+                         "stderr) when the run broke off or did not follow the plan: a final error above "
+                         "10 %% of the reference's whole motion")
     sp.add_argument("--plot", action="store_true", help="write error and tension plots (or the sweep plot)")
     sp.add_argument("--out", default="results", help="output folder (default: results; files go to OUT/NAME/)")
     sp.set_defaults(func=_cmd_track)
@@ -535,7 +558,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ProblemFileError as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except _BadOption as exc:
+    except (_BadOption, OptionError) as exc:  # OptionError: found by the library once it ran
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # an output path that cannot be written (--out a file, no permission)

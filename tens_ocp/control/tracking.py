@@ -35,7 +35,7 @@ from scipy.integrate import solve_ivp, trapezoid
 
 from ..allocation import RealTimeAllocator, allocate_batch, batch_range_and_null_space
 from ..gridmap import map_eval, point_eval
-from ..errors import TensOcpError
+from ..errors import OptionError, TensOcpError
 from ..linalg import pseudo_inverse
 from ..model import TendonModel
 from ..problem import Problem, load_problem
@@ -58,6 +58,10 @@ logger = logging.getLogger(__name__)
 class TrackingMetrics:
     """Scalar measures of one closed-loop run (coordinate units: rad for angles, m for
     positions; tensions in N).
+
+    The tension measures count the commands the plant received: a digital run's final
+    sample has a command computed at that state that no period follows, and it is left
+    out (it stays in :attr:`TrackingResult.tensions_cmd`).
 
     Attributes
     ----------
@@ -83,7 +87,8 @@ class TrackingMetrics:
     max_tension_n, min_tension_n : float
         Extremes of the commanded tensions (before clipping).
     effort_n2_s : float
-        Control effort ``∫ ‖t_applied‖₂² dt``.
+        Control effort ``∫ ‖t_applied‖₂² dt`` (digital runs: each applied vector held over
+        its period).
     chattering_n_per_s : float
         Total variation of the commanded tensions per second, ``Σ_k ‖t_{k+1} − t_k‖₁ / T``:
         small for smooth laws, large when the sign law chatters.
@@ -114,14 +119,17 @@ class TrackingResult:
 
     Attributes
     ----------
-    problem, controller, allocation : str
+    problem, controller : str
+    allocation : str
+        The real-time allocation method of the controller.
     delta : float
         The tension-limit fraction the reference was planned with.
     T_reference_s : float
         Duration of the reference maneuver (its minimum time).
     status : str
-        ``"ok"`` (the run reached its end) or ``"failed"`` (integration failure or a
-        non-finite state; ``message`` says where).
+        ``"ok"`` (the run reached its end and followed the plan) or ``"failed"``
+        (integration failure or a non-finite state, or a final error beyond
+        :data:`FOLLOW_RTOL` of the reference's whole motion; ``message`` says which).
     message : str
     mode : str
         ``"continuous"`` or ``"digital F Hz"``.
@@ -159,6 +167,9 @@ class TrackingResult:
         Why a completed run may not be a good one: tendons saturated for more than
         ``SATURATED_WARN`` of the run (with the remedy when the plan has no tension
         reserve), or a largest error beyond the whole motion of the reference.
+    plan_allocation : str
+        The allocation the reference was planned with (``"inf"`` or ``"2"``, its
+        Solution's).
     """
 
     problem: str
@@ -189,6 +200,7 @@ class TrackingResult:
     coordinate_names: tuple[str, ...] = ()
     tendon_names: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    plan_allocation: str = ""
 
     @property
     def ok(self) -> bool:
@@ -200,6 +212,7 @@ class TrackingResult:
             "problem": self.problem,
             "controller": self.controller,
             "allocation": self.allocation,
+            "plan_allocation": self.plan_allocation,
             "delta": self.delta,
             "T_reference_s": self.T_reference_s,
             "duration_s": float(self.t[-1]) if self.t.size else 0.0,
@@ -396,8 +409,9 @@ def track(
         :class:`~tens_ocp.control.laws.ComputedTorque` (seed eq. 1, integral action) or
         :class:`~tens_ocp.control.laws.RobustLyapunov` (seed §6), with default gains.
     reference : Solution, optional
-        The trajectory to follow; default: the phase-plane min-time solution of
-        ``problem`` (with its limits) on ``grid`` points.
+        The trajectory to follow, a solution of a problem with ``problem``'s coordinates
+        and tendons; default: the phase-plane min-time solution of ``problem`` (with its
+        limits) on ``grid`` points.
     uncertainty : Uncertainty or float, optional
         Errors of the controller's model; a float is a relative mass error.
     disturbance : Disturbance or float, optional
@@ -407,10 +421,13 @@ def track(
         Real-time allocation method (``"inf"``, ``"2"``, ``"inf-min-force"``,
         ``"2-min-force"``); default: the problem's.
     rate_hz : float, optional
-        Digital control rate; ``None`` runs continuous-time feedback.
+        Digital control rate; ``None`` runs continuous-time feedback. Its period ``1/rate``
+        must not exceed the run (``T + settle_s``): a slower loop would hold its first
+        command through the whole run. The run ends at the first sample at or after
+        ``T + settle_s``.
     settle_s : float, optional
-        Time simulated after the maneuver (reference at rest); default ``T/4`` for
-        rest-to-rest maneuvers, 0 otherwise.
+        Time simulated after the maneuver (reference at rest), finite and >= 0; default
+        ``T/4`` for rest-to-rest maneuvers, 0 otherwise.
     initial_error : float or ndarray, shape (n,)
         ``z(0)`` added to the start configuration (coordinate units).
     samples : int
@@ -436,9 +453,13 @@ def track(
     TensOcpError
         The reference maneuver is infeasible or failed, or the gain condition (5) cannot
         hold (``ḡ ≥ 1``).
+    OptionError
+        A control period ``1/rate_hz`` longer than the run ``T + settle_s`` (known once the
+        reference is planned).
     ValueError
         Bad options (unknown controller or allocation, the sign law in a continuous run,
-        non-positive rate, wrong initial-error shape).
+        non-positive rate, wrong initial-error shape, a non-finite or negative settle
+        time, a reference of another structure).
     """
     wall0 = time.perf_counter()
     prob = load_problem(problem) if isinstance(problem, str) else problem
@@ -450,6 +471,8 @@ def track(
         raise ValueError(f"rate_hz must be a positive number, got {rate_hz}")
     if samples < 2 or substeps < 1:
         raise ValueError(f"samples must be >= 2 and substeps >= 1, got {samples} and {substeps}")
+    if settle_s is not None and not (math.isfinite(settle_s) and settle_s >= 0.0):
+        raise ValueError(f"settle_s must be a finite number of seconds >= 0, got {settle_s}")
     unc = Uncertainty.coerce(uncertainty)
     dist = Disturbance.coerce(disturbance)
     method = allocation or prob.limits.allocation
@@ -462,6 +485,8 @@ def track(
 
         opts = {} if grid is None else {"grid": grid}
         reference = solve(prob, method="phase-plane", **opts)
+    else:
+        _check_reference(prob, reference)
     if not reference.ok:
         raise TensOcpError(f"{prob.name}: no reference to track: {reference.message}")
     ref = reference_from_solution(reference)
@@ -497,9 +522,9 @@ def track(
     if settle_s > 0.0 and not ref.end_at_rest:
         raise ValueError(f"settle_s = {settle_s:g} s needs a maneuver that ends at rest; this one ends "
                          f"at ṡ = {ref.end_speed:.4g} 1/s and the reference is not defined after T")
-    if settle_s < 0.0:
-        raise ValueError(f"settle_s must be >= 0, got {settle_s}")
     t_end = T + float(settle_s)
+    if rate_hz is not None:
+        _check_period(float(rate_hz), T, float(settle_s))
     q0, v0, _ = ref.at(0.0)
     x0 = np.concatenate([q0 + z0, v0, np.zeros(n)])
 
@@ -515,6 +540,47 @@ def track(
                         control_wall_s=loop.wall, allocation_wall_s=alloc.wall,
                         allocation_routes=str(alloc.rt.route_counts))
     return result
+
+
+def _check_reference(prob: Problem, reference: Solution) -> None:
+    """Refuse a ``reference`` solved for a structure other than ``prob``'s.
+
+    The reference is followed along its own problem's path, in that problem's
+    coordinates, and planned for its tendons: both must be ``prob``'s (same names in the
+    same order). A solution without its problem is left to :func:`reference_from_solution`.
+
+    Raises
+    ------
+    ValueError
+        Naming ``reference`` and what differs.
+    """
+    src = reference.source
+    if src is None:
+        return
+    for what, mine, theirs in (("coordinates", prob.model.coordinate_names, src.model.coordinate_names),
+                               ("tendons", prob.model.tendon_names, src.model.tendon_names)):
+        if tuple(mine) != tuple(theirs):
+            raise ValueError(f"reference: the solution of {reference.problem!r} has the {what} "
+                             f"({', '.join(theirs)}), {prob.name!r} has ({', '.join(mine)}): pass a "
+                             "solution of this problem (tens_ocp.solve(problem))")
+
+
+def _check_period(rate_hz: float, T: float, settle_s: float) -> None:
+    """Refuse a digital loop whose period is longer than the run it controls.
+
+    Raises
+    ------
+    OptionError
+        If ``1/rate_hz > T + settle_s``: the first command would be held through the whole
+        run, an open-loop experiment rather than feedback.
+    """
+    horizon = T + settle_s
+    if 1.0 / rate_hz > horizon:
+        raise OptionError(
+            f"rate_hz (--rate-hz) = {rate_hz:g} Hz: its sample period {1.0 / rate_hz:.6g} s is longer than "
+            f"the run it controls, {horizon:.6g} s (the maneuver T = {T:.6g} s plus the settle time "
+            f"{settle_s:.6g} s): the loop would hold its first command through the whole run; give a rate "
+            f">= {1.0 / horizon:.6g} Hz")
 
 
 def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rtol: float, atol: float):
@@ -598,6 +664,13 @@ class _Record:
     lyapunov: np.ndarray
     required: np.ndarray
     g_bar: np.ndarray
+    applied: int = -1
+    """Leading samples whose commands the plant received (-1: all). A digital run's final
+    sample has a command, computed at that state, that no period follows."""
+
+    def sent(self, x: np.ndarray) -> np.ndarray:
+        """The rows of a per-sample array ``x`` whose commands the plant received."""
+        return x if self.applied < 0 else x[:self.applied]
 
 
 def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None = None) -> _Record:
@@ -606,7 +679,9 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None
     ``controls[k]`` is what the loop applied at sample k (digital runs: the very tensions
     the plant received, and no second pass through the stateful real-time allocator);
     samples without one (continuous runs, a digital run's final sample) are evaluated here.
+    With ``controls`` given, only those samples count as applied (:attr:`_Record.applied`).
     """
+    applied = -1 if controls is None else len(controls)
     controls = controls or []
     n = loop.true.n
     robust = isinstance(loop.law, _BoundRobust)
@@ -639,7 +714,7 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None
     K = times.size
     return _Record(times, X[:, :n], X[:, n:2 * n], arr("q_ref", (K, n)), arr("z", (K, n)),
                    arr("t_cmd", (K, loop.true.m)), arr("t_app", (K, loop.true.m)),
-                   arr("r", (0, n)), arr("V", (0,)), arr("req", (0,)), arr("gbar", (0,)))
+                   arr("r", (0, n)), arr("V", (0,)), arr("req", (0,)), arr("gbar", (0,)), applied)
 
 
 #: Clipping by less than this fraction of the largest yield force is not counted as
@@ -665,8 +740,14 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
     dt = np.diff(t)
     # a sample's saturation flag stands for the interval that follows it
     sat_s = float(np.sum(dt[sat[:-1]])) if t.size > 1 else 0.0
-    effort = float(trapezoid((rec.t_app ** 2).sum(axis=1), t)) if t.size > 1 else 0.0
-    tv = float(np.abs(np.diff(rec.t_cmd, axis=0)).sum()) / duration if duration > 0 else 0.0
+    # the commands the plant received: a digital run's final one is never applied
+    cmd, app = rec.sent(rec.t_cmd), rec.sent(rec.t_app)
+    power = (app ** 2).sum(axis=1)
+    if rec.applied < 0:  # continuous: the tensions vary along the run
+        effort = float(trapezoid(power, t)) if t.size > 1 else 0.0
+    else:  # digital: each held over the period that follows its sample
+        effort = float(np.sum(power[:dt.size] * dt[:power.size]))
+    tv = float(np.abs(np.diff(cmd, axis=0)).sum()) / duration if duration > 0 else 0.0
     switches = 0.0
     if rec.r.size and duration > 0:
         # components at round-off level (exact-model runs) have no meaningful sign
@@ -680,9 +761,9 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
         final_error=float(absz[-1].max()),
         saturated_s=sat_s,
         saturated_fraction=sat_s / duration if duration > 0 else 0.0,
-        max_clipped_n=float(np.abs(rec.t_cmd - rec.t_app).max()) if rec.t_cmd.size else 0.0,
-        max_tension_n=float(rec.t_cmd.max()),
-        min_tension_n=float(rec.t_cmd.min()),
+        max_clipped_n=float(np.abs(cmd - app).max()) if cmd.size else 0.0,
+        max_tension_n=float(cmd.max()) if cmd.size else float("nan"),
+        min_tension_n=float(cmd.min()) if cmd.size else float("nan"),
         effort_n2_s=effort,
         chattering_n_per_s=tv,
         sign_switches_per_s=switches,
@@ -704,6 +785,10 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
     metrics = _metrics(rec, loop.fy, loop.true.coordinate_names) if rec.t.size else None
     delta = reference.source.limits.delta if reference.source is not None else prob.limits.delta
     warnings = _warnings(metrics, rec, float(delta)) if metrics is not None else ()
+    if status == "ok" and metrics is not None:
+        off = _off_plan(rec, loop.true.coordinate_names)
+        if off is not None:
+            status, message = "failed", off
     return TrackingResult(
         problem=prob.name, controller=law_spec.name, allocation=loop.alloc.method, delta=float(delta),
         T_reference_s=loop.ref.T, status=status, message=message, mode=mode,
@@ -712,12 +797,38 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
         filtered_error=rec.r, lyapunov=rec.lyapunov, gain_holds=gain_holds, required_gain=rec.required, metrics=metrics, gain=gain,
         uncertainty=unc, disturbance_bound=d_w.bound,
         coordinate_names=loop.true.coordinate_names, tendon_names=loop.true.tendon_names,
-        warnings=warnings,
+        warnings=warnings, plan_allocation=reference.allocation,
     )
 
 
 SATURATED_WARN = 0.05
 """Fraction of a run with clipped tensions above which :class:`TrackingResult` warns."""
+
+FOLLOW_RTOL = 0.1
+"""A run that reaches its end follows the plan when its final error (after the settle
+time) is at most this fraction of the reference's whole motion (the largest range of a
+coordinate along it); beyond, its status is ``"failed"``. Conservative: the documented
+runs that track (10 % mass error and 5 % disturbance on plans with δ = 0.8) end within
+0.04 % (link) and 0.1 % (arm) of their motion, the exact-model runs of the named problems
+with default options within 4e-5 %; plans with δ = 1 under the same errors end 41 %
+(link) and 14 % (arm) off, after 98.5 % and 96 % of the run saturated."""
+
+
+def _motion(rec: "_Record") -> float:
+    """The reference's whole motion: the largest range of a coordinate along it."""
+    return float(np.max(np.ptp(rec.q_ref, axis=0), initial=0.0)) if rec.q_ref.size else 0.0
+
+
+def _off_plan(rec: "_Record", names: tuple[str, ...]) -> str | None:
+    """Why a completed run did not follow the plan (:data:`FOLLOW_RTOL`), or None."""
+    motion = _motion(rec)
+    end = np.abs(rec.z[-1])
+    final = float(end.max())
+    if not final > FOLLOW_RTOL * motion:
+        return None
+    worst = names[int(np.argmax(end))] if names else "?"
+    return (f"the structure did not follow the plan: its final error {final:.3g} ({worst}) is more than "
+            f"{100 * FOLLOW_RTOL:g} % of the reference's whole motion {motion:.3g} (rad or m)")
 
 
 def _warnings(m: TrackingMetrics, rec: "_Record", delta: float) -> tuple[str, ...]:
@@ -729,7 +840,7 @@ def _warnings(m: TrackingMetrics, rec: "_Record", delta: float) -> tuple[str, ..
                f" The plan's reserve (δ = {delta:g}) does not cover the feedback: lower δ.")
         out.append(f"the tendons were saturated {100 * m.saturated_fraction:.3g} % of the run (clipped by up "
                    f"to {m.max_clipped_n:.3g} N): the loop could not apply what it commanded.{why}")
-    motion = float(np.max(np.ptp(rec.q_ref, axis=0), initial=0.0))
+    motion = _motion(rec)
     if motion > 0 and m.max_error > motion:
         out.append(f"the largest tracking error ({m.max_error:.3g}, {m.worst_coordinate}) exceeds the whole "
                    f"motion of the reference ({motion:.3g}): the structure did not follow the plan")

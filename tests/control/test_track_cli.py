@@ -52,3 +52,52 @@ def test_track_bad_input_exits_nonzero(capsys, argv, message):
 def test_track_infeasible_reference_exits_nonzero(capsys):
     assert main(["track", "two-link-arm", "--delta", "0.5"]) == 1
     assert "no reference to track" in capsys.readouterr().err
+
+
+def test_track_rate_slower_than_the_run_is_a_bad_option(capsys):
+    """--rate-hz 0.01 on tensegrity-link (T = 1.004 s, run 1.255 s with T/4 of settling):
+    exit 2 (a bad option) with one line naming --rate-hz and the run; before, exit 0 after
+    simulating 100 s."""
+    assert main(["track", "tensegrity-link", "--grid", "100", "--rate-hz", "0.01"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--rate-hz" in err and "longer than the run it controls" in err
+
+
+def test_track_allocation_applies_to_the_plan_too(capsys, problem_file):
+    """--allocation 2: the reference is the phase-plane plan with allocation '2' (η = η₂*),
+    checked against tens_ocp.solve of the problem with that allocation (T = 1.177 s on
+    tensegrity-link, against 1.004 s with 'inf'); the exact-model loop then tracks it
+    without saturation (before: the 'inf' plan, which η₂* cannot realise, saturated 99 %
+    of the run with a 1.2 rad error). A min-force method has no plan counterpart: the
+    plan keeps the problem's allocation."""
+    import tens_ocp
+
+    assert main(["track", "tensegrity-link", "--grid", "300", "--allocation", "2", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    plan = tens_ocp.solve(tens_ocp.load_problem("tensegrity-link").with_limits(allocation="2"),
+                          method="phase-plane", grid=300)
+    assert data["allocation"] == data["plan_allocation"] == "2"
+    assert data["T_reference_s"] == pytest.approx(plan.T, rel=1e-6)  # the reference's re-integration
+    assert data["metrics"]["saturated_s"] == 0.0 and data["metrics"]["max_error"] < 1e-6
+    f = problem_file("tensegrity-link", ('allocation = "inf"', 'allocation = "inf"\nmin_tension_n = 0.5'))
+    assert main(["track", str(f), "--grid", "300", "--allocation", "inf-min-force", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["allocation"] == "inf-min-force" and data["plan_allocation"] == "inf"
+
+
+def test_track_that_does_not_follow_the_plan_exits_1(capsys):
+    """tensegrity-link planned with δ = 1 (no tension reserve) under a 10 % mass error and a
+    5 % disturbance: saturated 98.5 % of the run, it ends 0.85 rad off a 2.09 rad turn,
+    beyond FOLLOW_RTOL = 10 % of the motion (results/README.md: 'the clipped loop loses
+    the reference'). JSON status 'failed', one line on stderr, exit 1 (before: 'ok', exit
+    0). The same errors on the δ = 0.8 plan end 7.5e-4 rad off: ok, exit 0."""
+    argv = ["track", "tensegrity-link", "--grid", "300", "--uncertainty", "0.1", "--disturbance", "0.05", "--json"]
+    assert main(argv) == 1
+    out, err = capsys.readouterr()
+    data = json.loads(out)
+    assert data["status"] == "failed" and "did not follow the plan" in data["message"]
+    assert data["metrics"]["saturated_fraction"] > 0.9 and data["metrics"]["final_error"] > 0.1 * 2.09
+    assert err.count("\n") == 1 and "did not follow the plan: its final error 0.85" in err
+    assert main([*argv, "--delta", "0.8"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "ok" and data["metrics"]["final_error"] < 1e-3

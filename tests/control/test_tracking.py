@@ -331,8 +331,10 @@ def test_anti_windup_limits_the_damage_of_a_plan_without_reserve():
     # measured: max error 0.86 rad vs 0.34 rad, |t| up to 7e6 N vs 4e2 N
     assert aw.metrics.max_error < 0.5 * plain.metrics.max_error
     assert np.abs(aw.tensions_cmd).max() < 1e-2 * np.abs(plain.tensions_cmd).max()
-    # the run completes, but says why it is not a good one and what to change
-    assert plain.ok and any("saturated" in w and "no reserve" in w for w in plain.warnings)
+    # the run completes but ends 0.85 rad off a 2.09 rad turn: it did not follow the plan
+    # (FOLLOW_RTOL), and the warnings say why and what to change
+    assert plain.status == "failed" and "did not follow the plan" in plain.message
+    assert any("saturated" in w and "no reserve" in w for w in plain.warnings)
     # 0.86 rad on a 2.09 rad turn: large, but not beyond the motion itself
     assert not any("exceeds the whole motion" in w for w in plain.warnings)
 
@@ -406,3 +408,84 @@ def test_digital_run_records_the_tensions_the_plant_received(plans, monkeypatch)
     held = np.array(received[::4])  # substeps = 1: four stages per control period
     assert held.shape == res.tensions_applied[:-1].shape
     np.testing.assert_array_equal(held, res.tensions_applied[:-1])
+
+
+def test_control_period_longer_than_the_run_is_a_bad_option(plans):
+    """0.01 Hz on the δ = 0.8 link plan (T = 1.225 s, settle T/4: a 1.53 s run): the
+    period of 100 s would hold the first command through the whole run (before, the run
+    was simulated for 100 s and reported 'ok'). Refused with an OptionError (a
+    ValueError) that names rate_hz and the run; checked against T_reference_s of a run at
+    the slowest accepted rate, 1/(1.25 T)."""
+    from tens_ocp.errors import OptionError
+
+    prob, sol = plans["tensegrity-link"]
+    with pytest.raises(OptionError, match=r"rate_hz \(--rate-hz\) = 0.01 Hz: its sample period 100 s is "
+                                          r"longer than the run it controls, 1.53"):
+        track(prob, reference=sol, rate_hz=0.01)
+    slowest = 1.0 / (1.25 * reference_from_solution(sol).T)
+    run = track(prob, reference=sol, rate_hz=slowest * (1 + 1e-9))
+    assert run.t.size == 2 and run.T_reference_s == pytest.approx(1.0 / (1.25 * slowest))
+    # 1.43 s: within the 1.53 s run, beyond T alone when there is no settling
+    assert track(prob, reference=sol, rate_hz=0.7).t.size == 3
+    with pytest.raises(OptionError, match="settle time 0 s"):
+        track(prob, reference=sol, rate_hz=0.7, settle_s=0.0)
+
+
+def test_digital_metrics_leave_out_the_final_command_that_is_never_applied(plans):
+    """A 1 Hz loop on the δ = 0.8 link plan: samples at 0, 1 and 2 s; the command computed
+    at t = 2 s, the end of the run, reaches no plant (measured: clipped by 5447 N, while
+    the two applied ones are clipped by at most 535 N). The tension measures are checked
+    against the recorded commands of the applied samples, and the effort against the
+    zero-order hold Σ ‖t_app,k‖² (t_{k+1} − t_k). Before, max_clipped_n was 5447 N."""
+    prob, sol = plans["tensegrity-link"]
+    res = track(prob, reference=sol, rate_hz=1.0)
+    m = res.metrics
+    cmd, app = res.tensions_cmd[:-1], res.tensions_applied[:-1]
+    assert res.t.size == 3
+    assert np.abs(res.tensions_cmd[-1] - res.tensions_applied[-1]).max() > 5 * m.max_clipped_n  # has teeth
+    assert m.max_clipped_n == np.abs(cmd - app).max()
+    assert (m.max_tension_n, m.min_tension_n) == (cmd.max(), cmd.min())
+    assert m.effort_n2_s == pytest.approx(np.sum((app ** 2).sum(axis=1) * np.diff(res.t)), rel=1e-12)
+    assert m.chattering_n_per_s == pytest.approx(np.abs(np.diff(cmd, axis=0)).sum() / res.t[-1], rel=1e-12)
+
+
+def test_arguments_the_run_cannot_use_are_named():
+    """Each a ValueError naming the argument, before any simulation. Before: a
+    two-link-arm solution tracked on tensegrity-link (other coordinates) raised numpy's
+    'could not broadcast input array from shape (402,) into shape (201,)'; on
+    two-link-pulley-arm (the same coordinates, other tendons) it ran and reported 'ok'
+    with a 1.8 rad error; settle_s = nan and a nan disturbance amplitude both ended in
+    the allocator's 'G must be finite (no NaN or inf)'. Checked against the names the
+    messages must carry (the argument, and the differing coordinates or tendons)."""
+    arm = tens_ocp.solve("two-link-arm", method="phase-plane", grid=200)
+    with pytest.raises(ValueError, match=r"^reference: the solution of 'two-link-arm' has the coordinates "
+                                         r"\(upper.theta, fore.theta\), 'tensegrity-link' has \(bar.theta\)"):
+        track("tensegrity-link", reference=arm)
+    with pytest.raises(ValueError, match=r"^reference: .* has the tendons \(upper-left, .*\), "
+                                         r"'two-link-pulley-arm' has \(shoulder-ccw, "):
+        track("two-link-pulley-arm", reference=arm)
+    with pytest.raises(ValueError, match=r"^settle_s must be a finite number of seconds >= 0, got nan"):
+        track("tensegrity-link", grid=100, settle_s=float("nan"))
+    with pytest.raises(ValueError, match=r"^disturbance amplitude must be a sequence of finite numbers.*\(nan,\)"):
+        Disturbance(amplitude=(float("nan"),))
+    # control: the same structure in another problem (pulley-link's one angle and t1, t2)
+    # is a path to follow like any other
+    pulley = tens_ocp.solve("pulley-link", method="phase-plane", grid=200)
+    assert track("tensegrity-link", reference=pulley, settle_s=0.0).ok
+
+
+def test_a_run_that_ends_off_the_plan_has_failed():
+    """FOLLOW_RTOL on synthetic records (a real failing run: tests/control/test_track_cli.py):
+    a final error of 10 % of the reference's whole motion still follows it, just above
+    does not; the coordinate named is the one with the largest final error."""
+    from types import SimpleNamespace
+
+    from tens_ocp.control.tracking import FOLLOW_RTOL, _off_plan
+
+    q_ref = np.array([[0.0, 0.0], [1.0, 2.0]])  # motion 2 (the second coordinate's range)
+    names = ("upper.theta", "fore.theta")
+    at = SimpleNamespace(q_ref=q_ref, z=np.array([[0.0, 0.0], [0.05, -FOLLOW_RTOL * 2.0]]))
+    assert FOLLOW_RTOL == 0.1 and _off_plan(at, names) is None
+    off = SimpleNamespace(q_ref=q_ref, z=np.array([[0.0, 0.0], [-0.2001, 0.05]]))
+    assert _off_plan(off, names) == ("the structure did not follow the plan: its final error 0.2 (upper.theta) "
+                                     "is more than 10 % of the reference's whole motion 2 (rad or m)")
