@@ -38,10 +38,10 @@ from scipy.optimize import brentq
 from scipy.integrate._ivp.rk import MAX_FACTOR as _MAX_FACTOR
 from scipy.integrate._ivp.rk import MIN_FACTOR as _MIN_FACTOR
 from scipy.integrate._ivp.rk import SAFETY as _SAFETY
-from scipy.integrate._ivp.rk import Dop853DenseOutput
+from scipy.integrate._ivp.rk import Dop853DenseOutput, rk_step
 
 from ..problem import Problem
-from ..region import AdmissibleRegion, HalfPlanes, Top, top_of
+from ..region import _ALPHA_ZERO, AdmissibleRegion, HalfPlanes, Top, top_of
 from ..solution import Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
 from .compiled_bounds import CompiledBounds
@@ -119,6 +119,7 @@ class _Oracle:
         # (step mark, path dynamics, points, the candidate's facet normals)
         self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
         self._try_start = 0  # where the current Runge–Kutta try's queries begin in _pending
+        self._log: list[tuple[float, float, HalfPlanes]] = []  # the try's (s, b, candidate), for kink()
         self._far_ends: tuple[float, ...] = ()  # the farthest points of the last steps' tries
         self._grid_cands: tuple = (None, {})  # (grid, candidate polygon per grid point) of certified_on_grid
         self._mark = 0
@@ -294,6 +295,42 @@ class _Oracle:
         """The queries from now on belong to the step after ``steps`` accepted ones."""
         self._mark = steps
 
+    def kink(self, start: float, b0: float, which: str) -> float | None:
+        """Where the polygon row that bounds s̈ (the upper one for ``which`` = "max")
+        first changes along the last try from ``(start, b0)``, or None.
+
+        The try's stage queries, in the order of their distance from the start: the last
+        one still bounded by the start's row and the first one bounded by another, each
+        with both rows' bounds; the switch is where their difference, interpolated
+        linearly between the two points, vanishes. Only a step-size hint: nothing here
+        is certified, and a wrong hint costs a try.
+        """
+        log, self._log = self._log, []
+        version = self.region.facet_version
+        hp0 = self._at_step_start(start, version)
+        if hp0 is None or not log:
+            return None
+        key0 = _binding_row(hp0, b0, which)
+        if key0 is None:
+            return None
+        last = (start, b0, hp0)
+        for s, b, hp in sorted(log, key=lambda q: abs(q[0] - start)):
+            key = _binding_row(hp, b, which)
+            if key is None:
+                return None
+            if key == key0:
+                last = (s, b, hp)
+                continue
+            sa, ba, hpa = last
+            da = _row_bound(hpa, key, ba) - _row_bound(hpa, key0, ba)
+            db = _row_bound(hp, key, b) - _row_bound(hp, key0, b)
+            if which == "min":
+                da, db = -da, -db
+            if not (np.isfinite(da) and np.isfinite(db) and da >= 0 > db):
+                return None
+            return sa + (s - sa) * da / (da - db)
+        return None
+
     def begin_try(self, retry: bool) -> None:
         """A Runge–Kutta try begins; a ``retry`` follows a rejected one, whose deferred
         queries are dropped uncertified: its values only chose the next step size (a wrong
@@ -302,6 +339,7 @@ class _Oracle:
         if retry:
             del self._pending[self._try_start:]
         self._try_start = len(self._pending)
+        self._log = []
 
     def check(self, final: bool) -> int | None:
         """Certify the deferred queries in one batched allocation once ``_batch`` of them
@@ -453,6 +491,10 @@ class _Oracle:
     def accel(self, s: float, b: float, which: str) -> float:
         # the compiled bounds where they answer (finite), else the exact ones; one rule for both
         lo, hi = (self.fast and self.fast.point(s, b)) or self.bounds(s, b, which)
+        if self.region.point_certified:
+            got = self._cand.get(s)
+            if got is not None and got[1] is not None:
+                self._log.append((s, b, got[1]))
         if lo > hi:  # slightly outside (RK stage points): continue smoothly through the MVC
             if np.isfinite(lo) and np.isfinite(hi):
                 return 0.5 * (lo + hi)
@@ -461,6 +503,37 @@ class _Oracle:
         if not np.isfinite(a):
             raise _Unbounded(s)
         return a
+
+
+def _binding_row(hp: HalfPlanes, b: float, which: str) -> tuple | None:
+    """The facet and side ``(generators, 0 | 1)`` of the candidate polygon's row that
+    bounds s̈ at speed² ``b`` (from above for "max", below for "min"), or None."""
+    subs = hp.__dict__.get("_subs")
+    if subs is None or len(hp.alpha) != 2 * len(subs) + 1:
+        return None
+    al = hp.alpha[:-1]
+    side = al > _ALPHA_ZERO if which == "max" else al < -_ALPHA_ZERO
+    if not side.any():
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = np.where(side, (hp.gamma[:-1] - hp.beta[:-1] * b) / np.where(side, al, 1.0),
+                         np.inf if which == "max" else -np.inf)
+    i = int(np.argmin(bound) if which == "max" else np.argmax(bound))
+    return tuple(subs[i % len(subs)].tolist()), i // len(subs)
+
+
+def _row_bound(hp: HalfPlanes, key: tuple, b: float) -> float:
+    """The s̈ bound of the row ``key`` (:func:`_binding_row`) of a candidate polygon at
+    speed² ``b``; NaN when the polygon does not have it."""
+    subs = hp.__dict__.get("_subs")
+    if subs is None or len(hp.alpha) != 2 * len(subs) + 1:
+        return np.nan
+    where = np.nonzero((subs == np.array(key[0])).all(axis=1))[0]
+    if where.size == 0:
+        return np.nan
+    i = int(where[0]) + key[1] * len(subs)
+    a = hp.alpha[i]
+    return float((hp.gamma[i] - hp.beta[i] * b) / a) if abs(a) > _ALPHA_ZERO else np.nan
 
 
 def _top_query(hp: HalfPlanes):
@@ -604,6 +677,8 @@ class _PredictingDOP853(DOP853):
             done = self._compiled_step()
             if done is not None:
                 return done
+        if self.oracle.region.point_certified:
+            return self._certified_step()
         h = self._first_try()
         self.oracle.prefetch(self._points(h), b=self._speeds2(h), start=self.t)
         self._calls = 0
@@ -647,6 +722,43 @@ class _PredictingDOP853(DOP853):
         self.oracle.end_margin = (t_new, y_new, margin)  # the hit-the-MVC event's value there
         return True, None
 
+    def _certified_step(self):
+        """The step on certified queries (allocation "inf", n ≥ 3), with the step size
+        control of scipy's Runge–Kutta solvers, every try's points announced exactly, and
+        one change: a try rejected across a kink of the right-hand side (the row of the
+        polygon that bounds s̈ changes between its points, :meth:`_Oracle.kink`) is retried
+        up to the kink, where the curve is smooth, instead of shrinking by the error
+        estimate alone (which took up to 14 tries to pass one). Any step size gives the
+        same curve to the tolerance: the error estimate still accepts or rejects it."""
+        t, y, direction, oracle = self.t, self.y, self.direction, self.oracle
+        min_step = 10 * np.abs(np.nextafter(t, direction * np.inf) - t)
+        h_abs = min(max(self.h_abs, min_step), self.max_step)
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                return False, self.TOO_SMALL_STEP
+            t_new = t + h_abs * direction
+            if direction * (t_new - self.t_bound) > 0:
+                t_new = self.t_bound
+            h = t_new - t
+            h_abs = abs(h)
+            oracle.prefetch(self._points(h), b=self._speeds2(h), start=t)
+            oracle.begin_try(retry=rejected)
+            y_new, f_new = rk_step(self.fun, t, y, self.f, h, self.A, self.B, self.C, self.K)
+            scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
+            err = self._estimate_error_norm(self.K, h, scale)
+            if err < 1:
+                factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err ** self.error_exponent)
+                h_abs *= min(1.0, factor) if rejected else factor
+                break
+            shrunk = h_abs * max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
+            s_kink = oracle.kink(t, float(y[0]), self.which)
+            to_kink = np.inf if s_kink is None else abs(s_kink - t)
+            h_abs = to_kink if _KINK_MIN * h_abs < to_kink < h_abs else shrunk
+            rejected = True
+        self.h_previous, self.y_old, self.t, self.y, self.h_abs, self.f = h, y, t_new, y_new, h_abs, f_new
+        return True, None
+
     def _dense_output_impl(self):
         """DOP853's dense output (Hairer, Nørsett & Wanner II.6) from the compiled stages."""
         if not self._compiled:
@@ -659,6 +771,12 @@ class _PredictingDOP853(DOP853):
         F[2] = 2 * dy - h * (self.f + K[0])
         F[3:] = h * (self.D @ K)
         return Dop853DenseOutput(self.t_old, self.t, y_old, F)
+
+
+# A rejected try retries up to a kink found in it (:meth:`_PredictingDOP853._certified_step`)
+# unless the kink is this close to the try's start (relative to its length): there the try
+# is already on the far side of it, up to a negligible sliver.
+_KINK_MIN = 1e-6
 
 
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,

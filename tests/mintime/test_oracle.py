@@ -8,6 +8,7 @@ definition of the queries' certification points.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tens_ocp.mintime.common import make_region
 from tens_ocp.mintime.phase_plane import _bounds_query, _Oracle
@@ -72,3 +73,33 @@ def test_rejected_try_queries_are_dropped_and_accepted_ones_certified():
     # the dropped answer was never certified (with the facets known then it is an outer,
     # too-large bound here): it only chose a step size in the solver
     assert first >= exact[3].accel_bounds(b[3])[1] - 1e-9 * max(1.0, abs(first))
+
+
+def _two_rows(s: float) -> HalfPlanes:
+    """A candidate polygon of two facets: s̈ ≤ 1 + s (facet 0) and s̈ ≤ 3 − s (facet 1)
+    from above, s̈ ≥ −10 and s̈ ≥ −4 − s from below, and b ≥ 0 (rows normalized, laid out
+    as the region's: the facets' +y rows, their −y rows, then b ≥ 0)."""
+    hp = HalfPlanes(np.array([1.0, 1.0, -1.0, -1.0, 0.0]), np.array([0.0, 0.0, 0.0, 0.0, -1.0]),
+                    np.array([1.0 + s, 3.0 - s, 10.0, 4.0 + s, 0.0]))
+    object.__setattr__(hp, "_subs", np.array([[0, 1], [2, 3]]))
+    return hp
+
+
+def test_kink_is_where_the_bounding_row_changes():
+    """_Oracle.kink on a try whose stage points cross the switch of the bounding row:
+    from above the bounds 1 + s and 3 − s cross at s = 1 (their difference is linear, so the
+    interpolated switch is exact), forward and backward; from below, −10 and −4 − s at
+    s = 6. No change within the try: None. Checked against these closed forms."""
+    prob = load_problem("helix-mcmp")
+    region, _, _ = make_region(prob, np.linspace(0, 1, 3))
+    oracle = _Oracle(region)
+
+    def ask(start, stages, which):
+        oracle._cand[start] = (region.facet_version, _two_rows(start), None)
+        oracle._log = [(x, 0.5, _two_rows(x)) for x in stages]
+        return oracle.kink(start, 0.5, which)
+
+    assert ask(0.5, [0.8, 0.6, 1.5, 1.2], "max") == pytest.approx(1.0, rel=1e-15)
+    assert ask(2.0, [4.0, 5.0, 7.0], "min") == pytest.approx(6.0, rel=1e-15)
+    assert ask(0.5, [0.6, 0.7, 0.9], "max") is None  # facet 0 bounds the whole try
+    assert ask(3.0, [2.5, 2.0, 0.5], "max") == pytest.approx(1.0, rel=1e-15)  # a backward try
