@@ -25,6 +25,7 @@ two-link-pulley-arm), where speeds² of ~1 were 3–15x less accurate.
 from __future__ import annotations
 
 import logging
+import warnings
 import time
 from dataclasses import dataclass
 
@@ -116,6 +117,28 @@ def _toppra_path(path):
     return _Path()
 
 
+def _stall(inst, grid: np.ndarray, sd0: float, root: float, sigma: float) -> tuple[float, str]:
+    """Where a motion that starts too slowly to reach the end stops: the first grid point
+    whose reachable set (toppra's forward pass from the start speed) is empty, and the
+    message part naming it; the end (s = 1) where every set is reachable but the end
+    speed is not."""
+    quiet = logging.getLogger("toppra")  # it warns of the empty set the message names
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():  # its logger.warn call is deprecated
+            warnings.simplefilter("ignore", DeprecationWarning)
+            X = sigma * np.asarray(inst.compute_reachable_sets(sd0 / root, sd0 / root), float)
+    finally:
+        quiet.setLevel(level)
+    empty = np.nonzero(~np.all(np.isfinite(X), axis=1) | (X[:, 0] > X[:, 1] + 1e-12))[0]
+    if empty.size and empty[0] > 0:
+        k = int(empty[0]) - 1  # the last reachable point: the motion cannot go on from it
+        return float(grid[k]), (f": from the start speed² {sd0 ** 2:.6g} no admissible motion gets past "
+                                f"s = {grid[k]:.6g} (it cannot keep moving there)")
+    return 1.0, ": the end speed cannot be reached from the start speed"
+
+
 def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     """Minimum-time profile of ``problem`` computed by toppra on the grid.
 
@@ -182,10 +205,10 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
                 at = 0.0
                 where = (f": the start speed² {sd0 ** 2:.6g} is above the controllable set "
                          f"[{K[0, 0]:.6g}, {K[0, 1]:.6g}] at s = 0 (the end cannot be reached from it)")
-            elif sd0 ** 2 < K[0, 0] - 1e-12:  # too slow: the end speed is out of reach, as the phase plane says
-                at = 1.0
-                where = (f": the end speed² {sd1 ** 2:.6g} cannot be reached (the controllable set at s = 0, "
-                         f"[{K[0, 0]:.6g}, {K[0, 1]:.6g}], lies above the start speed² {sd0 ** 2:.6g})")
+            elif sd0 ** 2 < K[0, 0] - 1e-12:  # too slow: where the motion stalls (the forward pass)
+                at, where = _stall(inst, grid, sd0, root, sigma)
+                where += (f" (the controllable set at s = 0, [{K[0, 0]:.6g}, {K[0, 1]:.6g}], lies above the "
+                          f"start speed² {sd0 ** 2:.6g})")
         return Solution(status=Status.INFEASIBLE, infeasible_at=at,
                         message=f"toppra found no admissible profile ({code.value if hasattr(code, 'value') else code}){where}",
                         stats=stats, **base)
