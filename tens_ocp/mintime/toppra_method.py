@@ -25,8 +25,8 @@ two-link-pulley-arm), where speeds² of ~1 were 3–15x less accurate.
 from __future__ import annotations
 
 import logging
-import warnings
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
