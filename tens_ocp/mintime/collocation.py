@@ -323,7 +323,18 @@ def _guess(problem: Problem, opts: CollocationOptions, check: PathDynamicsGrid) 
         return prof, (f"{prof.source}{'' if ok else ' (not admissible)'} ({opts.warm_start} failed: "
                       f"{ref.message})")
     prof, ok = _slow_profile(problem, check)
-    return prof, prof.source + ("" if ok else " (not admissible)")
+    if ok:
+        return prof, prof.source
+    # no admissible slow profile (e.g. a raised lower tension limit that only speed can
+    # meet): the phase-plane solution, if there is one, is an admissible start
+    from . import solve as solve_method
+
+    ref = solve_method(problem, method="phase-plane")
+    if ref.ok:
+        prof = _Profile(np.asarray(ref.t, float), np.asarray(ref.s, float), np.asarray(ref.sd, float),
+                        np.asarray(ref.sdd, float), "phase-plane")
+        return prof, f"phase-plane (T = {ref.T:.6g} s; no slow profile was admissible)"
+    return prof, f"{prof.source} (not admissible; nor is there a phase-plane solution to start from)"
 
 
 # ---------------------------------------------------------------------------------------
@@ -460,6 +471,80 @@ def _constraints(P: ca.MX, sd: ca.MX, sdd: ca.MX, t: ca.MX, lam: ca.MX | None, n
         rad = np.where(box.radius > 0, box.radius, 1.0)
         out.append((t - ca.repmat(ca.DM(box.centre), 1, K) - GTl) * ca.repmat(ca.DM(1.0 / rad), 1, K))
     return out
+
+
+def _lagrange(tau: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The Lagrange basis on the nodes ``tau`` and its derivative at the points ``x``:
+    arrays (len(x), len(tau)) with ``[i, j] = ℓ_j(x_i)`` and ``ℓ_j′(x_i)``."""
+    d1 = len(tau)
+    L = np.ones((len(x), d1))
+    dL = np.zeros((len(x), d1))
+    for j in range(d1):
+        others = [r for r in range(d1) if r != j]
+        den = np.prod([tau[j] - tau[r] for r in others])
+        for r in others:
+            L[:, j] *= (x - tau[r])
+        for k in others:
+            dL[:, j] += np.prod([x - tau[r] for r in others if r != k], axis=0) if len(others) > 1 else 1.0
+        L[:, j] /= den
+        dL[:, j] /= den
+    return L, dL
+
+
+BETWEEN_SAMPLES = 8
+"""Points per interval, between its nodes, at which a collocation solution is checked."""
+
+
+def _between_points(co: Coefficients, sn, sc, sdn, sdc, h: float) -> tuple[np.ndarray, ...]:
+    """(s, ṡ, s̈) of the collocation polynomials at ``BETWEEN_SAMPLES`` points inside each
+    interval (the interpolants of s and ṡ on ``[0, τ_1 … τ_d]``; s̈ the derivative of ṡ's)."""
+    x = (np.arange(BETWEEN_SAMPLES) + 0.5) / BETWEEN_SAMPLES
+    L, dL = _lagrange(co.tau, x)
+    S = np.concatenate([np.asarray(sn)[:-1, None], sc], axis=1)  # (N, d + 1)
+    SD = np.concatenate([np.asarray(sdn)[:-1, None], sdc], axis=1)
+    return (S @ L.T).ravel(), (SD @ L.T).ravel(), (SD @ dL.T).ravel() / h
+
+
+UNRESOLVED_SPAN = 0.25
+"""An interval covering more than this fraction of the path, with its tensions off their
+limits between its collocation points, does not resolve the path (see :func:`_between_check`)."""
+
+
+def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarray, ...], N: int,
+                   alloc: str) -> tuple[float, str | None]:
+    """Is a converged collocation solution a motion along the path between its nodes?
+
+    Returns the largest tendon-limit violation (N) of the allocation along the
+    polynomials between the nodes (:func:`_between_points`) and None, or a reason the
+    solution is spurious: s leaves [0, 1] or runs backwards there, or one interval covers
+    more than :data:`UNRESOLVED_SPAN` of the path while its tensions leave their limits
+    between the points (the constraints hold only at the collocation points: such an
+    interval can jump over a stretch of the path where no tensions exist). Bang-bang
+    switches inside an interval violate the limits between the points too, by up to ~15 %
+    of f_y at N = 100 on the named problems, but within intervals that span a few 1/N.
+    """
+    s, sd, sdd = between
+    back = sd < -1e-9 * max(1.0, float(np.max(np.abs(sd))))
+    out = (s < -1e-9) | (s > 1 + 1e-9)
+    if np.any(back | out):
+        k = int(np.argmax(back | out))
+        return np.inf, (f"the solution's s(t) {'leaves [0, 1]' if out[k] else 'runs backwards'} between its "
+                        f"collocation points (interval {k // BETWEEN_SAMPLES + 1} of {N}, s = {s[k]:.6g}): a "
+                        "spurious point of the NLP")
+    g = dyn.evaluate(np.clip(s, 0.0, 1.0))
+    lo, hi = problem.tension_bounds()
+    t, _ = allocate_profile(problem, g, np.maximum(sd, 0.0), sdd, alloc)
+    excess = np.maximum(np.maximum(lo - t, t - hi).max(axis=1), 0.0).reshape(N, BETWEEN_SAMPLES)
+    span = np.ptp(s.reshape(N, BETWEEN_SAMPLES), axis=1)
+    bad = (span > UNRESOLVED_SPAN) & (excess.max(axis=1) > violation_tolerance(hi))
+    if bad.any():
+        k = int(np.argmax(bad))
+        return float(excess.max()), (
+            f"interval {k + 1} of {N} covers s from {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].min():.6g} "
+            f"to {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].max():.6g}, and between its collocation "
+            f"points the tensions leave their limits by up to {excess[k].max():.3g} N: the solution does not "
+            "resolve the path (the constraints hold only at the points)")
+    return float(excess.max()), None
 
 
 def solve(problem: Problem, options: CollocationOptions | None = None) -> Solution:
@@ -659,6 +744,11 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     viol, resid = decision_check(g_dec, tens, sd_out[idx], sdd_out[idx], box)
     stats.update(decision_tensions=tens, decision_index=idx, decision_violation=viol, decision_residual=resid,
                  T_guess=T0)
+    stats["between_violation"], spurious = _between_check(problem, dyn, _between_points(co, sn, sc, sdn, sdc, h),
+                                                          N, alloc)
+    if spurious is not None:
+        return unsolved(Status.FAILED, f"Ipopt converged ({out.iterations} iterations, T = {T:.6g} s), but {spurious}; "
+                                       f"initial guess {note}")
     stats["wall_s"] = time.perf_counter() - t_start
     return finish_solution(problem, "collocation", s_out, g_out, t_out, np.maximum(sd_out, 0.0), sdd_out, T,
                            np.full(s_out.size, np.nan), [], stats, bare_region(problem, box), checked=checked)

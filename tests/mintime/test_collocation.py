@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -312,3 +313,55 @@ def test_cli(capsys):
     assert data["method"] == "collocation" and data["status"] == "ok"
     assert data["grid"] == 1 + 20 * 3  # the start node and 3 Radau points per interval
     assert data["stats"]["intervals"] == 20 and data["stats"]["return_status"] == "Solve_Succeeded"
+
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_lagrange_basis_between_the_nodes_matches_the_coefficients():
+    """The basis that evaluates the polynomials between the nodes (_lagrange) against the
+    scheme's own coefficients: ℓ_j′ at the collocation points (C) and ℓ_j(1) (D), and
+    against a cubic it must reproduce exactly."""
+    from tens_ocp.mintime.collocation import _lagrange
+
+    co = lagrange_coefficients(3, "radau")
+    _, dL = _lagrange(co.tau, co.tau[1:])
+    np.testing.assert_allclose(dL, co.C, atol=1e-12)
+    np.testing.assert_allclose(_lagrange(co.tau, np.array([1.0]))[0][0], co.D, atol=1e-12)
+    x = np.linspace(0, 1, 7)
+    L, dL = _lagrange(co.tau, x)
+    p = lambda t: 2 * t**3 - t + 0.5  # noqa: E731
+    np.testing.assert_allclose(L @ p(co.tau), p(x), atol=1e-12)
+    np.testing.assert_allclose(dL @ p(co.tau), 6 * x**2 - 1, atol=1e-12)
+
+
+def test_a_solution_that_jumps_over_a_stretch_without_tensions_is_refused():
+    """A free bar carried under gravity whose cables cannot hold it for s in (0.25824,
+    0.74176) (a static closed form): Ipopt 'converged' to a solution whose first interval
+    covers nearly the whole path (T = 134 s at N = 100, 'ok' before), or whose s runs
+    backwards between the points (N = 20). Both are refused: the module says failed and
+    why; tens_ocp.solve then reports the phase plane's verdict, infeasible at its first
+    grid point past 0.25824."""
+    from tens_ocp.mintime.collocation import solve as collocation
+
+    prob = load_problem(str(DATA / "free-bar-sag.toml"))
+    raw = collocation(prob, CollocationOptions(grid=20))
+    assert raw.status is Status.FAILED
+    assert "between its collocation points" in raw.message
+    sol = solve(prob, method="collocation", grid=20)
+    assert sol.status is Status.INFEASIBLE
+    assert 0.25824 < sol.infeasible_at < 0.25824 + 1e-3  # the phase plane's grid of 1000 points
+    assert "collocation: Ipopt converged" in sol.message
+
+
+def test_no_admissible_slow_profile_starts_from_the_phase_plane():
+    """A bar whose raised lower tension limit (min_tension_n = 25, δ = 0.6) no slow motion
+    meets: collocation started from the phase-plane solution and finds its time within
+    the module's 0.5 % (it returned 'ok' with T = 65 s, 355 times the minimum, from the
+    inadmissible slow profile); the phase plane's T is the reference."""
+    prob = load_problem(str(DATA / "bar-min-tension.toml"))
+    sol = solve(prob, method="collocation", grid=50)
+    ref = solve(prob, method="phase-plane")
+    assert sol.ok and ref.ok, (sol.message, ref.message)
+    assert sol.stats["warm_start"].startswith("phase-plane")
+    assert sol.T == pytest.approx(ref.T, rel=5e-3)
