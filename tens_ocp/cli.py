@@ -151,9 +151,11 @@ def _cmd_show(args: argparse.Namespace) -> int:
     rank_txt = f"{r['min']}" if r["min"] == r["max"] else f"{r['min']}..{r['max']}"
     nul_txt = f"{nu['min']}" if nu["min"] == nu["max"] else f"{nu['min']}..{nu['max']}"
     tol = data["rank_tolerance"]
-    print(f"rank G       {rank_txt} along the path ({data['path']['samples']} samples); "
-          f"null-space dimension rho(G) = {nul_txt}; "
-          + ("full row rank everywhere" if data["full_row_rank_along_path"] else "NOT full row rank everywhere"))
+    verdict = "full row rank everywhere" if data["full_row_rank_along_path"] else "NOT full row rank everywhere"
+    if not data["full_row_rank_along_path"] and r["min"] == data["dof"]:
+        verdict += " (it drops between the samples, below)"
+    print(f"rank G       {rank_txt} at the {data['path']['samples']} path samples; "
+          f"null-space dimension rho(G) = {nul_txt}; {verdict}")
     print(f"             singular values <= {tol['tolerance']:.3g} count as zero ({tol['rtol']:g} x "
           f"{tol['scale']:.3g}, the largest along the path)")
     if data["rank_loss"] is not None:

@@ -233,12 +233,12 @@ def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
         if hi <= _round_off(lo, hi):
             why = "against gravity" if gravity else "the tendons' forces at rest push it backwards or not at all"
             return 0.0, ("the structure cannot start from rest: the largest path acceleration at s = 0 is "
-                         f"{hi:.6g}{_ZERO if hi > 0 else ''} <= 0 (the tendons cannot move it forward: {why})")
+                         f"{hi + 0.0:.6g}{_ZERO if hi > 0 else ''} <= 0 (the tendons cannot move it forward: {why})")
     if speeds[1] == 0.0 and not free[1]:
         lo, hi = polys[1.0].accel_bounds(0.0)
         if lo >= -_round_off(lo, hi):
             return 1.0, ("the structure cannot come to rest at s = 1: the smallest path acceleration there "
-                         f"is {lo:.6g}{_ZERO if lo < 0 else ''} >= 0 (the end configuration cannot be held, "
+                         f"is {lo + 0.0:.6g}{_ZERO if lo < 0 else ''} >= 0 (the end configuration cannot be held, "
                          "or the tendons cannot decelerate the motion into it)")
     return None
 
