@@ -46,6 +46,8 @@ def test_show_reports_the_rank_loss_the_solvers_use(problem_file, capsys):
     assert data["rank_G"] == {"min": 1, "max": 1}  # the samples miss it
     assert data["full_row_rank_along_path"] is False
     assert data["rank_loss"]["s"] == pytest.approx(150 / 157, abs=1e-8)
+    assert main(["show", str(f)]) == 0  # the text says where the samples' full rank comes from
+    assert "NOT full row rank everywhere (it drops between the samples, below)" in capsys.readouterr().out
 
 
 def test_show_counts_rank_with_the_solvers_tolerance(problem_file, capsys):
@@ -71,7 +73,7 @@ def test_show_counts_rank_with_the_solvers_tolerance(problem_file, capsys):
     assert data["full_row_rank_along_path"] is False and data["rank_loss"]["s"] == 1.0
     assert main(["show", str(f)]) == 0
     out = capsys.readouterr().out
-    assert "rank G       0..1 along the path" in out
+    assert "rank G       0..1 at the 101 path samples" in out
     assert f"singular values <= {RANK_RTOL * scale:.3g} count as zero (1e-09 x {scale:.3g}" in out
 
 
