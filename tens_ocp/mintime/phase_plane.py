@@ -115,6 +115,8 @@ class _Oracle:
         self._cand: dict[float, tuple[int, HalfPlanes | None, tuple]] = {}
         self.evaluations = 0
         self.certified_queries = 0
+        self.tries = 0  # Runge–Kutta tries of _PredictingDOP853._certified_step
+        self.kink_retries = 0  # of which retried up to a kink (:meth:`kink`)
         self.deferred = False  # record the points to certify instead of certifying each query
         # (step mark, path dynamics, points, the candidate's facet normals)
         self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
@@ -744,6 +746,7 @@ class _PredictingDOP853(DOP853):
             h_abs = abs(h)
             oracle.prefetch(self._points(h), b=self._speeds2(h), start=t)
             oracle.begin_try(retry=rejected)
+            oracle.tries += 1
             y_new, f_new = rk_step(self.fun, t, y, self.f, h, self.A, self.B, self.C, self.K)
             scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
             err = self._estimate_error_norm(self.K, h, scale)
@@ -754,7 +757,11 @@ class _PredictingDOP853(DOP853):
             shrunk = h_abs * max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
             s_kink = oracle.kink(t, float(y[0]), self.which)
             to_kink = np.inf if s_kink is None else abs(s_kink - t)
-            h_abs = to_kink if _KINK_MIN * h_abs < to_kink < h_abs else shrunk
+            if _KINK_MIN * h_abs < to_kink < h_abs:
+                h_abs = to_kink
+                oracle.kink_retries += 1
+            else:
+                h_abs = shrunk
             rejected = True
         self.h_previous, self.y_old, self.t, self.y, self.h_abs, self.f = h, y, t_new, y_new, h_abs, f_new
         return True, None
@@ -1266,6 +1273,8 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         "region_evaluations": oracle.evaluations,
         "certified_queries": oracle.certified_queries,
         "rewinds": oracle.rewinds,
+        "certified_tries": oracle.tries,  # Runge–Kutta tries on certified queries (n ≥ 3) ...
+        "kink_retries": oracle.kink_retries,  # ... of which retried up to a kink
         "lp_count": region.lp_count,
         "arcs": len(pieces),
         "switching_points": len(switches),

@@ -103,3 +103,16 @@ def test_kink_is_where_the_bounding_row_changes():
     assert ask(2.0, [4.0, 5.0, 7.0], "min") == pytest.approx(6.0, rel=1e-15)
     assert ask(0.5, [0.6, 0.7, 0.9], "max") is None  # facet 0 bounds the whole try
     assert ask(3.0, [2.5, 2.0, 0.5], "max") == pytest.approx(1.0, rel=1e-15)  # a backward try
+
+
+def test_kink_retries_on_the_helix_keep_the_time_of_a_tight_integration():
+    """helix-mcmp, whose certified curves cross many kinks: some tries are retried up to a
+    kink (stats), and T equals the solution integrated at rtol 1e-12 to the default
+    tolerance (rtol 1e-10; measured 8.5e-11 at N = 200)."""
+    from tens_ocp.mintime import solve
+
+    sol = solve(load_problem("helix-mcmp"), grid=100)
+    ref = solve(load_problem("helix-mcmp"), grid=100, rtol=1e-12, atol=1e-14)
+    assert sol.ok and ref.ok
+    assert 0 < sol.stats["kink_retries"] < sol.stats["certified_tries"]
+    assert sol.T == pytest.approx(ref.T, rel=5e-10)  # a few rtol: the global error of DOP853 at 1e-10
