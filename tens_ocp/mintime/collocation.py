@@ -506,8 +506,9 @@ def _between_points(co: Coefficients, sn, sc, sdn, sdc, h: float) -> tuple[np.nd
 
 
 UNRESOLVED_SPAN = 0.25
-"""An interval covering more than this fraction of the path, with its tensions off their
-limits between its collocation points, does not resolve the path (see :func:`_between_check`)."""
+"""An interval covering more than this fraction of the path (or 4/N on a grid of N < 16
+intervals), with its tensions off their limits between its collocation points, does not
+resolve the path (see :func:`_between_check`)."""
 
 
 def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarray, ...], N: int,
@@ -517,15 +518,18 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     Returns the largest tendon-limit violation (N) of the allocation along the
     polynomials between the nodes (:func:`_between_points`) and None, or a reason the
     solution is spurious: s leaves [0, 1] or runs backwards there, or one interval covers
-    more than :data:`UNRESOLVED_SPAN` of the path while its tensions leave their limits
-    between the points (the constraints hold only at the collocation points: such an
-    interval can jump over a stretch of the path where no tensions exist). Bang-bang
+    more than :data:`UNRESOLVED_SPAN` of the path (4/N on coarse grids) while its tensions
+    leave their limits between the points (the constraints hold only at the collocation
+    points: such an interval can jump over a stretch of the path where no tensions exist).
+    Bang-bang
     switches inside an interval violate the limits between the points too, by up to ~15 %
     of f_y at N = 100 on the named problems, but within intervals that span a few 1/N.
     """
     s, sd, sdd = between
-    back = sd < -1e-9 * max(1.0, float(np.max(np.abs(sd))))
-    out = (s < -1e-9) | (s > 1 + 1e-9)
+    # well beyond an interpolant's dip near a node at rest (the named problems' polynomials
+    # keep ṡ ≥ 3e-4 max ṡ between the nodes at N = 8, 20 and 100)
+    back = sd < -1e-3 * max(1e-300, float(np.max(np.abs(sd))))
+    out = (s < -1e-6) | (s > 1 + 1e-6)
     if np.any(back | out):
         k = int(np.argmax(back | out))
         return np.inf, (f"the solution's s(t) {'leaves [0, 1]' if out[k] else 'runs backwards'} between its "
@@ -536,7 +540,7 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     t, _ = allocate_profile(problem, g, np.maximum(sd, 0.0), sdd, alloc)
     excess = np.maximum(np.maximum(lo - t, t - hi).max(axis=1), 0.0).reshape(N, BETWEEN_SAMPLES)
     span = np.ptp(s.reshape(N, BETWEEN_SAMPLES), axis=1)
-    bad = (span > UNRESOLVED_SPAN) & (excess.max(axis=1) > violation_tolerance(hi))
+    bad = (span > max(UNRESOLVED_SPAN, 4.0 / N)) & (excess.max(axis=1) > violation_tolerance(hi))
     if bad.any():
         k = int(np.argmax(bad))
         return float(excess.max()), (

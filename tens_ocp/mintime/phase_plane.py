@@ -272,14 +272,17 @@ class _Oracle:
         """Run ``query(hp) -> (answer, points)`` on certified candidates, else on the exact
         hp (``full``: see :meth:`_candidate`)."""
         if self.region.point_certified and s not in self._cache:
-            for _ in range(6):
-                hp, data = self._candidate(s, full)
+            for attempt in range(6):
+                # a failed certification with nothing new learnt: every facet, not a screen's
+                hp, data = self._candidate(s, full or attempt > 0)
                 if hp is None or not hp.feasible:
                     break
                 answer, points = query(hp)
                 if points is None:  # nothing to certify (e.g. outside the outer polygon)
                     return answer
-                if self.deferred and points.size:
+                if points.size == 0:  # unbounded: the exact polygon decides
+                    break
+                if self.deferred:
                     self._pending.append((self._mark, data, points, hp.__dict__.get("_normals")))
                     return answer
                 if self.region.certify(*data, points):
@@ -297,41 +300,49 @@ class _Oracle:
         """The queries from now on belong to the step after ``steps`` accepted ones."""
         self._mark = steps
 
-    def kink(self, start: float, b0: float, which: str) -> float | None:
-        """Where the polygon row that bounds s̈ (the upper one for ``which`` = "max")
-        first changes along the last try from ``(start, b0)``, or None.
+    def kink(self, start: float, b0: float, which: str) -> tuple[float, float] | None:
+        """The first of :meth:`kinks` (and the try's log is consumed), or None."""
+        found = self.kinks(start, b0, which)
+        return found[0] if found else None
 
-        The try's stage queries, in the order of their distance from the start: the last
-        one still bounded by the start's row and the first one bounded by another, each
-        with both rows' bounds; the switch is where their difference, interpolated
-        linearly between the two points, vanishes. Only a step-size hint: nothing here
-        is certified, and a wrong hint costs a try.
+    def kinks(self, start: float, b0: float, which: str) -> list[tuple[float, float]]:
+        """Where the polygon row that bounds s̈ (the upper one for ``which`` = "max")
+        changes along the last try from ``(start, b0)``, each with the jump of the slope
+        ds̈/ds of the bound there; the try's log is consumed.
+
+        The try's stage queries, in the order of their distance from the start: at each
+        change of the bounding row, the last point bounded by the old row and the first
+        bounded by the new one, each with both rows' bounds; the switch is where their
+        difference, interpolated linearly between the two points, vanishes, and the jump
+        is the difference of the two rows' slopes between the points. Only step-size
+        hints: nothing here is certified, and a wrong hint costs a try. The list stops
+        at a point where a row cannot be told.
         """
         log, self._log = self._log, []
-        version = self.region.facet_version
-        hp0 = self._at_step_start(start, version)
+        hp0 = self._at_step_start(start, self.region.facet_version)
         if hp0 is None or not log:
-            return None
+            return []
         key0 = _binding_row(hp0, b0, which)
         if key0 is None:
-            return None
+            return []
+        found: list[tuple[float, float]] = []
         last = (start, b0, hp0)
         for s, b, hp in sorted(log, key=lambda q: abs(q[0] - start)):
             key = _binding_row(hp, b, which)
             if key is None:
-                return None
-            if key == key0:
-                last = (s, b, hp)
-                continue
-            sa, ba, hpa = last
-            da = _row_bound(hpa, key, ba) - _row_bound(hpa, key0, ba)
-            db = _row_bound(hp, key, b) - _row_bound(hp, key0, b)
-            if which == "min":
-                da, db = -da, -db
-            if not (np.isfinite(da) and np.isfinite(db) and da >= 0 > db):
-                return None
-            return sa + (s - sa) * da / (da - db)
-        return None
+                break
+            if key != key0:
+                sa, ba, hpa = last
+                da = _row_bound(hpa, key, ba) - _row_bound(hpa, key0, ba)
+                db = _row_bound(hp, key, b) - _row_bound(hp, key0, b)
+                if which == "min":
+                    da, db = -da, -db
+                if not (np.isfinite(da) and np.isfinite(db) and da >= 0 > db) or s == sa:
+                    break
+                found.append((sa + (s - sa) * da / (da - db), abs(db - da) / abs(s - sa)))
+                key0 = key
+            last = (s, b, hp)
+        return found
 
     def begin_try(self, retry: bool) -> None:
         """A Runge–Kutta try begins; a ``retry`` follows a rejected one, whose deferred
@@ -497,6 +508,10 @@ class _Oracle:
             got = self._cand.get(s)
             if got is not None and got[1] is not None:
                 self._log.append((s, b, got[1]))
+        if lo > hi and self.region.point_certified:  # the midpoint of every facet's polygon, not a screen's
+            hp = self._candidate(s, full=True)[0]
+            if hp is not None:
+                lo, hi = hp.accel_bounds(b)
         if lo > hi:  # slightly outside (RK stage points): continue smoothly through the MVC
             if np.isfinite(lo) and np.isfinite(hi):
                 return 0.5 * (lo + hi)
@@ -727,11 +742,14 @@ class _PredictingDOP853(DOP853):
     def _certified_step(self):
         """The step on certified queries (allocation "inf", n ≥ 3), with the step size
         control of scipy's Runge–Kutta solvers, every try's points announced exactly, and
-        one change: a try rejected across a kink of the right-hand side (the row of the
-        polygon that bounds s̈ changes between its points, :meth:`_Oracle.kink`) is retried
-        up to the kink, where the curve is smooth, instead of shrinking by the error
-        estimate alone (which took up to 14 tries to pass one). Any step size gives the
-        same curve to the tolerance: the error estimate still accepts or rejects it."""
+        kinks of the right-hand side (where the row of the polygon that bounds s̈ changes
+        between the try's points, :meth:`_Oracle.kink`). A try rejected across one is
+        retried up to it, where the curve is smooth, instead of shrinking by the error
+        estimate alone (which took up to 14 tries to pass one). A try accepted across one
+        is retried up to it too unless the kink's own error, which the estimate does not
+        see (a smooth interpolant across a jump of the slope), is below ``_KINK_ERROR`` of
+        the tolerance: a 4-cell helix had accepted steps over weak kinks with local errors
+        ~1000 times the tolerance (T off by 2.6e-10 at rtol 1e-10, 5.9e-11 at 1e-12)."""
         t, y, direction, oracle = self.t, self.y, self.direction, self.oracle
         min_step = 10 * np.abs(np.nextafter(t, direction * np.inf) - t)
         h_abs = min(max(self.h_abs, min_step), self.max_step)
@@ -750,18 +768,23 @@ class _PredictingDOP853(DOP853):
             y_new, f_new = rk_step(self.fun, t, y, self.f, h, self.A, self.B, self.C, self.K)
             scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
             err = self._estimate_error_norm(self.K, h, scale)
+            found = [(abs(sk - t), jump) for sk, jump in oracle.kinks(t, float(y[0]), self.which)]
+            found = [(d, jump) for d, jump in found if max(_KINK_MIN * h_abs, min_step) < d < h_abs]
             if err < 1:
+                # the error estimate does not see a kink: the slope of s̈ jumps by J there,
+                # which costs about J δ² in ṡ² at δ from the nearer end of the step
+                found = [(d, jump) for d, jump in found if jump * min(d, h_abs - d) ** 2 > _KINK_ERROR * scale[0]]
+            inside = bool(found)
+            to_kink = found[0][0] if found else np.inf
+            if err < 1 and not inside:
                 factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err ** self.error_exponent)
                 h_abs *= min(1.0, factor) if rejected else factor
                 break
-            shrunk = h_abs * max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
-            s_kink = oracle.kink(t, float(y[0]), self.which)
-            to_kink = np.inf if s_kink is None else abs(s_kink - t)
-            if _KINK_MIN * h_abs < to_kink < h_abs:
+            if inside:
                 h_abs = to_kink
                 oracle.kink_retries += 1
             else:
-                h_abs = shrunk
+                h_abs *= max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
             rejected = True
         self.h_previous, self.y_old, self.t, self.y, self.h_abs, self.f = h, y, t_new, y_new, h_abs, f_new
         return True, None
@@ -784,6 +807,10 @@ class _PredictingDOP853(DOP853):
 # unless the kink is this close to the try's start (relative to its length): there the try
 # is already on the far side of it, up to a negligible sliver.
 _KINK_MIN = 1e-6
+# An accepted try with a kink inside is retried up to it unless the kink's error (the jump
+# of the bound's slope times the squared distance to the nearer end) is within this
+# fraction of the step's error scale (atol + rtol |ṡ²|).
+_KINK_ERROR = 0.1
 
 
 def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events: list,

@@ -7,6 +7,8 @@ definition of the queries' certification points.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -89,7 +91,8 @@ def test_kink_is_where_the_bounding_row_changes():
     """_Oracle.kink on a try whose stage points cross the switch of the bounding row:
     from above the bounds 1 + s and 3 − s cross at s = 1 (their difference is linear, so the
     interpolated switch is exact), forward and backward; from below, −10 and −4 − s at
-    s = 6. No change within the try: None. Checked against these closed forms."""
+    s = 6; with the jumps of the bound's slope there, 2 and 1. No change within the try:
+    None. Checked against these closed forms."""
     prob = load_problem("helix-mcmp")
     region, _, _ = make_region(prob, np.linspace(0, 1, 3))
     oracle = _Oracle(region)
@@ -99,20 +102,40 @@ def test_kink_is_where_the_bounding_row_changes():
         oracle._log = [(x, 0.5, _two_rows(x)) for x in stages]
         return oracle.kink(start, 0.5, which)
 
-    assert ask(0.5, [0.8, 0.6, 1.5, 1.2], "max") == pytest.approx(1.0, rel=1e-15)
-    assert ask(2.0, [4.0, 5.0, 7.0], "min") == pytest.approx(6.0, rel=1e-15)
+    # (switch, jump of the bound's slope): 1 + s against 3 − s jump by 2, −10 against −4 − s by 1
+    assert ask(0.5, [0.8, 0.6, 1.5, 1.2], "max") == pytest.approx((1.0, 2.0), rel=1e-15)
+    assert ask(2.0, [4.0, 5.0, 7.0], "min") == pytest.approx((6.0, 1.0), rel=1e-15)
     assert ask(0.5, [0.6, 0.7, 0.9], "max") is None  # facet 0 bounds the whole try
-    assert ask(3.0, [2.5, 2.0, 0.5], "max") == pytest.approx(1.0, rel=1e-15)  # a backward try
+    assert ask(3.0, [2.5, 2.0, 0.5], "max") == pytest.approx((1.0, 2.0), rel=1e-15)  # a backward try
 
 
-def test_kink_retries_on_the_helix_keep_the_time_of_a_tight_integration():
-    """helix-mcmp, whose certified curves cross many kinks: some tries are retried up to a
-    kink (stats), and T equals the solution integrated at rtol 1e-12 to the default
-    tolerance (rtol 1e-10; measured 8.5e-11 at N = 200)."""
+def test_kink_retries_on_a_helix_converge_to_plain_step_control(monkeypatch):
+    """A 4-cell helix (16 coordinates, 28 tendons), whose certified curves cross many
+    kinks of s̈'s bound: some tries are retried up to a kink, and T converges with the
+    tolerance to the solution of plain error-estimate step control (no kink handling) at
+    rtol 1e-12, the independent reference: within a few rtol at the default 1e-10 (the
+    global error of DOP853; measured 1.3e-10) and to 3e-11 at rtol 1e-12 (measured 6e-12;
+    accepting steps over weak kinks had left it 5.9e-11 off, no better than at 1e-10)."""
+    import copy
+    import tomllib
+
     from tens_ocp.mintime import solve
+    from tens_ocp.mintime.phase_plane import _Oracle
+    from tens_ocp.problem import problem_from_dict
 
-    sol = solve(load_problem("helix-mcmp"), grid=100)
-    ref = solve(load_problem("helix-mcmp"), grid=100, rtol=1e-12, atol=1e-14)
-    assert sol.ok and ref.ok
-    assert 0 < sol.stats["kink_retries"] < sol.stats["certified_tries"]
-    assert sol.T == pytest.approx(ref.T, rel=5e-10)  # a few rtol: the global error of DOP853 at 1e-10
+    base = tomllib.loads((Path(__file__).resolve().parents[2] / "problems" / "helix-mcmp.toml").read_text())
+    d = copy.deepcopy(base)
+    d["model"]["parameters"]["cells"] = d["path"]["cells"] = 4
+
+    def T(**kw):
+        sol = solve(problem_from_dict(d, name="helix-4"), grid=200, **kw)
+        assert sol.ok, sol.message
+        return sol
+
+    default, tight = T(), T(rtol=1e-12, atol=1e-14)
+    assert 0 < default.stats["kink_retries"] < default.stats["certified_tries"]
+    with monkeypatch.context() as m:
+        m.setattr(_Oracle, "kinks", lambda self, *a: (self._log.clear(), [])[1])
+        ref = T(rtol=1e-12, atol=1e-14).T
+    assert default.T == pytest.approx(ref, rel=5e-10)
+    assert tight.T == pytest.approx(ref, rel=3e-11)
