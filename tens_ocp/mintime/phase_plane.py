@@ -680,13 +680,22 @@ class _PredictingDOP853(DOP853):
 
     def _first_try(self) -> float:
         """The step the next :meth:`_step_impl` tries first (its step-size clipping)."""
-        t, d = self.t, self.direction
-        min_step = 10 * np.abs(np.nextafter(t, d * np.inf) - t)
-        h_abs = min(max(self.h_abs, min_step), self.max_step)
-        t_new = t + h_abs * d
-        if d * (t_new - self.t_bound) > 0:
+        return self._span(self._step_bounds()[1])[1]
+
+    def _step_bounds(self) -> tuple[float, float]:
+        """``(min_step, h_abs)``: scipy's smallest step at ``self.t`` and the first try's
+        length (the last step size clipped to ``[min_step, max_step]``)."""
+        t = self.t
+        min_step = 10 * np.abs(np.nextafter(t, self.direction * np.inf) - t)
+        return min_step, min(max(self.h_abs, min_step), self.max_step)
+
+    def _span(self, h_abs: float) -> tuple[float, float]:
+        """``(t_new, h)`` of a try of length ``h_abs`` from ``self.t``, ending at the bound
+        if it would pass it (scipy's rule)."""
+        t_new = self.t + h_abs * self.direction
+        if self.direction * (t_new - self.t_bound) > 0:
             t_new = self.t_bound
-        return t_new - t
+        return t_new, t_new - self.t
 
     def _step_impl(self):
         self._compiled = False
@@ -708,17 +717,13 @@ class _PredictingDOP853(DOP853):
         """The step with one compiled call per try (:class:`CompiledBounds`), with the step
         size control of scipy's Runge–Kutta solvers; None (nothing done) when a try is
         flagged, for the step to be taken on the exact polygons instead."""
-        t, y, direction = self.t, self.y, self.direction
-        min_step = 10 * np.abs(np.nextafter(t, direction * np.inf) - t)
-        h_abs = min(max(self.h_abs, min_step), self.max_step)
+        t, y = self.t, self.y
+        min_step, h_abs = self._step_bounds()
         rejected = False
         while True:
             if h_abs < min_step:
                 return False, self.TOO_SMALL_STEP
-            t_new = t + h_abs * direction
-            if direction * (t_new - self.t_bound) > 0:
-                t_new = self.t_bound
-            h = t_new - t
+            t_new, h = self._span(h_abs)
             h_abs = abs(h)
             got = self.oracle.fast.step(t, float(y[0]), float(self.f[0]), h, self.which, self.rtol, self.atol)
             if got is None:
@@ -750,17 +755,13 @@ class _PredictingDOP853(DOP853):
         see (a smooth interpolant across a jump of the slope), is below ``_KINK_ERROR`` of
         the tolerance: a 4-cell helix had accepted steps over weak kinks with local errors
         ~1000 times the tolerance (T off by 2.6e-10 at rtol 1e-10, 5.9e-11 at 1e-12)."""
-        t, y, direction, oracle = self.t, self.y, self.direction, self.oracle
-        min_step = 10 * np.abs(np.nextafter(t, direction * np.inf) - t)
-        h_abs = min(max(self.h_abs, min_step), self.max_step)
+        t, y, oracle = self.t, self.y, self.oracle
+        min_step, h_abs = self._step_bounds()
         rejected = False
         while True:
             if h_abs < min_step:
                 return False, self.TOO_SMALL_STEP
-            t_new = t + h_abs * direction
-            if direction * (t_new - self.t_bound) > 0:
-                t_new = self.t_bound
-            h = t_new - t
+            t_new, h = self._span(h_abs)
             h_abs = abs(h)
             oracle.prefetch(self._points(h), b=self._speeds2(h), start=t)
             oracle.begin_try(retry=rejected)

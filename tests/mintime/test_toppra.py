@@ -8,6 +8,8 @@ collocation, ≤ 1e-3 with interpolation).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -67,50 +69,13 @@ def test_toppra_places_an_unreachable_boundary_speed_where_the_phase_plane_does(
     assert tp.infeasible_at == pp.infeasible_at == at
 
 
-STALL = """description = "a bar swung up from -75 deg too slowly: gravity stops it near s = 0.155"
-[model]
-dimension = 2
-gravity_m_per_s2 = [0.0, -9.80665]
-[[model.anchors]]
-name = "O"
-position_m = [0.0, 0.0]
-[[model.anchors]]
-name = "UP"
-position_m = [0.0, 1.5]
-[[model.anchors]]
-name = "DN"
-position_m = [0.0, -1.5]
-[[model.bars]]
-name = "rod"
-base = "O"
-length_m = 1.0
-mass_kg = 1.0
-[[model.tendons]]
-name = "up"
-from = "rod.tip"
-to = "UP"
-[[model.tendons]]
-name = "dn"
-from = "rod.tip"
-to = "DN"
-[limits]
-yield_force_n = 7.0
-[path]
-kind = "joint-line"
-start_deg = [-75.0]
-end_deg = [75.0]
-[boundary]
-start_speed_per_s = 0.3
-"""
 
 
-def test_toppra_places_a_stall_where_the_phase_plane_does(tmp_path):
+def test_toppra_places_a_stall_where_the_phase_plane_does():
     """A start too slow to get over the gravity hump stalls on the way: toppra (its forward
     reachable sets) names the last point it reaches, within one grid spacing of the phase
     plane's stall point (an adaptive integration, to ~1e-10); it named s = 1."""
-    f = tmp_path / "stall.toml"
-    f.write_text(STALL)
-    prob = load_problem(str(f))
+    prob = load_problem(str(Path(__file__).parent / "data" / "bar-stall.toml"))
     N = 400
     tp, pp = solve(prob, method="toppra", grid=N), solve(prob, method="phase-plane", grid=N)
     assert tp.status.value == pp.status.value == "infeasible"
