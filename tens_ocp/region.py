@@ -34,6 +34,7 @@ __all__ = ["HalfPlanes", "AdmissibleRegion", "Top", "PolygonStack"]
 log = logging.getLogger(__name__)
 
 _GEOM_TOL = 1e-10  # feasibility slack on normalized half-planes (relative to the data scale)
+RANK1_RTOL = 1e-10  # σ₂/σ₁ of [u v₂] below this: u ∥ v₂, the polygon is a strip in a + κ b
 _ALPHA_ZERO = 1e-12  # |α| below this: the row bounds b alone (a velocity limit)
 _FLOAT_ROWS = 24  # polygons with at most this many rows answer queries in plain Python floats
 _NO_SPEED = ("no admissible tensions at any speed: no s̈ and ṡ² ≥ 0 give generalized forces "
@@ -1094,7 +1095,7 @@ class AdmissibleRegion:
     def _halfplanes_lp(self, u, v2, v0, G, scale) -> HalfPlanes:
         U = np.column_stack([u, v2])
         sv = np.linalg.svd(U, compute_uv=False)
-        if sv[-1] <= 1e-10 * max(sv[0], 1e-300):
+        if sv[-1] <= RANK1_RTOL * max(sv[0], 1e-300):
             return self._halfplanes_rank1(u, v2, v0, G, scale)
         dirs = [np.array(x, float) for x in ((1, 0), (0, 1), (-1, 0), (0, -1))]
         verts = []
@@ -1163,6 +1164,8 @@ class AdmissibleRegion:
             if res.status == 2:
                 return HalfPlanes(np.zeros(0), np.zeros(0), np.zeros(0), False,
                                   _NO_SPEED)
+            if res.status == 0:  # the dual: the zonotope facet there, for later candidates
+                self._learn_facet(np.asarray(res.eqlin.marginals, float), G)
             vals.append(res.x[0] if res.status == 0 else sgn * np.inf)
         pmax, pmin = vals
         alpha, beta, gamma = [], [], []

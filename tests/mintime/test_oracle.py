@@ -139,3 +139,24 @@ def test_kink_retries_on_a_helix_converge_to_plain_step_control(monkeypatch):
         ref = T(rtol=1e-12, atol=1e-14).T
     assert default.T == pytest.approx(ref, rel=5e-10)
     assert tight.T == pytest.approx(ref, rel=3e-11)
+
+
+def test_strip_polygons_are_certified_not_rebuilt_by_lps():
+    """A free bar on a joint line: M is constant and q″ = 0, so v₂ = 0 and every polygon
+    is a strip (s̈ bounded, ṡ² free). The grid's tops (b_max = inf) are certified from
+    the strip's section at b = 0 instead of two LPs per point, and equal the exact
+    polygons' (region.halfplanes_from, the reference); T agrees with the convex method's
+    Richardson extrapolation over N = 1000, 2000 (first order; measured 3e-7)."""
+    from tens_ocp.mintime import solve
+    from tens_ocp.region import top_of
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "free-bar-line.toml"))
+    grid = np.linspace(0.0, 1.0, 41)
+    sol = solve(prob, grid=41)
+    assert sol.ok, sol.message
+    _, _, polys = make_region(prob, grid)
+    assert all(top_of(hp).b_max == np.inf for hp in polys)
+    np.testing.assert_array_equal(sol.mvc, np.full(41, np.inf))
+    assert sol.stats["lp_count"] <= 10  # the first polygons' LPs only (it was 2 per grid point)
+    c1, c2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
+    assert sol.T == pytest.approx(2 * c2 - c1, rel=1e-5)
