@@ -570,7 +570,11 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
         ``ipopt_wall_s``, ``build_s``, ``warm_start``, ``hessian``, ``path_model``, and the NLP's own tensions
         ``decision_tensions`` (K, m) at the rows ``decision_index`` of ``s``, with their
         largest limit violation ``decision_violation`` and tendon-equation residual
-        ``decision_residual`` (N). ``mvc`` is not formed (nan). An Ipopt failure is a
+        ``decision_residual`` (N), and ``between_violation`` (N), the largest violation
+        of the tendon limits along the polynomials between the nodes; a solution that
+        :func:`_between_check` finds spurious there (s leaves [0, 1] or runs backwards,
+        or an unresolving interval jumps over part of the path) is a failed Solution.
+        ``mvc`` is not formed (nan). An Ipopt failure is a
         failed Solution with Ipopt's status and no time (the NLP is not convex, so a
         reported local infeasibility is not called a proof). A Solution without a time
         (infeasible or failed) reports the requested grid: ``s`` is N uniform points for

@@ -1254,7 +1254,15 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     -------
     Solution
         ``status`` ok with T and the profiles, or infeasible with the path point and the
-        reason (never an exception for an infeasible maneuver).
+        reason (never an exception for an infeasible maneuver). ``stats``: ``wall_s``;
+        ``region_evaluations`` (polygons built whole); ``certified_queries`` (answers from
+        remembered facets, certified by an allocation), ``rewinds`` (curve integrations
+        gone back to a step with a wrong answer), ``certified_tries`` and
+        ``kink_retries`` (Runge–Kutta tries on certified answers, and those retried up to
+        a kink of the right-hand side), ``lp_count`` (LPs of the exact polygons) — these
+        for allocation "inf" with n ≥ 3; ``compiled_steps`` and ``flagged_queries``
+        (compiled DOP853 tries, and queries sent to the exact polygons, n ≤ 2); ``arcs``
+        and ``switching_points``.
     """
     opts = options or PhasePlaneOptions()
     t0 = time.perf_counter()
