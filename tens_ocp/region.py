@@ -34,6 +34,9 @@ __all__ = ["HalfPlanes", "AdmissibleRegion", "Top", "PolygonStack"]
 log = logging.getLogger(__name__)
 
 _GEOM_TOL = 1e-10  # feasibility slack on normalized half-planes (relative to the data scale)
+# a certified point's forces must lie in G's range to this, relative to their size (the
+# allocation's round-off is ~1e-15 cond(G))
+_RANGE_RTOL = 1e-9
 RANK1_RTOL = 1e-10  # σ₂/σ₁ of [u v₂] below this: u ∥ v₂, the polygon is a strip in a + κ b
 _ALPHA_ZERO = 1e-12  # |α| below this: the row bounds b alone (a velocity limit)
 _FLOAT_ROWS = 24  # polygons with at most this many rows answer queries in plain Python floats
@@ -916,8 +919,9 @@ class AdmissibleRegion:
         P = np.atleast_2d(points)
         lo, hi = self.lower, self.upper
         tau = np.outer(P[:, 0], u) + np.outer(P[:, 1], v2) + v0
-        res = allocate_batch(G, tau - G @ lo, hi - lo, method="inf")
-        if np.any(res.range_residual > 1e-9 * (1 + np.abs(tau).max())):
+        shifted = tau - G @ lo
+        res = allocate_batch(G, shifted, hi - lo, method="inf")
+        if np.any(res.range_residual > _RANGE_RTOL * (1 + np.abs(shifted).max(axis=1))):  # as certify_each
             return False
         bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
         if bad.size == 0:
@@ -981,7 +985,7 @@ class AdmissibleRegion:
                 [np.atleast_2d(t) + queries[q][0][3] @ shift for q, t in zip(asked, taus)],
                 [normals[q] for q in asked]))
         res = allocate_batch(G_stack, T, self.upper - self.lower, method="inf", G_index=index, warm_basis=warm)
-        off_range = res.range_residual > 1e-9 * (1 + np.abs(T).max(axis=1))
+        off_range = res.range_residual > _RANGE_RTOL * (1 + np.abs(T).max(axis=1))
         bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
         ok[owner[off_range]] = False
         ok[owner[bad]] = False
