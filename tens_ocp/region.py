@@ -674,7 +674,9 @@ class AdmissibleRegion:
             W = np.vstack([W, -W])
             h = W @ tc + np.abs(W @ G) @ r
             return _normalize(W @ u, W @ v2, h - W @ v0, scale)
-        hp = self._halfplanes_facets(u, v2, v0, G, scale)
+        hp = self._halfplanes_strip(u, v2, v0, G)
+        if hp is None:
+            hp = self._halfplanes_facets(u, v2, v0, G, scale)
         if hp is None:
             self.lp_polygons += 1
             hp = self._halfplanes_lp(u, v2, v0, G, scale)
@@ -1040,6 +1042,24 @@ class AdmissibleRegion:
             for i, q in enumerate(qs):
                 out[q] = lines[i, : taus[q].shape[0]]
         return out
+
+    def _halfplanes_strip(self, u, v2, v0, G) -> HalfPlanes | None:
+        """Where u ∥ v₂ (``RANK1_RTOL``) the polygon is a strip in a + κ b: the candidate of
+        the known facets, certified exact by the two ends of its section at b = 0 (the
+        true polygon is a strip too, and the candidate is outer); None otherwise, or if the
+        ends are not admissible (their facets are learnt for the next point)."""
+        if not self._facets:
+            return None
+        sv = np.linalg.svd(np.column_stack([u, v2]), compute_uv=False)
+        if not sv[-1] <= RANK1_RTOL * max(sv[0], 1e-300):
+            return None
+        hp = self.candidate_halfplanes(u, v2, v0, G)
+        if hp is None or not hp.feasible:
+            return None
+        lo, hi = hp.accel_bounds(0.0)
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            return None
+        return hp if self.certify(u, v2, v0, G, np.array([[lo, 0.0], [hi, 0.0]])) else None
 
     def _halfplanes_facets(self, u, v2, v0, G, scale) -> HalfPlanes | None:
         """Polygon from known zonotope facets, certified exact (all vertices admissible), or None."""

@@ -300,3 +300,19 @@ def test_screened_candidates_between_step_ends_give_the_full_candidates_bounds()
             assert from_start[k].accel_bounds(bb) == pytest.approx(full[k].accel_bounds(bb), rel=1e-12, abs=1e-12)
             if ref is not None:  # the candidate's bounds are the exact ones (to certification's 1e-9)
                 assert got == pytest.approx(ref.accel_bounds(bb), rel=1e-9, abs=1e-9)
+
+
+def test_strip_polygons_from_certified_facets_equal_the_lp_ones():
+    """A free bar on a joint line (v₂ = 0: every polygon a strip in s̈): the polygons the
+    grid methods get come from the known facets, certified at the two ends of the b = 0
+    section, after the first point's LPs; their bounds equal the LP polygons' (the
+    reference, region._halfplanes_lp) at every point and speed²."""
+    from pathlib import Path
+
+    prob = load_problem(str(Path(__file__).parent / "mintime" / "data" / "free-bar-line.toml"))
+    region, g, polys = make_region(prob, np.linspace(0.0, 1.0, 25))
+    assert region.lp_polygons <= 2 and region.facet_polygons >= 23
+    for k, hp in enumerate(polys):
+        ref = region._halfplanes_lp(g.u[k], g.v2[k], g.v0[k], g.G[k], 1.0)
+        for b in (0.0, 1.0, 100.0):
+            assert hp.accel_bounds(b) == pytest.approx(ref.accel_bounds(b), rel=1e-9, abs=1e-9)
