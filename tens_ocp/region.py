@@ -520,6 +520,26 @@ _BIND_REACH = 3.0
 _BIND_FLOOR = 1e-6
 
 
+def is_strip(u: np.ndarray, v2: np.ndarray) -> bool:
+    """u ∥ v₂ (σ₂/σ₁ of [u v₂] at most ``RANK1_RTOL``): the forces depend on a + κ b
+    only, and the polygon is a strip (or empty)."""
+    sv = np.linalg.svd(np.column_stack([u, v2]), compute_uv=False)
+    return bool(sv[-1] <= RANK1_RTOL * max(sv[0], 1e-300))
+
+
+def strip_section(hp: "HalfPlanes", u: np.ndarray, v2: np.ndarray) -> np.ndarray | None:
+    """The two ends ``[(lo, 0), (hi, 0)]`` of an outer (candidate) polygon's section at
+    b = 0 where the true polygon is a strip (:func:`is_strip`), else None (also where the
+    section is not finite). With both ends admissible the strip is the candidate's, top
+    (b_max = inf) included: the true one is a strip too, and inside the outer one."""
+    if not is_strip(u, v2):
+        return None
+    lo, hi = hp.accel_bounds(0.0)
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        return None
+    return np.array([[lo, 0.0], [hi, 0.0]])
+
+
 def _full_rows(hp: "HalfPlanes | None", subs: np.ndarray) -> tuple | None:
     """The rows (α, β, γ), each (1, 2F), of a candidate polygon built with every facet of
     ``subs`` and none of its rows dropped (normalized rows: the same bounds), else None."""
@@ -1048,18 +1068,11 @@ class AdmissibleRegion:
         the known facets, certified exact by the two ends of its section at b = 0 (the
         true polygon is a strip too, and the candidate is outer); None otherwise, or if the
         ends are not admissible (their facets are learnt for the next point)."""
-        if not self._facets:
-            return None
-        sv = np.linalg.svd(np.column_stack([u, v2]), compute_uv=False)
-        if not sv[-1] <= RANK1_RTOL * max(sv[0], 1e-300):
+        if not self._facets or not is_strip(u, v2):
             return None
         hp = self.candidate_halfplanes(u, v2, v0, G)
-        if hp is None or not hp.feasible:
-            return None
-        lo, hi = hp.accel_bounds(0.0)
-        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
-            return None
-        return hp if self.certify(u, v2, v0, G, np.array([[lo, 0.0], [hi, 0.0]])) else None
+        points = None if hp is None or not hp.feasible else strip_section(hp, u, v2)
+        return hp if points is not None and self.certify(u, v2, v0, G, points) else None
 
     def _halfplanes_facets(self, u, v2, v0, G, scale) -> HalfPlanes | None:
         """Polygon from known zonotope facets, certified exact (all vertices admissible), or None."""
@@ -1117,9 +1130,7 @@ class AdmissibleRegion:
         return "failed", None
 
     def _halfplanes_lp(self, u, v2, v0, G, scale) -> HalfPlanes:
-        U = np.column_stack([u, v2])
-        sv = np.linalg.svd(U, compute_uv=False)
-        if sv[-1] <= RANK1_RTOL * max(sv[0], 1e-300):
+        if is_strip(u, v2):
             return self._halfplanes_rank1(u, v2, v0, G, scale)
         dirs = [np.array(x, float) for x in ((1, 0), (0, 1), (-1, 0), (0, -1))]
         verts = []

@@ -41,7 +41,7 @@ from scipy.integrate._ivp.rk import SAFETY as _SAFETY
 from scipy.integrate._ivp.rk import Dop853DenseOutput, rk_step
 
 from ..problem import Problem
-from ..region import _ALPHA_ZERO, RANK1_RTOL, AdmissibleRegion, HalfPlanes, Top, top_of
+from ..region import _ALPHA_ZERO, AdmissibleRegion, HalfPlanes, Top, strip_section, top_of
 from ..solution import Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
 from .compiled_bounds import CompiledBounds
@@ -560,20 +560,11 @@ def _row_bound(hp: HalfPlanes, key: tuple, b: float) -> float:
 
 
 def _strip_points(hp: HalfPlanes, data: tuple) -> np.ndarray | None:
-    """Where the top of a candidate polygon is unbounded (b_max = inf) and u ∥ v₂ at the
-    point (the test of the exact code, ``RANK1_RTOL``): the ends of its section at b = 0,
-    which certify it. There the constraints depend on a + κ b only, so the true polygon is
-    a strip too, and with both ends admissible it is the candidate's (which is outer), top
-    included. None where u and v₂ are independent (then the true polygon is bounded and an
-    unbounded candidate lacks facets) or the section is not finite."""
-    u, v2 = data[0], data[1]
-    sv = np.linalg.svd(np.column_stack([u, v2]), compute_uv=False)
-    if not sv[-1] <= RANK1_RTOL * max(sv[0], 1e-300):
-        return None
-    lo, hi = hp.accel_bounds(0.0)
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
-        return None
-    return np.array([[lo, 0.0], [hi, 0.0]])
+    """Where the top of a candidate polygon is unbounded (b_max = inf): the points that
+    certify it if the polygon is a strip (:func:`~tens_ocp.region.strip_section`); None
+    where u and v₂ are independent (then the true polygon is bounded and an unbounded
+    candidate lacks facets)."""
+    return strip_section(hp, data[0], data[1])
 
 
 def _top_query(hp: HalfPlanes):
