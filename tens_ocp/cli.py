@@ -26,10 +26,6 @@ __all__ = ["main"]
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
 
-class _BadOption(ValueError):
-    """An option value the command cannot use (exit status 2, as argparse's own)."""
-
-
 def _jsonable(x: Any) -> Any:
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
@@ -254,14 +250,14 @@ def _cmd_figure(args: argparse.Namespace) -> int:
     from .figures import make_figure
 
     if args.max_stages is not None and args.max_stages < 1:
-        raise _BadOption(f"--max-stages must be >= 1 (got {args.max_stages})")
+        raise OptionError(f"--max-stages must be >= 1 (got {args.max_stages})")
     try:
         out = make_figure(args.name, args.out, progress=not args.json and not args.no_progress,
                           max_stages=args.max_stages)
     except ValueError as exc:
         if args.max_stages is None:
             raise
-        raise _BadOption(f"{args.name} --max-stages {args.max_stages}: {exc}") from None
+        raise OptionError(f"{args.name} --max-stages {args.max_stages}: {exc}") from None
     if args.json:
         _print_json(out.data)
     else:
@@ -292,7 +288,7 @@ def _track_setup(args: argparse.Namespace):
     try:
         return _track_options(args, prob)
     except ValueError as exc:  # the options' own checks: a bad value, or one the problem cannot take
-        raise _BadOption(f"{args.problem}: {exc}") from None
+        raise OptionError(f"{args.problem}: {exc}") from None
 
 
 def _track_options(args: argparse.Namespace, prob):
@@ -560,7 +556,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ProblemFileError as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except (_BadOption, OptionError) as exc:  # OptionError: found by the library once it ran
+    except OptionError as exc:  # an option value the command cannot use: exit 2, as argparse's own
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # an output path that cannot be written (--out a file, no permission)

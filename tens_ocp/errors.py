@@ -50,9 +50,10 @@ class SolverError(TensOcpError, RuntimeError):
 
 
 class OptionError(TensOcpError, ValueError):
-    """An option value the computation cannot use, found only once it has started (e.g. a
-    digital control period longer than the planned run).
+    """An option value the computation cannot use (e.g. a digital control period longer
+    than the planned run, found once it has started); the command line's own option
+    checks raise it too, and it exits with status 2 (a bad option).
 
-    Options that can be judged alone raise a plain ``ValueError`` before any work; the
-    command line exits with status 2 (a bad option) for both.
+    The library's checks of options that can be judged alone raise a plain ``ValueError``
+    before any work; the command line turns those into this error as well.
     """

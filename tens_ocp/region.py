@@ -934,22 +934,9 @@ class AdmissibleRegion:
         ρ + 1 tendons at the largest deviation; its dual z (supported on them) satisfies
         G⊥ᵀz = 0, so z = Gᵀy with y ⟂ the other n − 1 generators: the zonotope facet that
         separates τ, remembered with no LP. Returns False also when nothing new was
-        learnt (the caller then falls back to LPs).
+        learnt (the caller then falls back to LPs). One query of :meth:`certify_each`.
         """
-        from .allocation import allocate_batch
-
-        P = np.atleast_2d(points)
-        lo, hi = self.lower, self.upper
-        tau = np.outer(P[:, 0], u) + np.outer(P[:, 1], v2) + v0
-        shifted = tau - G @ lo
-        res = allocate_batch(G, shifted, hi - lo, method="inf")
-        if np.any(res.range_residual > _RANGE_RTOL * (1 + np.abs(shifted).max(axis=1))):  # as certify_each
-            return False
-        bad = np.nonzero(res.saturation > 1.0 + 1e-9)[0]
-        if bad.size == 0:
-            return True
-        self._learn_separating(res, bad)
-        return False
+        return bool(self.certify_each([((u, v2, v0, G), points)])[0])
 
     def _learn_separating(self, res, bad: np.ndarray) -> None:
         """Remember the facets that separate the inadmissible points ``bad`` of an

@@ -225,21 +225,21 @@ class Coefficients:
 def lagrange_coefficients(degree: int, scheme: str = "radau") -> Coefficients:
     """Collocation coefficients of degree ``degree`` for ``scheme`` (see :class:`Coefficients`)."""
     tau = np.concatenate([[0.0], np.asarray(ca.collocation_points(int(degree), scheme), float)])
-    P = np.polynomial.Polynomial
+    L, dL = _lagrange(tau, np.concatenate([tau[1:], [0.0, 1.0]]))
     d = int(degree)
-    C = np.zeros((d, d + 1))
-    D = np.zeros(d + 1)
-    d0 = np.zeros(d + 1)
-    d1 = np.zeros(d + 1)
-    for j in range(d + 1):
+    return Coefficients(tau, dL[:d], L[d + 1], dL[d], dL[d + 1])
+
+
+def _lagrange(tau: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The Lagrange basis on the nodes ``tau`` and its derivative at the points ``x``:
+    arrays (len(x), len(tau)) with ``[i, j] = ℓ_j(x_i)`` and ``ℓ_j′(x_i)``."""
+    L = np.empty((len(x), len(tau)))
+    dL = np.empty_like(L)
+    for j in range(len(tau)):
         others = np.delete(tau, j)
-        L = P.fromroots(others) / np.prod(tau[j] - others)
-        dL = L.deriv()
-        C[:, j] = dL(tau[1:])
-        D[j] = L(1.0)
-        d0[j] = dL(0.0)
-        d1[j] = dL(1.0)
-    return Coefficients(tau, C, D, d0, d1)
+        ell = np.polynomial.Polynomial.fromroots(others) / np.prod(tau[j] - others)
+        L[:, j], dL[:, j] = ell(x), ell.deriv()(x)
+    return L, dL
 
 
 # ---------------------------------------------------------------------------------------
@@ -307,16 +307,25 @@ def _slow_profile(problem: Problem, check: PathDynamicsGrid) -> tuple[_Profile, 
     return _profile_from_path_speed(fine, b, a, f"slow (B = {B:.4g})"), ok
 
 
+def _solved_by(problem: Problem, method: str) -> Solution:
+    """``problem`` solved by another method (a warm start)."""
+    from . import solve as solve_method
+
+    return solve_method(problem, method=method)
+
+
+def _profile_of(sol: Solution) -> _Profile:
+    """The time profile of a solved Solution, as a guess."""
+    return _Profile(np.asarray(sol.t, float), np.asarray(sol.s, float), np.asarray(sol.sd, float),
+                    np.asarray(sol.sdd, float), sol.method)
+
+
 def _guess(problem: Problem, opts: CollocationOptions, check: PathDynamicsGrid) -> tuple[_Profile, str]:
     """Initial profile and a note for the stats."""
     if opts.warm_start != "slow":
-        from . import solve as solve_method
-
-        ref = solve_method(problem, method=opts.warm_start)
+        ref = _solved_by(problem, opts.warm_start)
         if ref.ok:
-            prof = _Profile(np.asarray(ref.t, float), np.asarray(ref.s, float), np.asarray(ref.sd, float),
-                            np.asarray(ref.sdd, float), opts.warm_start)
-            return prof, f"{opts.warm_start} (T = {ref.T:.6g} s)"
+            return _profile_of(ref), f"{opts.warm_start} (T = {ref.T:.6g} s)"
         log.warning("collocation: the %s warm start failed (%s); using a slow profile", opts.warm_start,
                     ref.message)
         prof, ok = _slow_profile(problem, check)
@@ -327,13 +336,9 @@ def _guess(problem: Problem, opts: CollocationOptions, check: PathDynamicsGrid) 
         return prof, prof.source
     # no admissible slow profile (e.g. a raised lower tension limit that only speed can
     # meet): the phase-plane solution, if there is one, is an admissible start
-    from . import solve as solve_method
-
-    ref = solve_method(problem, method="phase-plane")
+    ref = _solved_by(problem, "phase-plane")
     if ref.ok:
-        prof = _Profile(np.asarray(ref.t, float), np.asarray(ref.s, float), np.asarray(ref.sd, float),
-                        np.asarray(ref.sdd, float), "phase-plane")
-        return prof, f"phase-plane (T = {ref.T:.6g} s; no slow profile was admissible)"
+        return _profile_of(ref), f"phase-plane (T = {ref.T:.6g} s; no slow profile was admissible)"
     return prof, f"{prof.source} (not admissible; nor is there a phase-plane solution to start from)"
 
 
@@ -473,24 +478,6 @@ def _constraints(P: ca.MX, sd: ca.MX, sdd: ca.MX, t: ca.MX, lam: ca.MX | None, n
     return out
 
 
-def _lagrange(tau: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The Lagrange basis on the nodes ``tau`` and its derivative at the points ``x``:
-    arrays (len(x), len(tau)) with ``[i, j] = ℓ_j(x_i)`` and ``ℓ_j′(x_i)``."""
-    d1 = len(tau)
-    L = np.ones((len(x), d1))
-    dL = np.zeros((len(x), d1))
-    for j in range(d1):
-        others = [r for r in range(d1) if r != j]
-        den = np.prod([tau[j] - tau[r] for r in others])
-        for r in others:
-            L[:, j] *= (x - tau[r])
-        for k in others:
-            dL[:, j] += np.prod([x - tau[r] for r in others if r != k], axis=0) if len(others) > 1 else 1.0
-        L[:, j] /= den
-        dL[:, j] /= den
-    return L, dL
-
-
 BETWEEN_SAMPLES = 8
 """Points per interval, between its nodes, at which a collocation solution is checked."""
 
@@ -521,9 +508,9 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     more than :data:`UNRESOLVED_SPAN` of the path (4/N on coarse grids) while its tensions
     leave their limits between the points (the constraints hold only at the collocation
     points: such an interval can jump over a stretch of the path where no tensions exist).
-    Bang-bang
-    switches inside an interval violate the limits between the points too, by up to ~15 %
-    of f_y at N = 100 on the named problems, but within intervals that span a few 1/N.
+    Bang-bang switches inside an interval violate the limits between the points too, by
+    up to ~15 % of f_y at N = 100 on the named problems, but within intervals that span a
+    few 1/N.
     """
     s, sd, sdd = between
     # well beyond an interpolant's dip near a node at rest (the named problems' polynomials

@@ -116,13 +116,12 @@ class _Oracle:
         self.evaluations = 0
         self.certified_queries = 0
         self.tries = 0  # Runge–Kutta tries of _PredictingDOP853._certified_step
-        self.kink_retries = 0  # of which retried up to a kink (:meth:`kink`)
+        self.kink_retries = 0  # of which retried up to a kink (:meth:`kinks`)
         self.deferred = False  # record the points to certify instead of certifying each query
         # (step mark, path dynamics, points, the candidate's facet normals)
         self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
         self._try_start = 0  # where the current Runge–Kutta try's queries begin in _pending
-        self._log: list[tuple[float, float, HalfPlanes]] = []  # the try's (s, b, candidate), for kink()
-        self._far_ends: tuple[float, ...] = ()  # the farthest points of the last steps' tries
+        self._log: list[tuple[float, float, HalfPlanes]] = []  # the try's (s, b, candidate), for kinks()
         self._grid_cands: tuple = (None, {})  # (grid, candidate polygon per grid point) of certified_on_grid
         self._mark = 0
         self._batch = _FIRST_BATCH
@@ -182,9 +181,9 @@ class _Oracle:
 
         ``approximate`` points (a retried step, known to ~1e-15) also serve queries within
         ``_NEAR`` of them until the next prefetch. With certified queries (allocation
-        "inf", n ≥ 3) the candidate polygons are prefetched instead, under the same rule;
-        ``b``, speeds² spanning the step's queries, lets the points inside the step get
-        only the facets that may bind there (``screen`` of
+        "inf", n ≥ 3; their steps announce every try exactly) the candidate polygons are
+        prefetched instead; ``b``, speeds² spanning the step's queries, lets the points
+        inside the step get only the facets that may bind there (``screen`` of
         :meth:`~tens_ocp.region.AdmissibleRegion.candidate_halfplanes_many`), with the
         polygon at the step's ``start`` as the screen's near end where it has them all.
         """
@@ -230,21 +229,15 @@ class _Oracle:
             u, v2, v0, G = (np.stack(a) for a in zip(*(data[x] for x in xs)))
             hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=previous, screen=b, start=at_start)
             built += [(x, hp, data[x]) for x, hp in zip(xs, hps)]
-        if start is not None and b is not None:
-            self._far_ends = (todo[-1],) + self._far_ends[:3]
         if len(self._cand) > 4096:
             self._cand.clear()
         for x, hp, data in built:
             self._cand[x] = (version, hp, data)
 
     def _at_step_start(self, start: float, version: int) -> HalfPlanes | None:
-        """The current candidate polygon at a step's start, the end of the step before
-        (announced as ``t + h``, which can differ from the solver's ``t`` by some ulps; a
-        retry's h is known to ~1e-15)."""
+        """The current candidate polygon at a step's start (its key: see
+        :meth:`_PredictingDOP853._start_key`)."""
         got = self._cand.get(start)
-        if got is None:  # within _NEAR of the far end of one of the last steps' tries?
-            x = next((x for x in self._far_ends if abs(x - start) <= _NEAR), None)
-            got = None if x is None else self._cand.get(x)
         return got[1] if got is not None and got[0] == version else None
 
     def _candidate(self, s: float, full: bool = False) -> tuple[HalfPlanes | None, tuple]:
@@ -253,16 +246,12 @@ class _Oracle:
         acceleration bounds at the step's speeds²)."""
         s = float(min(max(s, 0.0), 1.0))
         got = self._cand.get(s)
-        if got is None:  # a retried step's point, predicted to within _NEAR?
-            x = self._near_point(s)
-            if x is not None and x in self._cand:
-                s, got = x, self._cand[x]  # answer (and keep) it as that point
         if got is not None and got[0] == self.region.facet_version and not (
                 full and got[1] is not None and got[1].__dict__.get("_partial")):
             return got[1], got[2]
         data = got[2] if got is not None else self.region.dynamics.at(s)
-        reuse = got is not None and not (got[1] is not None and got[1].__dict__.get("_partial"))
-        hp = self.region.candidate_halfplanes(*data, previous=got[1] if reuse else None)
+        # an earlier polygon here (a screened one too) lends the normals of its facets
+        hp = self.region.candidate_halfplanes(*data, previous=None if got is None else got[1])
         if len(self._cand) > 4096:
             self._cand.clear()
         self._cand[s] = (self.region.facet_version, hp, data)
@@ -281,7 +270,7 @@ class _Oracle:
                 if points is None:  # nothing to certify (e.g. outside the outer polygon)
                     return answer
                 if points.size == 0 and query is _top_query:  # unbounded: exact for a strip
-                    points = _strip_points(hp, data)
+                    points = strip_section(hp, data[0], data[1])
                 if points is None or points.size == 0:  # unbounded: the exact polygon decides
                     break
                 if self.deferred:
@@ -301,11 +290,6 @@ class _Oracle:
     def mark(self, steps: int) -> None:
         """The queries from now on belong to the step after ``steps`` accepted ones."""
         self._mark = steps
-
-    def kink(self, start: float, b0: float, which: str) -> tuple[float, float] | None:
-        """The first of :meth:`kinks` (and the try's log is consumed), or None."""
-        found = self.kinks(start, b0, which)
-        return found[0] if found else None
 
     def kinks(self, start: float, b0: float, which: str) -> list[tuple[float, float]]:
         """Where the polygon row that bounds s̈ (the upper one for ``which`` = "max")
@@ -437,7 +421,7 @@ class _Oracle:
                         continue
                     ans, pts = queries[k](hp)
                     if pts is not None and pts.size == 0 and queries[k] is _top_query:
-                        pts = _strip_points(hp, data[k])  # unbounded: exact for a strip
+                        pts = strip_section(hp, g.u[k], g.v2[k])  # unbounded: exact for a strip
                         if pts is None:
                             continue
                     if pts is None:
@@ -559,14 +543,6 @@ def _row_bound(hp: HalfPlanes, key: tuple, b: float) -> float:
     return float((hp.gamma[i] - hp.beta[i] * b) / a) if abs(a) > _ALPHA_ZERO else np.nan
 
 
-def _strip_points(hp: HalfPlanes, data: tuple) -> np.ndarray | None:
-    """Where the top of a candidate polygon is unbounded (b_max = inf): the points that
-    certify it if the polygon is a strip (:func:`~tens_ocp.region.strip_section`); None
-    where u and v₂ are independent (then the true polygon is bounded and an unbounded
-    candidate lacks facets)."""
-    return strip_section(hp, data[0], data[1])
-
-
 def _top_query(hp: HalfPlanes):
     """Top of a candidate polygon and the points that certify it (None: nothing to certify,
     an empty array: unbounded, for the exact polygon to decide)."""
@@ -670,11 +646,8 @@ class _PredictingDOP853(DOP853):
 
         def fun_predicted(t, y):
             if self._calls >= 0:
-                if self._calls % per_try == 0:
-                    self.oracle.begin_try(retry=self._calls > 0)
                 if self._calls and self._calls % per_try == 0 and not self.oracle.cached(t):
-                    h = (t - self.t) / self.C[1]
-                    self.oracle.prefetch(self._points(h), approximate=True, b=self._speeds2(h), start=self.t)
+                    self.oracle.prefetch(self._points((t - self.t) / self.C[1]), approximate=True)
                 self._calls += 1
             return inner(t, y)
 
@@ -695,6 +668,21 @@ class _PredictingDOP853(DOP853):
     def _first_try(self) -> float:
         """The step the next :meth:`_step_impl` tries first (its step-size clipping)."""
         return self._span(self._step_bounds()[1])[1]
+
+    def _grow(self, err: float, rejected: bool) -> float:
+        """scipy's factor on the step after an accepted try with error norm ``err`` (no
+        growth after a rejection in the same step)."""
+        factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err ** self.error_exponent)
+        return min(1.0, factor) if rejected else factor
+
+    def _shrink(self, err: float) -> float:
+        """scipy's factor on the step after a rejected try with error norm ``err``."""
+        return max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
+
+    def _start_key(self) -> float:
+        """The step's start as the point the step before announced, ``t_old + h`` (the
+        solver's ``t`` can differ from it by ulps), where its candidate polygon is kept."""
+        return self.t if self.h_previous is None else self.t_old + self.h_previous
 
     def _step_bounds(self) -> tuple[float, float]:
         """``(min_step, h_abs)``: scipy's smallest step at ``self.t`` and the first try's
@@ -719,8 +707,7 @@ class _PredictingDOP853(DOP853):
                 return done
         if self.oracle.region.point_certified:
             return self._certified_step()
-        h = self._first_try()
-        self.oracle.prefetch(self._points(h), b=self._speeds2(h), start=self.t)
+        self.oracle.prefetch(self._points(self._first_try()))
         self._calls = 0
         try:
             return super()._step_impl()
@@ -745,10 +732,9 @@ class _PredictingDOP853(DOP853):
                 return None
             K, y_new, err, margin = got
             if err < 1:
-                factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err ** self.error_exponent)
-                h_abs *= min(1.0, factor) if rejected else factor
+                h_abs *= self._grow(err, rejected)
                 break
-            h_abs *= max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
+            h_abs *= self._shrink(err)
             rejected = True
         self.h_previous, self.y_old, self.t, self.h_abs = h, y, t_new, h_abs
         self.y = np.array([y_new])
@@ -770,6 +756,7 @@ class _PredictingDOP853(DOP853):
         the tolerance: a 4-cell helix had accepted steps over weak kinks with local errors
         ~1000 times the tolerance (T off by 2.6e-10 at rtol 1e-10, 5.9e-11 at 1e-12)."""
         t, y, oracle = self.t, self.y, self.oracle
+        start = self._start_key()
         min_step, h_abs = self._step_bounds()
         rejected = False
         while True:
@@ -777,13 +764,13 @@ class _PredictingDOP853(DOP853):
                 return False, self.TOO_SMALL_STEP
             t_new, h = self._span(h_abs)
             h_abs = abs(h)
-            oracle.prefetch(self._points(h), b=self._speeds2(h), start=t)
+            oracle.prefetch(self._points(h), b=self._speeds2(h), start=start)
             oracle.begin_try(retry=rejected)
             oracle.tries += 1
             y_new, f_new = rk_step(self.fun, t, y, self.f, h, self.A, self.B, self.C, self.K)
             scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
             err = self._estimate_error_norm(self.K, h, scale)
-            found = [(abs(sk - t), jump) for sk, jump in oracle.kinks(t, float(y[0]), self.which)]
+            found = [(abs(sk - t), jump) for sk, jump in oracle.kinks(start, float(y[0]), self.which)]
             found = [(d, jump) for d, jump in found if max(_KINK_MIN * h_abs, min_step) < d < h_abs]
             if err < 1:
                 # the error estimate does not see a kink: the slope of s̈ jumps by J there,
@@ -792,14 +779,13 @@ class _PredictingDOP853(DOP853):
             inside = bool(found)
             to_kink = found[0][0] if found else np.inf
             if err < 1 and not inside:
-                factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err ** self.error_exponent)
-                h_abs *= min(1.0, factor) if rejected else factor
+                h_abs *= self._grow(err, rejected)
                 break
             if inside:
                 h_abs = to_kink
                 oracle.kink_retries += 1
             else:
-                h_abs *= max(_MIN_FACTOR, _SAFETY * err ** self.error_exponent)
+                h_abs *= self._shrink(err)
             rejected = True
         self.h_previous, self.y_old, self.t, self.y, self.h_abs, self.f = h, y, t_new, y_new, h_abs, f_new
         return True, None

@@ -27,6 +27,8 @@ from __future__ import annotations
 import logging
 import time
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,20 +119,27 @@ def _toppra_path(path):
     return _Path()
 
 
+@contextmanager
+def _quiet_toppra() -> Iterator[None]:
+    """toppra's log below errors, and the deprecation warning of its ``logger.warn``."""
+    quiet = logging.getLogger("toppra")
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            yield
+    finally:
+        quiet.setLevel(level)
+
+
 def _stall(inst, grid: np.ndarray, sd0: float, root: float, sigma: float) -> tuple[float, str]:
     """Where a motion that starts too slowly to reach the end stops: the first grid point
     whose reachable set (toppra's forward pass from the start speed) is empty, and the
     message part naming it; the end (s = 1) where every set is reachable but the end
     speed is not."""
-    quiet = logging.getLogger("toppra")  # it warns of the empty set the message names
-    level = quiet.level
-    quiet.setLevel(logging.ERROR)
-    try:
-        with warnings.catch_warnings():  # its logger.warn call is deprecated
-            warnings.simplefilter("ignore", DeprecationWarning)
-            X = sigma * np.asarray(inst.compute_reachable_sets(sd0 / root, sd0 / root), float)
-    finally:
-        quiet.setLevel(level)
+    with _quiet_toppra():  # it warns of the empty set the message names
+        X = sigma * np.asarray(inst.compute_reachable_sets(sd0 / root, sd0 / root), float)
     empty = np.nonzero(~np.all(np.isfinite(X), axis=1) | (X[:, 0] > X[:, 1] + 1e-12))[0]
     if empty.size and empty[0] > 0:
         k = int(empty[0]) - 1  # the last reachable point: the motion cannot go on from it
@@ -173,10 +182,7 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     sd0, sd1 = problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s
     t1 = time.perf_counter()
     free0, free1 = free_ends(problem)
-    quiet = logging.getLogger("toppra")  # its warnings repeat what the Solution's message says
-    level = quiet.level
-    quiet.setLevel(logging.ERROR)
-    try:
+    with _quiet_toppra():  # its warnings repeat what the Solution's message says
         # zero-inertia ends (q′ = 0): the path speed there is free; the fastest profile arrives
         # at (and leaves from) the velocity limit of the end, within toppra's controllable set
         shrink = 1.0 - 1e-9  # stay inside the sets against round-off
@@ -187,8 +193,6 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
             top0 = min(end_speed_band(problem, 0.0)[1], float(K[0, 1])) if np.all(np.isfinite(K[0])) else 0.0
             sd0 = np.sqrt(max(top0, 0.0)) * shrink
         sdd_vec, sd_vec, _v, _K = inst.compute_parameterization(sd0 / root, sd1 / root, return_data=True)
-    finally:
-        quiet.setLevel(level)
     t_solve = time.perf_counter() - t1
     code = inst.problem_data.return_code
     stats = {"wall_s": time.perf_counter() - t0, "region_s": t_region, "toppra_s": t_solve,

@@ -318,16 +318,13 @@ def test_cli(capsys):
 DATA = Path(__file__).parent / "data"
 
 
-def test_lagrange_basis_between_the_nodes_matches_the_coefficients():
-    """The basis that evaluates the polynomials between the nodes (_lagrange) against the
-    scheme's own coefficients: ℓ_j′ at the collocation points (C) and ℓ_j(1) (D), and
-    against a cubic it must reproduce exactly."""
+def test_lagrange_basis_between_the_nodes_reproduces_polynomials():
+    """The basis that evaluates the polynomials between the nodes (_lagrange, which also
+    gives the scheme's coefficients) against a cubic and its derivative in closed form:
+    on d + 1 = 4 nodes it must reproduce them exactly, between the nodes too."""
     from tens_ocp.mintime.collocation import _lagrange
 
     co = lagrange_coefficients(3, "radau")
-    _, dL = _lagrange(co.tau, co.tau[1:])
-    np.testing.assert_allclose(dL, co.C, atol=1e-12)
-    np.testing.assert_allclose(_lagrange(co.tau, np.array([1.0]))[0][0], co.D, atol=1e-12)
     x = np.linspace(0, 1, 7)
     L, dL = _lagrange(co.tau, x)
     p = lambda t: 2 * t**3 - t + 0.5  # noqa: E731

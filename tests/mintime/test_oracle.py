@@ -88,7 +88,7 @@ def _two_rows(s: float) -> HalfPlanes:
 
 
 def test_kink_is_where_the_bounding_row_changes():
-    """_Oracle.kink on a try whose stage points cross the switch of the bounding row:
+    """_Oracle.kinks on a try whose stage points cross the switch of the bounding row:
     from above the bounds 1 + s and 3 − s cross at s = 1 (their difference is linear, so the
     interpolated switch is exact), forward and backward; from below, −10 and −4 − s at
     s = 6; with the jumps of the bound's slope there, 2 and 1. No change within the try:
@@ -100,7 +100,9 @@ def test_kink_is_where_the_bounding_row_changes():
     def ask(start, stages, which):
         oracle._cand[start] = (region.facet_version, _two_rows(start), None)
         oracle._log = [(x, 0.5, _two_rows(x)) for x in stages]
-        return oracle.kink(start, 0.5, which)
+        found = oracle.kinks(start, 0.5, which)
+        assert len(found) <= 1  # one switch in these rows
+        return found[0] if found else None
 
     # (switch, jump of the bound's slope): 1 + s against 3 − s jump by 2, −10 against −4 − s by 1
     assert ask(0.5, [0.8, 0.6, 1.5, 1.2], "max") == pytest.approx((1.0, 2.0), rel=1e-15)
