@@ -612,18 +612,35 @@ def _run(problem: Any, solver: str, options: dict[str, Any] | None, nx: int) -> 
         attempts.append({**opts, "static_regularization_constant": 1e-12})
         attempts.append({k: v for k, v in opts.items() if k != "static_regularization_constant"})
     t0 = time.perf_counter()
+    inaccurate = None  # the first attempt that ended "optimal_inaccurate"
+
+    def solve_with(kw: dict[str, Any]) -> None:
+        with warnings.catch_warnings():
+            # reduced accuracy is reported through the status, not as a warning
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            problem.solve(solver=cp_solver, **kw)
+
     for i, kw in enumerate(attempts):
+        last = i + 1 == len(attempts)
         try:
-            with warnings.catch_warnings():
-                # reduced accuracy is reported through the status, not as a warning
-                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                problem.solve(solver=cp_solver, **kw)
+            solve_with(kw)
+            if problem.status == "optimal_inaccurate" and not last:
+                # another regularization may converge (seen with Clarabel 0.11 on a badly
+                # scaled state: 1e-10 stalled "inaccurate", failing the verification by
+                # 4e-4, where the default 1e-8 is "optimal")
+                inaccurate = inaccurate or kw
+                logger.info("terminal design: %s inaccurate; retrying with static regularization %s", solver,
+                            attempts[i + 1].get("static_regularization_constant", "default"))
+                continue
             break
         except cp.error.SolverError as exc:
-            if i + 1 < len(attempts):
+            if not last:
                 logger.warning("terminal design: %s failed (%s); retrying with static regularization %s", solver,
                                exc, attempts[i + 1].get("static_regularization_constant", "default"))
                 continue
+            if inaccurate is not None:  # the inaccurate answer again, for the verification to judge
+                solve_with(inaccurate)
+                break
             if solver == "clarabel" and not options:
                 # Clarabel's KKT solves break down on some plants at the infeasibility
                 # boundary, where SCS still certifies infeasibility (or gives a point for the

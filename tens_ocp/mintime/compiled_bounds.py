@@ -39,7 +39,7 @@ from scipy.integrate import DOP853
 from ..gridmap import map_eval, point_eval
 from ..region import AdmissibleRegion
 
-__all__ = ["CompiledBounds"]
+__all__ = ["CompiledBounds", "ROW_C"]
 
 # common subexpressions merged in the Functions built once per process and shape (the
 # per-problem Functions only compose them with the path dynamics, which come merged)
@@ -73,16 +73,16 @@ class CompiledBounds:
         rows_fn = _rows_from_dynamics(region.n, region.m)
         alpha, beta, gamma, flag = rows_fn(u, v2, v0, G, t_mid, r)
         R = rows_fn.size1_out(0)
-        rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag])
+        rows = self._rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag])
         b = ca.SX.sym("b")
         lo, hi, flag_b = _bounds_from_rows(R)(alpha, beta, gamma, b)
         self._point = point_eval(ca.Function("accel_bounds", [s, b],
                                              [ca.vertcat(lo, hi, ca.logic_or(flag, flag_b))]))
         x = ca.MX.sym("x", 7)
-        stage_s = x[0] + ca.DM(_STAGE_C) * x[3]
-        al, be, ga, fl = rows.map(len(_STAGE_C))(stage_s.T)
+        row_s = x[0] + ca.DM(ROW_C) * x[3]
+        al, be, ga, fl = rows.map(ROW_C.size)(row_s.T)
         self._step = point_eval(ca.Function("dop853_try", [x], [_dop853_try(R)(x, al, be, ga, fl)]))
-        self._rows = (s, alpha, beta, gamma, flag)
+        self.n_rows = R
         self._tops_fn: ca.Function | None = None  # built on the first tops() (not every solve needs one)
         self.steps = 0
         self.flagged = 0
@@ -107,9 +107,10 @@ class CompiledBounds:
         """The MVC and the a-range at the top at the points ``s`` (one mapped call):
         ``(b_max, a_lo, a_hi, flagged)``, each (len(s),); the flagged points' values are to
         be taken from the exact polygons instead (:func:`~tens_ocp.region.top_of`)."""
-        if self._tops_fn is None:
-            x, alpha, beta, gamma, flag = self._rows
-            b_top, lo_top, hi_top, flag_top = _tops_from_rows(alpha.numel())(alpha, beta, gamma)
+        if self._tops_fn is None:  # composed as MX (building it inlined cost 3x more, evaluating the same)
+            x = ca.MX.sym("s")
+            alpha, beta, gamma, flag = self._rows(x)
+            b_top, lo_top, hi_top, flag_top = _tops_from_rows(self.n_rows)(alpha, beta, gamma)
             self._tops_fn = ca.Function("tops", [x], [ca.vertcat(b_top, lo_top, hi_top, ca.logic_or(flag, flag_top))])
         s = np.asarray(s, float)
         k = s.size
@@ -121,15 +122,20 @@ class CompiledBounds:
         return out[:, 0], out[:, 1], out[:, 2], flagged
 
     def step(self, t: float, y: float, f: float, h: float, which: str, rtol: float,
-             atol: float) -> tuple[np.ndarray, float, float, float] | None:
+             atol: float) -> tuple[np.ndarray, float, float, float, np.ndarray] | None:
         """One DOP853 try from ``(t, y)`` with slope ``f`` over ``h``, on the curve of
         maximum (``which="max"``) or minimum acceleration.
 
-        Returns ``(K, y_new, error_norm, margin)`` with ``K`` the 16 stage slopes (12 stages,
-        the slope at the step end, 3 dense-output stages; shape (16, 1)), the error norm of
-        scipy's DOP853 (a try is accepted when it is below 1) and the margin
-        ``min(a_hi − a_lo, b)`` at the step end ``(t + h, y_new)``; or None when a stage
-        point is flagged.
+        Returns ``(K, y_new, error_norm, margin, width, used)`` with ``K`` the 16 stage slopes (12
+        stages, the slope at the step end, 3 dense-output stages; shape (16, 1)), the error
+        norm of scipy's DOP853 (a try is accepted when it is below 1), the margin
+        ``min(a_hi − a_lo, b)`` at the step end ``(t + h, y_new)``, ``width``, shape (15,),
+        the polygon's ``a_hi − a_lo`` (negative above the MVC) and ``used``, shape (R,
+        15), every row's bound on s̈ on the side the curve follows (``(γ − βb)/α`` for
+        α > 0 with "max", α < 0 with "min", ±inf for the other rows) at the points
+        ``t + ROW_C h`` and the try's speeds² there (the start's, the stages', the end's),
+        from which the caller tells where the bounding row changes (a kink of the
+        right-hand side); or None when a stage point is flagged.
         """
         w = 1.0 if which == "max" else -1.0
         out = self._step(np.array([t, y, f, h, w, rtol, atol]))[0]
@@ -137,7 +143,9 @@ class CompiledBounds:
             self.flagged += 1
             return None
         self.steps += 1
-        return out[:16].reshape(16, 1), float(out[16]), float(out[17]), float(out[19])
+        k = 20 + ROW_C.size
+        return (out[:16].reshape(16, 1), float(out[16]), float(out[17]), float(out[19]),
+                out[20:k], out[k:].reshape(ROW_C.size, -1).T)
 
 
 @lru_cache(maxsize=None)
@@ -244,42 +252,62 @@ def _tops_from_rows(R: int) -> ca.Function:
     return ca.Function("tops_from_rows", [alpha, beta, gamma], [b_hi, lo, hi, flag], _CSE)
 
 
-# stage abscissae of a DOP853 try, as fractions of h: stages 2..12, the end, dense output
-_STAGE_C = np.concatenate([DOP853.C[1:], [1.0], DOP853.C_EXTRA])
+# The abscissae of a DOP853 try at which the rows are evaluated, as fractions of h: the
+# start, stages 2..12 (the last at the end), the dense-output stages; and each stage's
+# (stages 2..12, the end, dense output) column among them
+ROW_C = np.concatenate([[0.0], DOP853.C[1:], DOP853.C_EXTRA])
+_STAGE_COL = [*range(1, DOP853.n_stages), DOP853.n_stages - 1,
+              *range(DOP853.n_stages, DOP853.n_stages + len(DOP853.C_EXTRA))]
 
 
 @lru_cache(maxsize=None)
 def _dop853_try(R: int) -> ca.Function:
-    """One DOP853 try on the rows at its stage abscissae: ``(x, α, β, γ, flags) -> [K (16),
-    y_new, error_norm, flag, margin]`` with ``x = [t, y, f, h, w, rtol, atol]`` and the rows
-    (R, 15) at ``t + _STAGE_C h``; ``w > 0`` follows a_hi, else a_lo (the tableau and error
-    norm of scipy's DOP853). ``margin`` is the phase-plane oracle's margin at the step end,
-    ``min(a_hi − a_lo, y_new)`` there (the hit-the-MVC event, without another call)."""
+    """One DOP853 try on the rows at its abscissae: ``(x, α, β, γ, flags) -> [K (16),
+    y_new, error_norm, flag, margin, width (15), used (R·15)]`` with ``x = [t, y, f, h, w, rtol, atol]``
+    and the rows (R, 15) at ``t + ROW_C h``; ``w > 0`` follows a_hi, else a_lo (the tableau
+    and error norm of scipy's DOP853). ``margin`` is the phase-plane oracle's margin at the
+    step end, ``min(a_hi − a_lo, y_new)`` there (the hit-the-MVC event, without another
+    call); ``width`` the a-range ``a_hi − a_lo`` and ``used`` the rows' bounds on the
+    followed side at the 15 points (column-major, see :meth:`CompiledBounds.step`). The start's rows serve ``used`` only: its flag does
+    not stop the try (its slope ``f`` is given)."""
     x = ca.SX.sym("x", 7)
     t, y, f, h, w, rtol, atol = ca.vertsplit(x)
-    al, be, ga = (ca.SX.sym(c, R, len(_STAGE_C)) for c in "abg")
-    fl = ca.SX.sym("flags", 1, len(_STAGE_C))
+    al, be, ga = (ca.SX.sym(c, R, ROW_C.size) for c in "abg")
+    fl = ca.SX.sym("flags", 1, ROW_C.size)
     bounds = _bounds_from_rows(R)
     n_st = DOP853.n_stages
     A = np.vstack([DOP853.A, DOP853.B])  # rows 1..11 give the stages, row 12 y_new
     coef = [A[i, :i] for i in range(1, n_st + 1)] + [a[:n_st + 1 + e] for e, a in enumerate(DOP853.A_EXTRA)]
+
+    def used_at(col: int, b: ca.SX) -> ca.SX:
+        a = al[:, col]
+        ratio = (ga[:, col] - be[:, col] * b) / ca.if_else(a == 0, 1.0, a)
+        return ca.if_else(w > 0, ca.if_else(a > 0, ratio, np.inf), ca.if_else(a < 0, ratio, -np.inf))
+
+    lo0, hi0, _ = bounds(al[:, 0], be[:, 0], ga[:, 0], y)
+    used = [used_at(0, y)] + [None] * (ROW_C.size - 1)
+    width = [hi0 - lo0] + [None] * (ROW_C.size - 1)
     K = f
     flag = ca.SX(0)
     y_new = None
     for i, a in enumerate(coef):
+        col = _STAGE_COL[i]
         b = y + h * ca.dot(ca.DM(a), K)
-        lo, hi, flag_b = bounds(al[:, i], be[:, i], ga[:, i], b)
+        lo, hi, flag_b = bounds(al[:, col], be[:, col], ga[:, col], b)
+        used[col] = used_at(col, b)  # the end's speed² at the end (it follows stage 12 there)
+        width[col] = hi - lo
         if i == n_st - 1:
             y_new, margin = b, ca.fmin(hi - lo, b)
         # above the MVC (lo > hi: stage points of a step that crosses it) the midpoint, as
         # the exact right-hand side: the curve continues smoothly to the crossing event
         acc = ca.if_else(lo > hi, 0.5 * (lo + hi), ca.if_else(w > 0, hi, lo))
         K = ca.vertcat(K, 2.0 * acc)
-        flag = ca.logic_or(flag, ca.logic_or(fl[i], flag_b))
+        flag = ca.logic_or(flag, ca.logic_or(fl[col], flag_b))
     # error norm of DOP853 (Hairer, Nørsett & Wanner; scipy's _estimate_error_norm), one state
     scale = atol + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * rtol
     err5 = ca.dot(ca.DM(DOP853.E5), K[:n_st + 1]) / scale
     err3 = ca.dot(ca.DM(DOP853.E3), K[:n_st + 1]) / scale
     denom = err5**2 + 0.01 * err3**2
     err = ca.if_else(denom > 0, ca.fabs(h) * err5**2 / ca.sqrt(ca.fmax(denom, 1e-300)), 0.0)
-    return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [ca.vertcat(K, y_new, err, flag, margin)], _CSE)
+    out = ca.vertcat(K, y_new, err, flag, margin, *width, *used)
+    return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [out], _CSE)

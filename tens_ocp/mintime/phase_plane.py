@@ -21,7 +21,10 @@ outputs, with the substitution ``s = s₀ + w²`` at rest points where ``b = 0``
 
 Where the polygon has a closed form (allocation "inf", n ≤ 2) each DOP853 try is one
 call of a compiled CasADi Function (:mod:`.compiled_bounds`), and the steps whose stage
-points come near a special case are taken on the exact polygons.
+points come near a special case are taken on the exact polygons. Where the polygon row
+that bounds s̈ changes inside a try, or the try leaves the polygon (a kink of the
+right-hand side, which DOP853's error estimate does not see and its step control passes
+only by many rejections), the try is retried up to the kink.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ from ..problem import Problem
 from ..region import _ALPHA_ZERO, AdmissibleRegion, HalfPlanes, Top, strip_section, top_of
 from ..solution import Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
-from .compiled_bounds import CompiledBounds
+from .compiled_bounds import ROW_C, CompiledBounds
 from .common import (boundary_diagnosis, end_speed_band, finish_solution, free_ends, make_region_stack,
                      region_on_grid)
 
@@ -116,7 +119,7 @@ class _Oracle:
         self.evaluations = 0
         self.certified_queries = 0
         self.tries = 0  # Runge–Kutta tries of _PredictingDOP853._certified_step
-        self.kink_retries = 0  # of which retried up to a kink (:meth:`kinks`)
+        self.kink_retries = 0  # tries retried up to a kink (:meth:`kinks`, :func:`_row_switches`)
         self.deferred = False  # record the points to certify instead of certifying each query
         # (step mark, path dynamics, points, the candidate's facet normals)
         self._pending: list[tuple[int, tuple, np.ndarray, np.ndarray | None]] = []
@@ -543,6 +546,54 @@ def _row_bound(hp: HalfPlanes, key: tuple, b: float) -> float:
     return float((hp.gamma[i] - hp.beta[i] * b) / a) if abs(a) > _ALPHA_ZERO else np.nan
 
 
+def _row_switches(s: np.ndarray, width: np.ndarray, used: np.ndarray, which: str) -> list[tuple[float, float]]:
+    """Where the right-hand side of a compiled try has a kink, with the jump of its slope
+    ds̈/ds there (:meth:`_Oracle.kinks` for the certified queries): where the row that
+    bounds s̈ changes, and where the try leaves the polygon (the MVC, beyond which the
+    right-hand side is the midpoint of the crossed bounds).
+
+    ``s`` holds the try's points (``t + ROW_C h``, the start first), ``width`` the
+    polygon's a-range and ``used`` (R, len(s)) every row's bound on the followed side there
+    (:meth:`CompiledBounds.step`). Walking the points away from the start, at each change
+    of the bounding row the switch is where the two rows' difference, interpolated
+    linearly between the last point of the old row and the first of the new one,
+    vanishes; the crossing of the MVC is where the width, interpolated likewise, does,
+    its jump half the width's slope, and the walk ends there. Step-size hints only: a
+    wrong one costs a try. The list stops where a row cannot be told (bounds not finite).
+    """
+    rows = np.argmin(used, axis=0) if which == "max" else np.argmax(used, axis=0)
+    found: list[tuple[float, float]] = []
+    if not width[0] >= 0 or (rows.min() == rows.max() and width.min() >= 0):
+        return found  # the start outside, or one row and inside throughout (most tries)
+    order = _ROW_ORDER
+    sign = 1.0 if which == "max" else -1.0
+    last = order[0]
+    key0 = rows[last]
+    for i in order[1:]:
+        if s[i] == s[last]:
+            continue
+        if not width[i] >= 0:
+            wa, wb = width[last], width[i]
+            if np.isfinite(wb):
+                found.append((float(s[last] + (s[i] - s[last]) * wa / (wa - wb)),
+                              float(0.5 * abs(wb - wa) / abs(s[i] - s[last]))))
+            break
+        key = rows[i]
+        if key != key0:
+            da = sign * (used[key, last] - used[key0, last])
+            db = sign * (used[key, i] - used[key0, i])
+            if not (np.isfinite(da) and np.isfinite(db) and da >= 0 > db):
+                break
+            found.append((float(s[last] + (s[i] - s[last]) * da / (da - db)),
+                          float(abs(db - da) / abs(s[i] - s[last]))))
+            key0 = key
+        last = i
+    return found
+
+
+_ROW_ORDER = np.argsort(ROW_C, kind="stable")  # the try's points from its start
+
+
 def _top_query(hp: HalfPlanes):
     """Top of a candidate polygon and the points that certify it (None: nothing to certify,
     an empty array: unbounded, for the exact polygon to decide)."""
@@ -716,8 +767,10 @@ class _PredictingDOP853(DOP853):
 
     def _compiled_step(self):
         """The step with one compiled call per try (:class:`CompiledBounds`), with the step
-        size control of scipy's Runge–Kutta solvers; None (nothing done) when a try is
-        flagged, for the step to be taken on the exact polygons instead."""
+        size control of scipy's Runge–Kutta solvers and the kink retries of
+        :meth:`_certified_step` (the bounding rows from the try's own output,
+        :func:`_row_switches`); None (nothing done) when a try is flagged, for the step to
+        be taken on the exact polygons instead."""
         t, y = self.t, self.y
         min_step, h_abs = self._step_bounds()
         rejected = False
@@ -730,11 +783,18 @@ class _PredictingDOP853(DOP853):
             if got is None:
                 self.h_abs = h_abs  # the exact step retries this try
                 return None
-            K, y_new, err, margin = got
-            if err < 1:
+            K, y_new, err, margin, width, used = got
+            scale = self.atol + max(abs(float(y[0])), abs(y_new)) * self.rtol
+            found = _row_switches(t + ROW_C * h, width, used, self.which)
+            to_kink = self._to_kink(found, t, err, h_abs, min_step, scale)
+            if err < 1 and to_kink is None:
                 h_abs *= self._grow(err, rejected)
                 break
-            h_abs *= self._shrink(err)
+            if to_kink is not None:
+                h_abs = to_kink
+                self.oracle.kink_retries += 1
+            else:
+                h_abs *= self._shrink(err)
             rejected = True
         self.h_previous, self.y_old, self.t, self.h_abs = h, y, t_new, h_abs
         self.y = np.array([y_new])
@@ -743,6 +803,26 @@ class _PredictingDOP853(DOP853):
         self._compiled = True
         self.oracle.end_margin = (t_new, y_new, margin)  # the hit-the-MVC event's value there
         return True, None
+
+    @staticmethod
+    def _to_kink(found: list[tuple[float, float]], t: float, err: float, h_abs: float, min_step: float,
+                 scale: float) -> float | None:
+        """The length of the retry up to the first kink of a try from ``t`` (``found``:
+        (s, jump of the bound's slope) of its kinks, from the start), or None (no retry
+        for a kink).
+
+        A rejected try (``err`` ≥ 1) is retried up to a kink inside it, beyond
+        ``_KINK_MIN`` of its length and ``min_step`` from the start (the curve is smooth
+        up to there) and short of ``_KINK_SHORTEN`` of its length; an accepted one only where the kink's own error, which DOP853's
+        estimate does not see, exceeds ``_KINK_ERROR`` of the error ``scale``: the jump
+        J of the bound's slope costs about J δ² in ṡ² at δ from the nearer end."""
+        found = [(abs(sk - t), jump) for sk, jump in found]
+        found = [(d, jump) for d, jump in found if max(_KINK_MIN * h_abs, min_step) < d < h_abs]
+        if err < 1:
+            found = [(d, jump) for d, jump in found if jump * min(d, h_abs - d) ** 2 > _KINK_ERROR * scale]
+        else:  # a kink at the very end of a rejected try is not what its error comes from
+            found = [(d, jump) for d, jump in found if d < _KINK_SHORTEN * h_abs]
+        return found[0][0] if found else None
 
     def _certified_step(self):
         """The step on certified queries (allocation "inf", n ≥ 3), with the step size
@@ -770,18 +850,12 @@ class _PredictingDOP853(DOP853):
             y_new, f_new = rk_step(self.fun, t, y, self.f, h, self.A, self.B, self.C, self.K)
             scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
             err = self._estimate_error_norm(self.K, h, scale)
-            found = [(abs(sk - t), jump) for sk, jump in oracle.kinks(start, float(y[0]), self.which)]
-            found = [(d, jump) for d, jump in found if max(_KINK_MIN * h_abs, min_step) < d < h_abs]
-            if err < 1:
-                # the error estimate does not see a kink: the slope of s̈ jumps by J there,
-                # which costs about J δ² in ṡ² at δ from the nearer end of the step
-                found = [(d, jump) for d, jump in found if jump * min(d, h_abs - d) ** 2 > _KINK_ERROR * scale[0]]
-            inside = bool(found)
-            to_kink = found[0][0] if found else np.inf
-            if err < 1 and not inside:
+            to_kink = self._to_kink(oracle.kinks(start, float(y[0]), self.which), t, err, h_abs, min_step,
+                                    float(scale[0]))
+            if err < 1 and to_kink is None:
                 h_abs *= self._grow(err, rejected)
                 break
-            if inside:
+            if to_kink is not None:
                 h_abs = to_kink
                 oracle.kink_retries += 1
             else:
@@ -808,6 +882,9 @@ class _PredictingDOP853(DOP853):
 # unless the kink is this close to the try's start (relative to its length): there the try
 # is already on the far side of it, up to a negligible sliver.
 _KINK_MIN = 1e-6
+# A rejected try is retried up to a kink only if that shortens it by more than 1 %: a
+# kink right at its end does not cause its error (retries creeping towards it did).
+_KINK_SHORTEN = 0.99
 # An accepted try with a kink inside is retried up to it unless the kink's error (the jump
 # of the bound's slope times the squared distance to the nearer end) is within this
 # fraction of the step's error scale (atol + rtol |ṡ²|).
@@ -1234,12 +1311,12 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         reason (never an exception for an infeasible maneuver). ``stats``: ``wall_s``;
         ``region_evaluations`` (polygons built whole); ``certified_queries`` (answers from
         remembered facets, certified by an allocation), ``rewinds`` (curve integrations
-        gone back to a step with a wrong answer), ``certified_tries`` and
-        ``kink_retries`` (Runge–Kutta tries on certified answers, and those retried up to
-        a kink of the right-hand side), ``lp_count`` (LPs of the exact polygons) — these
-        for allocation "inf" with n ≥ 3; ``compiled_steps`` and ``flagged_queries``
-        (compiled DOP853 tries, and queries sent to the exact polygons, n ≤ 2); ``arcs``
-        and ``switching_points``.
+        gone back to a step with a wrong answer), ``certified_tries`` (Runge–Kutta tries
+        on certified answers), ``lp_count`` (LPs of the exact polygons) — these for
+        allocation "inf" with n ≥ 3; ``compiled_steps`` and ``flagged_queries`` (compiled
+        DOP853 tries, and queries sent to the exact polygons, n ≤ 2); ``kink_retries``
+        (tries, certified or compiled, retried up to a kink of the right-hand side);
+        ``arcs`` and ``switching_points``.
     """
     opts = options or PhasePlaneOptions()
     t0 = time.perf_counter()
@@ -1310,7 +1387,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         "certified_queries": oracle.certified_queries,
         "rewinds": oracle.rewinds,
         "certified_tries": oracle.tries,  # Runge–Kutta tries on certified queries (n ≥ 3) ...
-        "kink_retries": oracle.kink_retries,  # ... of which retried up to a kink
+        "kink_retries": oracle.kink_retries,  # tries (certified or compiled) retried up to a kink
         "lp_count": region.lp_count,
         "arcs": len(pieces),
         "switching_points": len(switches),

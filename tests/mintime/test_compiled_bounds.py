@@ -15,7 +15,7 @@ from scipy.integrate._ivp.rk import rk_step  # the stages of one step (the refer
 
 from tens_ocp.mintime import solve
 from tens_ocp.mintime.common import region_of
-from tens_ocp.mintime.compiled_bounds import CompiledBounds
+from tens_ocp.mintime.compiled_bounds import ROW_C, CompiledBounds
 from tens_ocp.problem import load_problem
 from tens_ocp.region import top_of
 
@@ -109,7 +109,7 @@ def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
     s0, b0, h = 0.3, min(0.2 * top_of(region.halfplanes(0.3)).b_max, 1.0), 0.02  # the MVC may be inf
     h = h if which == "max" else -h
     f0 = rhs(s0, [b0])[0]
-    K, y_new, err, margin = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)
+    K, y_new, err, margin, width, used = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)
     ref = solve_ivp(rhs, (s0, s0 + h), [b0], method="DOP853", first_step=abs(h), max_step=abs(h),
                     rtol=1e-2, atol=1e-2)
     assert ref.t[1] == pytest.approx(s0 + h, abs=1e-15)
@@ -117,6 +117,14 @@ def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
     assert K[0, 0] == f0
     lo, hi = region.halfplanes(s0 + h).accel_bounds(y_new)  # the margin at the step end, exactly
     assert margin == pytest.approx(min(hi - lo, y_new), rel=1e-12, abs=1e-12 * (1 + abs(hi)))
+    # the rows' bounds on the followed side (the kink hints): their extreme at the start
+    # (s0, b0) and at the end (s0 + h, y_new) is the exact polygon's bound there, and the
+    # width its a-range (round-off, as the bounds above)
+    for col, (s_at, b_at) in ((0, (s0, b0)), (int(np.argmax(ROW_C)), (s0 + h, y_new))):
+        lo, hi = region.halfplanes(s_at).accel_bounds(b_at)
+        extreme = used[:, col].min() if which == "max" else used[:, col].max()
+        assert extreme == pytest.approx(hi if which == "max" else lo, rel=1e-12, abs=1e-12)
+        assert width[col] == pytest.approx(hi - lo, rel=1e-12, abs=1e-12 * (1 + abs(hi)))
     h = 10 * h
     err = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)[2]
     stepper = DOP853(rhs, s0, [b0], s0 + h, first_step=abs(h), rtol=1e-10, atol=1e-12)
@@ -140,3 +148,50 @@ def test_compiled_and_exact_steps_give_the_same_solution(name, arm_clamped):
     assert fast.stats["compiled_steps"] > 0 and exact.stats["compiled_steps"] == 0
     if name == "arm-clamped":
         assert fast.stats["flagged_queries"] > 0
+
+
+def test_row_switches_of_a_compiled_try():
+    """Kinks of a compiled try from its rows' bounds (:func:`_row_switches`), against closed
+    forms: from above the bounds 1 + s and 3 − s cross at s = 1 (their difference is linear
+    in s, so the interpolated switch is exact) with the bound's slope jumping by 2; the
+    a-range 1.2 − s closes at the MVC, s = 1.2, where the right-hand side turns to the
+    midpoint (slope jump half the width's, 0.5) and the walk ends. From below (the bounds
+    negated) the same. One row throughout and inside: nothing."""
+    from tens_ocp.mintime.phase_plane import _row_switches
+
+    s = 0.5 + ROW_C * 1.0  # a try of h = 1 from s = 0.5
+    used = np.vstack([1.0 + s, 3.0 - s])
+    width = 1.2 - s
+    def switches(*args):
+        return np.array(_row_switches(*args)).ravel()
+
+    assert switches(s, width, used, "max") == pytest.approx([1.0, 2.0, 1.2, 0.5], rel=1e-14)
+    assert switches(s, width, -used, "min") == pytest.approx([1.0, 2.0, 1.2, 0.5], rel=1e-14)
+    assert _row_switches(s, np.ones_like(s), np.vstack([1.0 + s, 9.0 - s]), "max") == []
+    back = 1.5 - ROW_C * 1.0  # a backward try over the same stretch: the switch from its start
+    assert switches(back, np.ones_like(back), np.vstack([1.0 + back, 3.0 - back]), "max") == \
+        pytest.approx([1.0, 2.0], rel=1e-14)
+
+
+def test_compiled_kink_retries_converge_to_plain_step_control(monkeypatch):
+    """The pulley arm's curves cross kinks of s̈'s bound (the bounding tendon changes) and
+    the MVC: the compiled tries are retried up to them, and T converges with the
+    tolerance to plain error-estimate step control on the exact polygons at rtol 1e-13
+    (``compiled=False``: no kink handling), the independent reference: within a few rtol
+    at the default 1e-10 (DOP853's global error; measured 1.2e-12) and to 1e-12 at rtol
+    1e-12 (measured 1e-14). The retries save tries: fewer than plain step control's at
+    the same tolerance (measured 105 against 152)."""
+    prob = load_problem("two-link-pulley-arm")
+    default = solve(prob, method="phase-plane", grid=200)
+    tight = solve(prob, method="phase-plane", grid=200, rtol=1e-12, atol=1e-14)
+    ref = solve(prob, method="phase-plane", grid=200, rtol=1e-13, atol=1e-15, compiled=False)
+    assert default.ok and tight.ok and ref.ok
+    assert default.stats["kink_retries"] > 0
+    assert default.T == pytest.approx(ref.T, rel=5e-10)
+    assert tight.T == pytest.approx(ref.T, rel=1e-12)
+    from tens_ocp.mintime.phase_plane import _PredictingDOP853
+
+    with monkeypatch.context() as m:  # no kink retries: the error estimate's step control alone
+        m.setattr(_PredictingDOP853, "_to_kink", staticmethod(lambda *a: None))
+        without = solve(prob, method="phase-plane", grid=200)
+    assert default.stats["compiled_steps"] < without.stats["compiled_steps"]
