@@ -126,7 +126,7 @@ class CompiledBounds:
         """One DOP853 try from ``(t, y)`` with slope ``f`` over ``h``, on the curve of
         maximum (``which="max"``) or minimum acceleration.
 
-        Returns ``(K, y_new, error_norm, margin, width, used)`` with ``K`` the 16 stage slopes (12
+        Returns ``(K, y_new, error_norm, margin, width, used, F)`` with ``K`` the 16 stage slopes (12
         stages, the slope at the step end, 3 dense-output stages; shape (16, 1)), the error
         norm of scipy's DOP853 (a try is accepted when it is below 1), the margin
         ``min(a_hi − a_lo, b)`` at the step end ``(t + h, y_new)``, ``width``, shape (15,),
@@ -135,7 +135,8 @@ class CompiledBounds:
         α > 0 with "max", α < 0 with "min", ±inf for the other rows) at the points
         ``t + ROW_C h`` and the try's speeds² there (the start's, the stages', the end's),
         from which the caller tells where the bounding row changes (a kink of the
-        right-hand side); or None when a stage point is flagged.
+        right-hand side), and ``F`` (7, 1) the try's dense-output coefficients (those of
+        scipy's ``Dop853DenseOutput``); or None when a stage point is flagged.
         """
         w = 1.0 if which == "max" else -1.0
         out = self._step(np.array([t, y, f, h, w, rtol, atol]))[0]
@@ -143,9 +144,9 @@ class CompiledBounds:
             self.flagged += 1
             return None
         self.steps += 1
-        k = 20 + ROW_C.size
+        k, F = 20 + ROW_C.size, out[-_DENSE_ROWS:]
         return (out[:16].reshape(16, 1), float(out[16]), float(out[17]), float(out[19]),
-                out[20:k], out[k:].reshape(ROW_C.size, -1).T)
+                out[20:k], out[k:-_DENSE_ROWS].reshape(ROW_C.size, -1).T, F.reshape(-1, 1))
 
 
 @lru_cache(maxsize=None)
@@ -256,6 +257,7 @@ def _tops_from_rows(R: int) -> ca.Function:
 # start, stages 2..12 (the last at the end), the dense-output stages; and each stage's
 # (stages 2..12, the end, dense output) column among them
 ROW_C = np.concatenate([[0.0], DOP853.C[1:], DOP853.C_EXTRA])
+_DENSE_ROWS = 3 + DOP853.D.shape[0]  # coefficients of DOP853's interpolant
 _STAGE_COL = [*range(1, DOP853.n_stages), DOP853.n_stages - 1,
               *range(DOP853.n_stages, DOP853.n_stages + len(DOP853.C_EXTRA))]
 
@@ -263,7 +265,7 @@ _STAGE_COL = [*range(1, DOP853.n_stages), DOP853.n_stages - 1,
 @lru_cache(maxsize=None)
 def _dop853_try(R: int) -> ca.Function:
     """One DOP853 try on the rows at its abscissae: ``(x, α, β, γ, flags) -> [K (16),
-    y_new, error_norm, flag, margin, width (15), used (R·15)]`` with ``x = [t, y, f, h, w, rtol, atol]``
+    y_new, error_norm, flag, margin, width (15), used (R·15), F (7)]`` with ``x = [t, y, f, h, w, rtol, atol]``
     and the rows (R, 15) at ``t + ROW_C h``; ``w > 0`` follows a_hi, else a_lo (the tableau
     and error norm of scipy's DOP853). ``margin`` is the phase-plane oracle's margin at the
     step end, ``min(a_hi − a_lo, y_new)`` there (the hit-the-MVC event, without another
@@ -309,5 +311,8 @@ def _dop853_try(R: int) -> ca.Function:
     err3 = ca.dot(ca.DM(DOP853.E3), K[:n_st + 1]) / scale
     denom = err5**2 + 0.01 * err3**2
     err = ca.if_else(denom > 0, ca.fabs(h) * err5**2 / ca.sqrt(ca.fmax(denom, 1e-300)), 0.0)
-    out = ca.vertcat(K, y_new, err, flag, margin, *width, *used)
+    # DOP853's dense-output coefficients (scipy's Dop853DenseOutput F, one state)
+    dy = y_new - y
+    F = ca.vertcat(dy, h * K[0] - dy, 2 * dy - h * (K[n_st] + K[0]), h * (ca.DM(DOP853.D) @ K))
+    out = ca.vertcat(K, y_new, err, flag, margin, *width, *used, F)
     return ca.Function("dop853_try_rows", [x, al, be, ga, fl], [out], _CSE)

@@ -688,9 +688,10 @@ class _PredictingDOP853(DOP853):
 
     oracle: "_Oracle | None" = None
     which: str = "max"  # the curve: maximum ("max") or minimum ("min") acceleration
-    _compiled = False  # was the last step compiled (its dense-output stages are in K_extended)
+    _compiled: np.ndarray | None = None  # the last step's dense-output coefficients, if it was compiled
 
-    def __init__(self, fun, t0, y0, t_bound, **options) -> None:
+    def __init__(self, fun, t0, y0, t_bound, oracle: "_Oracle", which: str, **options) -> None:
+        self.oracle, self.which = oracle, which  # before the first right-hand side call
         super().__init__(fun, t0, y0, t_bound, **options)
         inner, self._calls = self.fun, -1  # right-hand side calls in the current step (-1: none)
         per_try = len(self.C)  # stages 2..n and the end point of each try
@@ -751,7 +752,7 @@ class _PredictingDOP853(DOP853):
         return t_new, t_new - self.t
 
     def _step_impl(self):
-        self._compiled = False
+        self._compiled = None
         if self.oracle.fast is not None:
             done = self._compiled_step()
             if done is not None:
@@ -773,7 +774,7 @@ class _PredictingDOP853(DOP853):
         be taken on the exact polygons instead."""
         t, y = self.t, self.y
         min_step, h_abs = self._step_bounds()
-        rejected = False
+        rejected, retries = False, 0
         while True:
             if h_abs < min_step:
                 return False, self.TOO_SMALL_STEP
@@ -783,30 +784,30 @@ class _PredictingDOP853(DOP853):
             if got is None:
                 self.h_abs = h_abs  # the exact step retries this try
                 return None
-            K, y_new, err, margin, width, used = got
+            K, y_new, err, margin, width, used, F = got
             scale = self.atol + max(abs(float(y[0])), abs(y_new)) * self.rtol
             found = _row_switches(t + ROW_C * h, width, used, self.which)
-            to_kink = self._to_kink(found, t, err, h_abs, min_step, scale)
+            to_kink = self._to_kink(found, t, err, h_abs, min_step, scale, retries)
             if err < 1 and to_kink is None:
                 h_abs *= self._grow(err, rejected)
                 break
             if to_kink is not None:
                 h_abs = to_kink
+                retries += 1
                 self.oracle.kink_retries += 1
             else:
                 h_abs *= self._shrink(err)
             rejected = True
         self.h_previous, self.y_old, self.t, self.h_abs = h, y, t_new, h_abs
         self.y = np.array([y_new])
-        self.K_extended[:] = K
         self.f = K[self.n_stages].copy()
-        self._compiled = True
+        self._compiled = F
         self.oracle.end_margin = (t_new, y_new, margin)  # the hit-the-MVC event's value there
         return True, None
 
     @staticmethod
     def _to_kink(found: list[tuple[float, float]], t: float, err: float, h_abs: float, min_step: float,
-                 scale: float) -> float | None:
+                 scale: float, retries: int) -> float | None:
         """The length of the retry up to the first kink of a try from ``t`` (``found``:
         (s, jump of the bound's slope) of its kinks, from the start), or None (no retry
         for a kink).
@@ -815,7 +816,11 @@ class _PredictingDOP853(DOP853):
         ``_KINK_MIN`` of its length and ``min_step`` from the start (the curve is smooth
         up to there) and short of ``_KINK_SHORTEN`` of its length; an accepted one only where the kink's own error, which DOP853's
         estimate does not see, exceeds ``_KINK_ERROR`` of the error ``scale``: the jump
-        J of the bound's slope costs about J δ² in ṡ² at δ from the nearer end."""
+        J of the bound's slope costs about J δ² in ṡ² at δ from the nearer end. After
+        ``_KINK_RETRIES`` retries in one step (``retries``) only the error estimate steers
+        it (a guard against hints that keep missing)."""
+        if retries >= _KINK_RETRIES:
+            return None
         found = [(abs(sk - t), jump) for sk, jump in found]
         found = [(d, jump) for d, jump in found if max(_KINK_MIN * h_abs, min_step) < d < h_abs]
         if err < 1:
@@ -838,7 +843,7 @@ class _PredictingDOP853(DOP853):
         t, y, oracle = self.t, self.y, self.oracle
         start = self._start_key()
         min_step, h_abs = self._step_bounds()
-        rejected = False
+        rejected, retries = False, 0
         while True:
             if h_abs < min_step:
                 return False, self.TOO_SMALL_STEP
@@ -851,12 +856,13 @@ class _PredictingDOP853(DOP853):
             scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
             err = self._estimate_error_norm(self.K, h, scale)
             to_kink = self._to_kink(oracle.kinks(start, float(y[0]), self.which), t, err, h_abs, min_step,
-                                    float(scale[0]))
+                                    float(scale[0]), retries)
             if err < 1 and to_kink is None:
                 h_abs *= self._grow(err, rejected)
                 break
             if to_kink is not None:
                 h_abs = to_kink
+                retries += 1
                 oracle.kink_retries += 1
             else:
                 h_abs *= self._shrink(err)
@@ -865,17 +871,11 @@ class _PredictingDOP853(DOP853):
         return True, None
 
     def _dense_output_impl(self):
-        """DOP853's dense output (Hairer, Nørsett & Wanner II.6) from the compiled stages."""
-        if not self._compiled:
+        """DOP853's dense output (Hairer, Nørsett & Wanner II.6), its coefficients computed
+        by the compiled try where the step was compiled."""
+        if self._compiled is None:
             return super()._dense_output_impl()
-        K, h, y_old = self.K_extended, self.h_previous, self.y_old
-        dy = self.y - y_old
-        F = np.empty((3 + self.D.shape[0], self.n))
-        F[0] = dy
-        F[1] = h * K[0] - dy
-        F[2] = 2 * dy - h * (self.f + K[0])
-        F[3:] = h * (self.D @ K)
-        return Dop853DenseOutput(self.t_old, self.t, y_old, F)
+        return Dop853DenseOutput(self.t_old, self.t, self.y_old, self._compiled)
 
 
 # A rejected try retries up to a kink found in it (:meth:`_PredictingDOP853._certified_step`)
@@ -885,6 +885,8 @@ _KINK_MIN = 1e-6
 # A rejected try is retried up to a kink only if that shortens it by more than 1 %: a
 # kink right at its end does not cause its error (retries creeping towards it did).
 _KINK_SHORTEN = 0.99
+# At most this many kink retries in one step (measured: at most 3 on the named problems)
+_KINK_RETRIES = 8
 # An accepted try with a kink inside is retried up to it unless the kink's error (the jump
 # of the bound's slope times the squared distance to the nearer end) is within this
 # fraction of the step's error scale (atol + rtol |ṡ²|).
@@ -902,9 +904,7 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
     def rhs(s, y):
         return [2.0 * oracle.accel(s, y[0], which)]
 
-    method = type("_DOP853ForOracle", (_PredictingDOP853,), {"oracle": oracle, "which": which})
-
-    solver = method(rhs, s0, [b0], s_end, rtol=opts.rtol, atol=opts.atol)
+    solver = _PredictingDOP853(rhs, s0, [b0], s_end, oracle, which, rtol=opts.rtol, atol=opts.atol)
     if not oracle.region.point_certified:
         return integrate_arc(solver, events)
     oracle.defer(True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.integrate import DOP853, solve_ivp
-from scipy.integrate._ivp.rk import rk_step  # the stages of one step (the reference)
+from scipy.integrate._ivp.rk import Dop853DenseOutput, rk_step  # one step's stages, its interpolant
 
 from tens_ocp.mintime import solve
 from tens_ocp.mintime.common import region_of
@@ -109,11 +109,15 @@ def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
     s0, b0, h = 0.3, min(0.2 * top_of(region.halfplanes(0.3)).b_max, 1.0), 0.02  # the MVC may be inf
     h = h if which == "max" else -h
     f0 = rhs(s0, [b0])[0]
-    K, y_new, err, margin, width, used = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)
+    K, y_new, err, margin, width, used, F = fast.step(s0, b0, f0, h, which, 1e-10, 1e-12)
     ref = solve_ivp(rhs, (s0, s0 + h), [b0], method="DOP853", first_step=abs(h), max_step=abs(h),
-                    rtol=1e-2, atol=1e-2)
+                    rtol=1e-2, atol=1e-2, dense_output=True)
     assert ref.t[1] == pytest.approx(s0 + h, abs=1e-15)
     assert y_new == pytest.approx(ref.y[0, 1], rel=1e-13)
+    # the dense output from the compiled coefficients, inside the step, as scipy's own
+    inside = s0 + h * np.array([0.1, 0.5, 0.9])
+    dense = Dop853DenseOutput(s0, s0 + h, np.array([b0]), F)
+    assert dense(inside)[0] == pytest.approx(ref.sol(inside)[0], rel=1e-13)
     assert K[0, 0] == f0
     lo, hi = region.halfplanes(s0 + h).accel_bounds(y_new)  # the margin at the step end, exactly
     assert margin == pytest.approx(min(hi - lo, y_new), rel=1e-12, abs=1e-12 * (1 + abs(hi)))
