@@ -814,7 +814,7 @@ class _PredictingDOP853(DOP853):
 
         A rejected try (``err`` ≥ 1) is retried up to a kink inside it, beyond
         ``_KINK_MIN`` of its length and ``min_step`` from the start (the curve is smooth
-        up to there) and short of ``_KINK_SHORTEN`` of its length; an accepted one only where the kink's own error, which DOP853's
+        up to there); an accepted one only where the kink's own error, which DOP853's
         estimate does not see, exceeds ``_KINK_ERROR`` of the error ``scale``: the jump
         J of the bound's slope costs about J δ² in ṡ² at δ from the nearer end. After
         ``_KINK_RETRIES`` retries in one step (``retries``) only the error estimate steers
@@ -825,8 +825,6 @@ class _PredictingDOP853(DOP853):
         found = [(d, jump) for d, jump in found if max(_KINK_MIN * h_abs, min_step) < d < h_abs]
         if err < 1:
             found = [(d, jump) for d, jump in found if jump * min(d, h_abs - d) ** 2 > _KINK_ERROR * scale]
-        else:  # a kink at the very end of a rejected try is not what its error comes from
-            found = [(d, jump) for d, jump in found if d < _KINK_SHORTEN * h_abs]
         return found[0][0] if found else None
 
     def _certified_step(self):
@@ -882,11 +880,12 @@ class _PredictingDOP853(DOP853):
 # unless the kink is this close to the try's start (relative to its length): there the try
 # is already on the far side of it, up to a negligible sliver.
 _KINK_MIN = 1e-6
-# A rejected try is retried up to a kink only if that shortens it by more than 1 %: a
-# kink right at its end does not cause its error (retries creeping towards it did).
-_KINK_SHORTEN = 0.99
-# At most this many kink retries in one step (measured: at most 3 on the named problems)
-_KINK_RETRIES = 8
+# At most this many kink retries in one step: hints that keep missing (a kink right at a
+# rejected try's end, which is not what its error comes from) crept towards it, up to 7
+# retries on the pulley arm. Measured tries with a cap of 2 / 4 / none: two-link arm
+# 32 / 30 / 57, pulley arm 98 / 101 / 105, helix (3, 4, 5 cells) 154, 348, 265 /
+# 126, 352, 236 / 202, 354, 234.
+_KINK_RETRIES = 4
 # An accepted try with a kink inside is retried up to it unless the kink's error (the jump
 # of the bound's slope times the squared distance to the nearer end) is within this
 # fraction of the step's error scale (atol + rtol |ṡ²|).

@@ -184,7 +184,7 @@ def test_compiled_kink_retries_converge_to_plain_step_control(monkeypatch):
     (``compiled=False``: no kink handling), the independent reference: within a few rtol
     at the default 1e-10 (DOP853's global error; measured 1.2e-12) and to 1e-12 at rtol
     1e-12 (measured 1e-14). The retries save tries: fewer than plain step control's at
-    the same tolerance (measured 105 against 152)."""
+    the same tolerance (measured 101 against 152)."""
     prob = load_problem("two-link-pulley-arm")
     default = solve(prob, method="phase-plane", grid=200)
     tight = solve(prob, method="phase-plane", grid=200, rtol=1e-12, atol=1e-14)
