@@ -950,23 +950,34 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
 
     Returns the switching point: the largest s < s_hit where ``2 a_lo − MVC′ > 0``
     (0.0 if the MVC is controllable all the way to the start). The grid is scanned
-    leftwards in growing blocks of points evaluated together; the switching point is then
+    leftwards in growing blocks of points evaluated together (:func:`_first_true`); the
+    switching point is then
     located between the first grid point where the test holds and its right neighbour,
     to 1e-13, by Brent's method (:func:`_boundary`), and moved onto a kink of the MVC just
     left of it if there is one (:func:`_kink_left`).
     """
     ks = np.nonzero(grid < s_hit)[0][::-1]
-    block, start = 32, 0
-    while start < ks.size:
-        kb = ks[start:start + block]
-        hit = _uncontrollable(oracle, grid[kb], mvc_grid[kb])
+    j = _first_true(lambda k: _uncontrollable(oracle, grid[ks[k]], mvc_grid[ks[k]]), ks.size)
+    if j is None:
+        return 0.0
+    lo, hi = float(grid[ks[j]]), (float(grid[ks[j - 1]]) if j > 0 else s_hit)
+    return _kink_left(oracle, _last_uncontrollable(oracle, lo, hi))
+
+
+def _first_true(test: Callable[[np.ndarray], np.ndarray], n: int, first: int = 8) -> int | None:
+    """The first index in ``range(n)`` where the vectorized ``test`` (of an index array)
+    holds, or None: evaluated in blocks of ``first``, then twice as many each time (a
+    search that usually ends near its start pays for a few points, one that goes far
+    for at most twice its length, in a few calls)."""
+    start, block = 0, first
+    while start < n:
+        k = np.arange(start, min(start + block, n))
+        hit = np.asarray(test(k))
         if hit.any():
-            j = start + int(np.argmax(hit))
-            lo, hi = float(grid[ks[j]]), (float(grid[ks[j - 1]]) if j > 0 else s_hit)
-            return _kink_left(oracle, _last_uncontrollable(oracle, lo, hi))
+            return start + int(np.argmax(hit))
         start += block
         block *= 2
-    return 0.0
+    return None
 
 
 def _last_uncontrollable(oracle: _Oracle, lo: float, hi: float, tol: float = 1e-13) -> float:
@@ -1022,10 +1033,9 @@ def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
     positive, bracketed on the grid points inside and located to 1e-13 by :func:`_boundary`
     (``s0`` for a ride shorter than ``_KINK_SPAN``)."""
     pts = np.concatenate([[s0], grid[(grid > s0) & (grid < s1)], [s1]])
-    leave = _exit_value(oracle, pts) > 0
-    if not leave.any():
+    j = _first_true(lambda k: _exit_value(oracle, pts[k]) > 0, pts.size)
+    if j is None:
         return s1
-    j = int(np.argmax(leave))
     if j == 0:
         return s0
     end = _boundary(lambda x: _exit_value(oracle, x), float(pts[j - 1]), float(pts[j]))
