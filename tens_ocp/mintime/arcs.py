@@ -70,6 +70,10 @@ class PiecewiseDense:
         del self._keys[k + 1:], self._t_old[k:], self._h[k:], self._y_old[k:], self._F[k:]
         self._arrays = None
 
+    def breaks(self) -> np.ndarray:
+        """The step ends (where the interpolant may not be smooth), in increasing t."""
+        return np.sort(self._sign * np.array(self._keys))
+
     def _segment(self, key: float) -> int:
         return min(max(bisect.bisect_left(self._keys, key) - 1, 0), len(self._h) - 1)
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -667,6 +667,7 @@ class _Piece:
     s1: float
     kind: str  # "accel" | "decel" | "mvc"
     fn: Callable[[float], float]
+    breaks: np.ndarray = field(default_factory=lambda: np.zeros(0))  # where fn is not smooth (step ends)
 
     def b(self, s: float) -> float:
         return max(float(np.asarray(self.fn(s)).ravel()[0]), 0.0)
@@ -1118,7 +1119,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
         if arc.fired[1]:
             raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even "
                               "maximum deceleration brings the speed to zero there")
-        pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=arc.dense: d(s)[0]))
+        pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=arc.dense: d(s)[0], arc.dense.breaks()))
         if s_stop <= 0.0 or not arc.fired[0]:
             break
         s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
@@ -1172,7 +1173,7 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
             raise _Infeasible(s_m, f"the structure cannot keep moving at s = {s_m:.6g}: even maximum "
                               "acceleration stops it (e.g. gravity cannot be overcome)")
         if s_m > s_cur:
-            pieces.append(_Piece(s_cur, s_m, "accel", lambda s, d=arc.dense: d(s)[0]))
+            pieces.append(_Piece(s_cur, s_m, "accel", lambda s, d=arc.dense: d(s)[0], arc.dense.breaks()))
         if s_m >= s_stop or not arc.fired[0]:
             break
         # follow B from s_m: deceleration curves to their ends, MVC rides while the MVC
@@ -1188,7 +1189,7 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
             if end > s_follow:
                 if p.kind == "mvc":
                     switches.append(SwitchingPoint(s_follow, Bfun(s_follow), "mvc-arc"))
-                pieces.append(_Piece(s_follow, end, p.kind, p.fn))
+                pieces.append(_Piece(s_follow, end, p.kind, p.fn, p.breaks))
             s_follow = end
             if end < p.s1 or s_follow >= s_stop or idx + 1 >= len(B):
                 break
@@ -1216,20 +1217,29 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 def _piece_times(p: _Piece, nodes: np.ndarray) -> np.ndarray:
     """Cumulative ``t(s) = ∫_{s0}^{s} ds / √b`` at ``nodes`` (sorted, inside the piece).
 
-    16-point Gauss–Legendre on every interval between the nodes and 32 extra
-    subdivisions of the piece, vectorized over one evaluation of b. At a rest end point
-    (b = 0) the interval is rewritten with ``s = s₀ + w²`` (or ``s₁ − w²``), where
-    ``1/√b`` behaves like ``1/√(s − s₀)`` and the new integrand ``2w/√b`` is smooth.
+    16-point Gauss–Legendre on every interval between the nodes, 32 extra subdivisions
+    of the piece and the piece's step ends (``p.breaks``: b is a polynomial between them,
+    and its second derivative may jump at them, at a kink of s̈'s bound, where a rule
+    across one loses its order: ~2e-11 in T on the pulley arm, varying with the grid),
+    vectorized over one evaluation of b. At a rest end point (b = 0) the interval is
+    rewritten with ``s = s₀ + w²`` (or ``s₁ − w²``), where ``1/√b`` behaves like
+    ``1/√(s − s₀)`` and the new integrand ``2w/√b`` is smooth. That end interval keeps
+    the length the subdivisions give it (no step end inside it): its nodes nearest the
+    end see b with the absolute round-off of ``s₀ + w²``, relatively ~ε/w², and a
+    shorter interval (the short first steps of a curve from rest) has them nearer
+    (measured 8e-13 in T on the pulley link, against 1e-14).
     """
     a, c = p.s0, p.s1
     if c <= a:
         return np.zeros(nodes.size)
     pts = np.unique(np.concatenate([[a, c], np.linspace(a, c, 33), nodes]))
-    L, R = pts[:-1], pts[1:]
     b_ends = np.maximum(np.asarray(p.fn(np.array([a, c])), float).ravel(), 0.0)
     scale = max(float(b_ends.max()), 1e-300)
     rest_a = b_ends[0] <= 1e-12 * scale
     rest_c = b_ends[1] <= 1e-12 * scale
+    inner = (pts[1] if rest_a else a, pts[-2] if rest_c else c)
+    pts = np.unique(np.concatenate([pts, p.breaks[(p.breaks > inner[0]) & (p.breaks < inner[1])]]))
+    L, R = pts[:-1], pts[1:]
     half = 0.5 * (R - L)
     # plain nodes
     S = (L + R)[:, None] * 0.5 + half[:, None] * _GL_X[None, :]

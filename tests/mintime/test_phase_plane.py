@@ -106,9 +106,12 @@ def test_time_is_grid_independent_and_converges_in_integrator_tolerance():
     """The curves are integrated on the continuous path, so the grid (output and MVC scan)
     does not change T; refining the DOP853 tolerance converges T (observed order ≈ 1 in rtol)."""
     prob = load_problem("two-link-pulley-arm")
-    Ts = {N: solve(prob, grid=N).T for N in (25, 100, 400)}
-    # DOP853 at rtol 1e-10 and Gauss–Legendre time quadrature (~1e-11): 1e-9 leaves 10x margin
-    assert max(Ts.values()) - min(Ts.values()) < 1e-9 * Ts[400]
+    Ts = {N: solve(prob, grid=N).T for N in (25, 100, 400, 1000)}
+    # the grid enters T only through the time quadrature's subdivisions (and the searches'
+    # brackets, to 1e-13 in s): measured 2.4e-13 apart, the round-off of b next to the rest
+    # ends; 2e-12 fails the quadrature across the curves' kinks, which the step ends as
+    # nodes avoid (2.4e-11 apart)
+    assert max(Ts.values()) - min(Ts.values()) < 2e-12 * Ts[400]
     ref = solve(prob, grid=100, rtol=1e-12, atol=1e-14).T
     errs = [abs(solve(prob, grid=100, rtol=r, atol=r * 1e-2).T - ref) for r in (1e-5, 1e-7)]
     assert errs[1] < errs[0]
