@@ -39,7 +39,7 @@ from scipy.integrate import DOP853
 from ..gridmap import map_eval, point_eval
 from ..region import AdmissibleRegion
 
-__all__ = ["BIG", "CompiledBounds", "ROW_C", "SLOPE_STEP"]
+__all__ = ["CompiledBounds", "ROW_C"]
 
 # common subexpressions merged in the Functions built once per process and shape (the
 # per-problem Functions only compose them with the path dynamics, which come merged)
@@ -83,7 +83,7 @@ class CompiledBounds:
         al, be, ga, fl = rows.map(ROW_C.size)(row_s.T)
         self._step = point_eval(ca.Function("dop853_try", [x], [_dop853_try(R)(x, al, be, ga, fl)]))
         self.n_rows = R
-        self._fns: dict[str, ca.Function] | None = None  # built on the first tops() (not every solve needs them)
+        self._tops_fn: ca.Function | None = None  # built on the first tops() (not every solve needs one)
         self.steps = 0
         self.flagged = 0
 
@@ -107,69 +107,22 @@ class CompiledBounds:
         """The MVC and the a-range at the top at the points ``s`` (one mapped call):
         ``(b_max, a_lo, a_hi, flagged)``, each (len(s),); the flagged points' values are to
         be taken from the exact polygons instead (:func:`~tens_ocp.region.top_of`)."""
-        out = self._mapped(self._functions()["tops"], s)
-        flagged = out[:, 3] != 0
-        self.flagged += int(flagged.sum())
-        return out[:, 0], out[:, 1], out[:, 2], flagged
-
-    def slope_test(self, kind: str, s: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """The phase-plane searches' tests on the MVC's slope at the points ``s`` (one
-        mapped call) and the MVC there, ``(test, b_max)``; None where a point is flagged
-        (the exact polygons answer). ``kind`` = "left": ``2 a_lo − MVC′`` with the slope
-        over ``[s − h, s]``; "right": ``MVC′/2 − a_hi − 1e-6 (1 + |a_hi| + |MVC′|)`` with
-        the slope over ``[s, s + h]`` and ``s`` moved to ``1 − h`` within h of the end (the
-        MVC returned there); h = ``SLOPE_STEP``, ±inf as ±``BIG``, NaN as −``BIG`` ("left")
-        or ``BIG`` ("right"). These are the formulas of
-        :func:`.phase_plane._uncontrollability` and :func:`.phase_plane._exit_value` on the
-        same tops, in one call instead of a stack of numpy operations on a few points.
-        Points within h of the start are flagged in "left" (the formula takes a third top
-        there)."""
-        out = self._mapped(self._functions()[kind], s)
-        if out[:, 2].any():
-            return None
-        return out[:, 0], out[:, 1]
-
-    def _functions(self) -> dict[str, ca.Function]:
-        """The mapped-call Functions of one s (built on the first call, composed as MX of
-        the rows and of Functions built once per process: building them inlined cost ~3x
-        more, evaluating them the same)."""
-        if self._fns is None:
+        if self._tops_fn is None:  # composed as MX (building it inlined cost 3x more, evaluating the same)
             x = ca.MX.sym("s")
-            tops = _tops_from_rows(self.n_rows)
-
-            def top(at):
-                alpha, beta, gamma, flag = self._rows(ca.fmin(ca.fmax(at, 0.0), 1.0))  # clipped, as tops_many
-                b, lo, hi, flag_top = tops(alpha, beta, gamma)
-                return b, lo, hi, ca.logic_or(flag, flag_top)
-
-            b, lo, hi, flag = top(x)
-            self._fns = {"tops": ca.Function("tops", [x], [ca.vertcat(b, lo, hi, flag)])}
-            h = SLOPE_STEP
-            # left: [s − h, s] (s ≥ h; the start's slope over [0, h] is left to the exact formula)
-            b2, _, _, flag2 = top(x - h)
-            slope = (b - b2) / h
-            val = _as_big(2.0 * lo - slope, nan=-BIG)
-            self._fns["left"] = ca.Function("left_test", [x], [ca.vertcat(
-                val, b, ca.logic_or(ca.logic_or(flag, flag2), x < h))])
-            xr = ca.fmin(x, 1.0 - h)
-            b1, _, hi1, flag1 = top(xr)
-            b2, _, _, flag2 = top(xr + h)
-            slope = (b2 - b1) / h
-            val = _as_big(0.5 * slope - hi1 - 1e-6 * (1.0 + ca.fabs(hi1) + ca.fabs(slope)), nan=BIG)
-            self._fns["right"] = ca.Function("right_test", [x], [ca.vertcat(val, b1, ca.logic_or(flag1, flag2))])
-        return self._fns
-
-    @staticmethod
-    def _mapped(fn: ca.Function, s: np.ndarray) -> np.ndarray:
-        """``fn`` at the points ``s``: shape (len(s), rows of its output)."""
+            alpha, beta, gamma, flag = self._rows(x)
+            b_top, lo_top, hi_top, flag_top = _tops_from_rows(self.n_rows)(alpha, beta, gamma)
+            self._tops_fn = ca.Function("tops", [x], [ca.vertcat(b_top, lo_top, hi_top, ca.logic_or(flag, flag_top))])
         s = np.asarray(s, float)
         k = s.size
         # padded to a power of two: the searches ask for many sizes, each a new mapped Function
         pad = 1 << max(k - 1, 0).bit_length()
-        return map_eval(fn, np.concatenate([s, np.full(pad - k, s[-1])]))[0][:k, :, 0]
+        out = map_eval(self._tops_fn, np.concatenate([s, np.full(pad - k, s[-1])]))[0][:k, :, 0]
+        flagged = out[:, 3] != 0
+        self.flagged += int(flagged.sum())
+        return out[:, 0], out[:, 1], out[:, 2], flagged
 
     def step(self, t: float, y: float, f: float, h: float, which: str, rtol: float,
-             atol: float) -> tuple[np.ndarray, float, float, float, np.ndarray, np.ndarray, np.ndarray] | None:
+             atol: float) -> tuple[np.ndarray, float, float, float, np.ndarray] | None:
         """One DOP853 try from ``(t, y)`` with slope ``f`` over ``h``, on the curve of
         maximum (``which="max"``) or minimum acceleration.
 
@@ -249,21 +202,6 @@ def _bounds_from_rows(R: int) -> ca.Function:
 
 
 _TOP_FLAG = 1e3  # margins of the top's tests, in units of the exact code's tolerances
-SLOPE_STEP = 1e-7
-"""Difference step of the MVC's one-sided slopes in the phase-plane searches."""
-BIG = 1e300
-"""A test value standing for ±inf in the phase-plane searches' root finding."""
-
-
-def _finite(x: ca.MX) -> ca.MX:
-    """1 where x is finite (CasADi simplifies ``x != x`` away, so no NaN test by it)."""
-    return ca.logic_and(x < np.inf, x > -np.inf)
-
-
-def _as_big(x: ca.MX, nan: float) -> ca.MX:
-    """``numpy.nan_to_num(x, nan=nan, posinf=BIG, neginf=-BIG)``."""
-    is_nan = ca.logic_not(ca.fabs(x) <= np.inf)
-    return ca.if_else(is_nan, nan, ca.if_else(x == np.inf, BIG, ca.if_else(x == -np.inf, -BIG, x)))
 
 
 @lru_cache(maxsize=None)

@@ -47,8 +47,7 @@ from ..problem import Problem
 from ..region import _ALPHA_ZERO, AdmissibleRegion, HalfPlanes, Top, strip_section, top_of
 from ..solution import Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
-from .compiled_bounds import BIG as _BIG
-from .compiled_bounds import ROW_C, SLOPE_STEP, CompiledBounds
+from .compiled_bounds import ROW_C, CompiledBounds
 from .common import (boundary_diagnosis, end_speed_band, finish_solution, free_ends, make_region_stack,
                      region_on_grid)
 
@@ -915,7 +914,7 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
         oracle.defer(False)
 
 
-def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = SLOPE_STEP) -> tuple[np.ndarray, ...]:
+def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, ...]:
     """The MVC's backward-difference slope over ``[s − h, s]`` (over ``[0, h]`` within h of
     the start) at many points, and the MVC and ``a_lo`` at the top there."""
     sc = np.maximum(s, h)
@@ -932,14 +931,10 @@ def _uncontrollability(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = 
     """``2 a_lo − MVC′`` (left slopes, :func:`_slopes_left`) at the points, positive where
     the MVC cannot be followed leftwards; ``+_BIG`` where the MVC is unbounded, ``−_BIG``
     where the test is undefined (NaN: the MVC is then followed, as ``NaN > 0`` is false)."""
-    fast = oracle.fast and oracle.fast.slope_test("left", s)
-    if fast:  # the same formula in one compiled call
-        val, b = fast
-    else:
-        slope, b, a_lo = _slopes_left(oracle, s)
-        with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
-            val = np.nan_to_num(2.0 * a_lo - slope, nan=-_BIG, posinf=_BIG, neginf=-_BIG)
+    slope, b, a_lo = _slopes_left(oracle, s)
     mvc = b if mvc is None else mvc
+    with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
+        val = np.nan_to_num(2.0 * a_lo - slope, nan=-_BIG, posinf=_BIG, neginf=-_BIG)
     return np.where(np.isfinite(mvc), val, _BIG)
 
 
@@ -948,6 +943,7 @@ def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = Non
     return _uncontrollability(oracle, s, mvc) > 0
 
 
+_BIG = 1e300  # a test value standing for ±inf in the root searches
 
 
 def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.ndarray) -> float:
@@ -1005,7 +1001,7 @@ def _boundary(value: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, t
     return float(brentq(f, lo, hi, xtol=tol, rtol=4 * np.finfo(float).eps))
 
 
-def _exit_value(oracle: _Oracle, s: np.ndarray, h: float = SLOPE_STEP) -> np.ndarray:
+def _exit_value(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> np.ndarray:
     """Positive where the profile cannot ride the MVC rightwards at ``s``: ``MVC′/2``
     (one-sided, right) above ``a_hi`` at the top; ``+_BIG`` where the MVC is unbounded.
 
@@ -1015,18 +1011,14 @@ def _exit_value(oracle: _Oracle, s: np.ndarray, h: float = SLOPE_STEP) -> np.nda
     limits). Elsewhere the profile leaves it accelerating. The relative tolerance 1e-6
     covers the forward difference (error ~ h·MVC″ + ε·MVC/h ≈ 1e-7 relative).
     """
-    fast = h == SLOPE_STEP and oracle.fast and oracle.fast.slope_test("right", s)
-    if fast:  # the same formula in one compiled call
-        val, b = fast
-    else:
-        slope, b, a_hi = _slopes_right(oracle, s, h)
-        with np.errstate(invalid="ignore"):  # unbounded MVC: nothing to ride
-            val = 0.5 * slope - a_hi - 1e-6 * (1.0 + np.abs(a_hi) + np.abs(slope))
-            val = np.nan_to_num(val, nan=_BIG, posinf=_BIG, neginf=-_BIG)
+    slope, b, a_hi = _slopes_right(oracle, s, h)
+    with np.errstate(invalid="ignore"):  # unbounded MVC: nothing to ride
+        val = 0.5 * slope - a_hi - 1e-6 * (1.0 + np.abs(a_hi) + np.abs(slope))
+        val = np.nan_to_num(val, nan=_BIG, posinf=_BIG, neginf=-_BIG)
     return np.where(np.isfinite(b), val, _BIG)
 
 
-def _slopes_right(oracle: _Oracle, s: np.ndarray, h: float = SLOPE_STEP) -> tuple[np.ndarray, ...]:
+def _slopes_right(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, ...]:
     """The MVC's forward-difference slope over ``[s, s + h]`` (over ``[1 − h, 1]`` within h
     of the end), and the MVC and ``a_hi`` at its left point: ``(slope, b_max, a_hi)``."""
     x = np.minimum(np.asarray(s, float), 1.0 - h)

@@ -199,35 +199,3 @@ def test_compiled_kink_retries_converge_to_plain_step_control(monkeypatch):
         m.setattr(_PredictingDOP853, "_to_kink", staticmethod(lambda *a: None))
         without = solve(prob, method="phase-plane", grid=200)
     assert default.stats["compiled_steps"] < without.stats["compiled_steps"]
-
-
-@pytest.mark.parametrize("name", ["tensegrity-link", "two-link-arm", "pulley-link", "tensegrity-link-vertical"])
-def test_slope_tests_equal_the_formulas_on_the_compiled_tops(name):
-    """The searches' compiled slope tests (:meth:`CompiledBounds.slope_test`) against the
-    numpy formulas of the phase-plane module applied to the compiled tops at the same
-    points (``2 a_lo − MVC′`` over [s − h, s]; ``MVC′/2 − a_hi − 1e-6 (1 + |a_hi| +
-    |MVC′|)`` over [s, s + h], s at most 1 − h), at 300 random points and the ends:
-    bit for bit (the same operations in the same order; measured 0.0), so the switching
-    points the searches find are those of the formulas."""
-    from tens_ocp.mintime.compiled_bounds import BIG, SLOPE_STEP
-
-    fast = CompiledBounds.for_region(region_of(load_problem(name)))
-    h = SLOPE_STEP
-    s = np.concatenate([np.random.default_rng(1).uniform(h, 1.0, 300), [h, 0.5, 1.0 - 1e-8, 1.0]])
-    k = s.size
-    got = fast.slope_test("left", s)
-    b, lo, _, flagged = fast.tops(np.concatenate([s, s - h]))
-    assert got is not None and not flagged.any()
-    with np.errstate(invalid="ignore"):
-        ref = np.nan_to_num(2.0 * lo[:k] - (b[:k] - b[k:]) / h, nan=-BIG, posinf=BIG, neginf=-BIG)
-    assert np.array_equal(got[0], ref) and np.array_equal(got[1], b[:k])
-    x = np.minimum(s, 1.0 - h)
-    got = fast.slope_test("right", s)
-    b, _, hi, flagged = fast.tops(np.concatenate([x, x + h]))
-    assert got is not None and not flagged.any()
-    with np.errstate(invalid="ignore"):
-        slope = (b[k:] - b[:k]) / h
-        ref = np.nan_to_num(0.5 * slope - hi[:k] - 1e-6 * (1.0 + np.abs(hi[:k]) + np.abs(slope)),
-                            nan=BIG, posinf=BIG, neginf=-BIG)
-    assert np.array_equal(got[0], ref) and np.array_equal(got[1], b[:k])
-    assert fast.slope_test("left", np.array([0.5 * h])) is None  # the start's slope: the exact formula's
