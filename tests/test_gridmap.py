@@ -40,3 +40,18 @@ def test_repeated_calls_do_not_share_results():
     b = map_eval(fn, -np.arange(300.0))[0]
     np.testing.assert_array_equal(a[:, 1, 0], 2 * np.arange(300.0))
     np.testing.assert_array_equal(b[:, 1, 0], -2 * np.arange(300.0))
+
+
+@pytest.mark.parametrize("N", [1, 4, THREAD_MIN_POINTS + 3])
+def test_map_scalar_matches_pointwise_evaluation(N):
+    """map_scalar (one scalar input, one column output) against the point-by-point DM
+    evaluation: the same numbers bit for bit, in (N, rows) layout."""
+    from tens_ocp.gridmap import map_scalar
+
+    s = ca.SX.sym("s")
+    fn = ca.Function("g", [s], [ca.vertcat(s ** 2, ca.cos(s), 3.0 * s)])
+    x = np.random.default_rng(1).normal(size=N)
+    got = map_scalar(fn, x)
+    ref = _reference(fn, x)[0][:, :, 0]
+    assert got.shape == (N, 3)
+    assert np.array_equal(got, ref)

@@ -36,7 +36,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import DOP853
 
-from ..gridmap import map_eval, point_eval
+from ..gridmap import map_scalar, point_eval
 from ..region import AdmissibleRegion
 
 __all__ = ["CompiledBounds", "ROW_C"]
@@ -112,17 +112,19 @@ class CompiledBounds:
             alpha, beta, gamma, flag = self._rows(x)
             b_top, lo_top, hi_top, flag_top = _tops_from_rows(self.n_rows)(alpha, beta, gamma)
             self._tops_fn = ca.Function("tops", [x], [ca.vertcat(b_top, lo_top, hi_top, ca.logic_or(flag, flag_top))])
-        s = np.asarray(s, float)
+        s = np.asarray(s, float).ravel()
         k = s.size
         # padded to a power of two: the searches ask for many sizes, each a new mapped Function
-        pad = 1 << max(k - 1, 0).bit_length()
-        out = map_eval(self._tops_fn, np.concatenate([s, np.full(pad - k, s[-1])]))[0][:k, :, 0]
+        x = np.full(1 << max(k - 1, 0).bit_length(), s[-1])
+        x[:k] = s
+        out = map_scalar(self._tops_fn, x)[:k]
         flagged = out[:, 3] != 0
-        self.flagged += int(flagged.sum())
+        if flagged.any():
+            self.flagged += int(flagged.sum())
         return out[:, 0], out[:, 1], out[:, 2], flagged
 
     def step(self, t: float, y: float, f: float, h: float, which: str, rtol: float,
-             atol: float) -> tuple[np.ndarray, float, float, float, np.ndarray] | None:
+             atol: float) -> tuple[np.ndarray, float, float, float, np.ndarray, np.ndarray, np.ndarray] | None:
         """One DOP853 try from ``(t, y)`` with slope ``f`` over ``h``, on the curve of
         maximum (``which="max"``) or minimum acceleration.
 

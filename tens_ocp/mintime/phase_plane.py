@@ -460,7 +460,9 @@ class _Oracle:
         dynamics and one stacked polygon build, except for certified queries (allocation
         "inf", n ≥ 3), which are made point by point.
         """
-        s = np.clip(np.asarray(s, float), 0.0, 1.0)
+        s = np.asarray(s, float)
+        if not (s.min() >= 0.0 and s.max() <= 1.0):
+            s = np.clip(s, 0.0, 1.0)
         if self.region.point_certified:
             tops = [self.top(float(x)) for x in s]
             return tuple(np.array([getattr(t, k) for t in tops]) for k in ("b_max", "a_lo", "a_hi"))
@@ -917,12 +919,12 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
 def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.ndarray, ...]:
     """The MVC's backward-difference slope over ``[s − h, s]`` (over ``[0, h]`` within h of
     the start) at many points, and the MVC and ``a_lo`` at the top there."""
-    sc = np.maximum(s, h)
     k = s.size
     with np.errstate(invalid="ignore"):  # inf − inf where the MVC is unbounded (tested by the caller)
-        if np.array_equal(sc, s):  # one query less per point
+        if s.min() >= h:  # one query less per point
             b, a_lo, _ = oracle.tops_many(np.concatenate([s, s - h]))
             return (b[:k] - b[k:]) / h, b[:k], a_lo[:k]
+        sc = np.maximum(s, h)
         b, a_lo, _ = oracle.tops_many(np.concatenate([s, sc, sc - h]))
         return (b[k:2 * k] - b[2 * k:]) / h, b[:k], a_lo[:k]
 
@@ -934,8 +936,15 @@ def _uncontrollability(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = 
     slope, b, a_lo = _slopes_left(oracle, s)
     mvc = b if mvc is None else mvc
     with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
-        val = np.nan_to_num(2.0 * a_lo - slope, nan=-_BIG, posinf=_BIG, neginf=-_BIG)
+        val = _as_big(2.0 * a_lo - slope, nan=-_BIG)
     return np.where(np.isfinite(mvc), val, _BIG)
+
+
+def _as_big(x: np.ndarray, nan: float) -> np.ndarray:
+    """``numpy.nan_to_num(x, nan=nan, posinf=_BIG, neginf=-_BIG)`` for the test values (none
+    finite beyond ±_BIG), in three ufuncs (nan_to_num costs ~10 µs on a few points, one
+    search step's worth)."""
+    return np.where(np.isnan(x), nan, np.minimum(np.maximum(x, -_BIG), _BIG))
 
 
 def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
@@ -1014,7 +1023,7 @@ def _exit_value(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> np.ndarray:
     slope, b, a_hi = _slopes_right(oracle, s, h)
     with np.errstate(invalid="ignore"):  # unbounded MVC: nothing to ride
         val = 0.5 * slope - a_hi - 1e-6 * (1.0 + np.abs(a_hi) + np.abs(slope))
-        val = np.nan_to_num(val, nan=_BIG, posinf=_BIG, neginf=-_BIG)
+        val = _as_big(val, nan=_BIG)
     return np.where(np.isfinite(b), val, _BIG)
 
 
