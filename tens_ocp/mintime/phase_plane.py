@@ -777,7 +777,7 @@ class _PredictingDOP853(DOP853):
         be taken on the exact polygons instead."""
         t, y = self.t, self.y
         min_step, h_abs = self._step_bounds()
-        rejected, retries = False, 0
+        rejected, retries, flagged, first_flagged = False, 0, 0, 0.0
         while True:
             if h_abs < min_step:
                 return False, self.TOO_SMALL_STEP
@@ -785,7 +785,13 @@ class _PredictingDOP853(DOP853):
             h_abs = abs(h)
             got = self.oracle.fast.step(t, float(y[0]), float(self.f[0]), h, self.which, self.rtol, self.atol)
             if got is None:
-                self.h_abs = h_abs  # the exact step retries this try
+                first_flagged = first_flagged or h_abs
+                if flagged < _FLAGGED_RETRIES and h_abs * _FLAGGED_SHRINK >= min_step:
+                    flagged += 1  # most often a stage beyond b = 0 of a try far too long
+                    h_abs *= _FLAGGED_SHRINK
+                    rejected = True
+                    continue
+                self.h_abs = first_flagged  # the exact step retries the first flagged try
                 return None
             K, y_new, err, margin, width, used, F = got
             scale = self.atol + max(abs(float(y[0])), abs(y_new)) * self.rtol
@@ -883,6 +889,12 @@ class _PredictingDOP853(DOP853):
 # unless the kink is this close to the try's start (relative to its length): there the try
 # is already on the far side of it, up to a negligible sliver.
 _KINK_MIN = 1e-6
+# A flagged compiled try (a stage point near a special case of the exact polygons) is
+# retried this many times, this much shorter, before the step goes to the exact polygons:
+# most flags are a try far too long, whose stages overshoot below b = 0 (4 of 4 on the
+# pulley arm, each exact step ~1.5 ms, a compiled try ~0.06 ms)
+_FLAGGED_RETRIES = 2
+_FLAGGED_SHRINK = 0.25
 # At most this many kink retries in one step: hints that keep missing (a kink right at a
 # rejected try's end, which is not what its error comes from) crept towards it, up to 7
 # retries on the pulley arm. Measured tries with a cap of 2 / 4 / none: two-link arm
