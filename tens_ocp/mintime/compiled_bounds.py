@@ -11,12 +11,15 @@ zonotope facets normal to the generators for n = 2), so the acceleration bounds
 
 are one CasADi expression of (s, b), path dynamics included. This module builds it once
 per region, and from it one CasADi Function per DOP853 step: the twelve stages, the
-first-same-as-last stage at the step end, the three dense-output stages and the error
-norm, for one call from Python instead of sixteen right-hand-side calls, each with its
-polygon build. The rows depend on s alone, so a step is the rows at its 15 stage
-abscissae (one mapped call) followed by the stage recursion on them, which depends only
-on the number of rows and is built once per process for each (building CasADi graphs
-from Python costs ~20 µs an operation, more than a whole solve's steps on a small model).
+first-same-as-last stage at the step end, the three dense-output stages, the error norm
+and the interpolant's coefficients, for one call from Python instead of sixteen
+right-hand-side calls, each with its polygon build. The rows depend on s alone, so a
+step is the rows at its start and 14 stage abscissae (one mapped call) followed by the
+stage recursion on them, which depends only on the number of rows and is built once per
+process for each (building CasADi graphs from Python costs ~20 µs an operation, more
+than a whole solve's steps on a small model). The try also returns every row's bound and
+the a-range at its points, from which the solver tells where the bounding row changes
+inside it (a kink of the right-hand side, :func:`.phase_plane._row_switches`).
 
 The compiled values are used only where they provably equal the exact polygon's: each
 call also returns a flag, raised when any stage point is near a case the exact code treats
@@ -128,9 +131,9 @@ class CompiledBounds:
         """One DOP853 try from ``(t, y)`` with slope ``f`` over ``h``, on the curve of
         maximum (``which="max"``) or minimum acceleration.
 
-        Returns ``(K, y_new, error_norm, margin, width, used, F)`` with ``K`` the 16 stage slopes (12
-        stages, the slope at the step end, 3 dense-output stages; shape (16, 1)), the error
-        norm of scipy's DOP853 (a try is accepted when it is below 1), the margin
+        Returns ``(K, y_new, error_norm, margin, width, used, F)`` with ``K`` the 16 stage
+        slopes (12 stages, the slope at the step end, 3 dense-output stages; shape (16, 1)),
+        the error norm of scipy's DOP853 (a try is accepted when it is below 1), the margin
         ``min(a_hi − a_lo, b)`` at the step end ``(t + h, y_new)``, ``width``, shape (15,),
         the polygon's ``a_hi − a_lo`` (negative above the MVC) and ``used``, shape (R,
         15), every row's bound on s̈ on the side the curve follows (``(γ − βb)/α`` for
@@ -267,13 +270,15 @@ _STAGE_COL = [*range(1, DOP853.n_stages), DOP853.n_stages - 1,
 @lru_cache(maxsize=None)
 def _dop853_try(R: int) -> ca.Function:
     """One DOP853 try on the rows at its abscissae: ``(x, α, β, γ, flags) -> [K (16),
-    y_new, error_norm, flag, margin, width (15), used (R·15), F (7)]`` with ``x = [t, y, f, h, w, rtol, atol]``
-    and the rows (R, 15) at ``t + ROW_C h``; ``w > 0`` follows a_hi, else a_lo (the tableau
-    and error norm of scipy's DOP853). ``margin`` is the phase-plane oracle's margin at the
-    step end, ``min(a_hi − a_lo, y_new)`` there (the hit-the-MVC event, without another
-    call); ``width`` the a-range ``a_hi − a_lo`` and ``used`` the rows' bounds on the
-    followed side at the 15 points (column-major, see :meth:`CompiledBounds.step`). The start's rows serve ``used`` only: its flag does
-    not stop the try (its slope ``f`` is given)."""
+    y_new, error_norm, flag, margin, width (15), used (R·15), F (7)]`` with
+    ``x = [t, y, f, h, w, rtol, atol]`` and the rows (R, 15) at ``t + ROW_C h``; ``w > 0``
+    follows a_hi, else a_lo (the tableau and error norm of scipy's DOP853). ``margin`` is
+    the phase-plane oracle's margin at the step end, ``min(a_hi − a_lo, y_new)`` there (the
+    hit-the-MVC event, without another call); ``width`` the a-range ``a_hi − a_lo`` and
+    ``used`` the rows' bounds on the followed side at the 15 points (column-major, see
+    :meth:`CompiledBounds.step`); ``F`` the interpolant's coefficients. The start's rows
+    serve ``width`` and ``used`` only: its flag does not stop the try (its slope ``f`` is
+    given)."""
     x = ca.SX.sym("x", 7)
     t, y, f, h, w, rtol, atol = ca.vertsplit(x)
     al, be, ga = (ca.SX.sym(c, R, ROW_C.size) for c in "abg")
