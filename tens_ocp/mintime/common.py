@@ -305,6 +305,23 @@ def grid_rank_loss(g: PathDynamicsGrid) -> list[tuple[int, RankLoss]]:
             for k in np.nonzero(sv[:, -1] <= RANK_RTOL * scale)[0]]
 
 
+def end_acceleration(region: AdmissibleRegion, s_end: float, b_end: float, a_left: float) -> float:
+    """The path acceleration reported at the last grid point of a piecewise-constant profile.
+
+    A grid method's s̈ is constant on each interval; the last point has no interval of its
+    own, and the last interval's value (its left limit) is only constrained at the
+    interval's start. At the end state (s_end, b_end) that value can lie outside the
+    admissible range (gravity changes along the interval), which would report tensions
+    outside the limits there. The point value is a convention of the profile (it changes
+    neither T nor the motion), so the admissible s̈ at the end state nearest to ``a_left``
+    is reported; ``a_left`` itself where the end state admits none (the check then says so).
+    """
+    lo, hi = region.accel_bounds(float(s_end), float(b_end))
+    if not lo <= hi:
+        return float(a_left)
+    return float(min(max(a_left, lo), hi))
+
+
 def violation_tolerance(upper: np.ndarray) -> float:
     """Tension-limit violation (N) below which a profile counts as admissible.
 

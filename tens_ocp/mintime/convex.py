@@ -94,7 +94,7 @@ import scipy.sparse as sp
 from ..dynamics import PathDynamicsGrid
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import finish_solution, free_ends, grid_rank_loss, path_dynamics
+from .common import end_acceleration, finish_solution, free_ends, grid_rank_loss, path_dynamics
 from .ocp_common import (
     TensionBox,
     bare_region,
@@ -547,11 +547,13 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     stats["wall_s"] = time.perf_counter() - t0
     # a_{N−1} is a free variable of the last point (no interval follows it); the profile's
     # acceleration there is the left limit a_{N−2}, which the NLP does not constrain at
-    # s_{N−1}, so the tension check skips that last pair (as for toppra's collocation).
+    # s_{N−1}: the admissible one nearest to it is reported (end_acceleration), so that
+    # every returned tension, the last point's too, is checked against the limits.
+    region = bare_region(problem, box)
     a_profile = a.copy()
     if N >= 2:
         a_profile[-1] = a[-2]
-    checked = np.ones(N, bool)
-    checked[-1] = data.free[1]  # at a zero-inertia end the tensions do not depend on s̈
+        if not data.free[1]:  # at a zero-inertia end the tensions do not depend on s̈
+            a_profile[-1] = end_acceleration(region, grid[-1], b[-1], a[-2])
     return finish_solution(problem, "convex", grid, g, t_grid, sqb, a_profile, T, np.full(N, np.nan), [], stats,
-                           bare_region(problem, box), checked=checked)
+                           region)

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import end_speed_band, finish_solution, free_ends, make_region
+from .common import end_acceleration, end_speed_band, finish_solution, free_ends, make_region
 
 __all__ = ["ToppraOptions", "solve", "polygon_constraint"]
 
@@ -222,13 +222,13 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     sdd = sigma * np.append(np.asarray(sdd_vec, float), sdd_vec[-1] if len(sdd_vec) else 0.0)
     dt = 2.0 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-300)
     t_grid = np.concatenate([[0.0], np.cumsum(dt)])
-    # toppra's s̈ is constant on each interval; at grid point k it is the interval k's
-    # (the last point takes the last interval's, its left limit). Collocation does not
-    # constrain that last pair, so it is not checked there.
-    checked = np.ones(N, bool)
-    if opts.discretization == "collocation":
-        checked[-1] = False
-    return finish_solution(problem, "toppra", grid, g, t_grid, sd, sdd, T, mvc, [], stats, region, checked=checked)
+    # toppra's s̈ is constant on each interval; at grid point k it is the interval k's.
+    # The last point has none: its left limit is not constrained there by collocation, so
+    # the admissible s̈ nearest to it is reported (end_acceleration) and every returned
+    # tension, the last point's too, is checked against the limits.
+    if len(sdd_vec) and not free1:
+        sdd[-1] = end_acceleration(region, grid[-1], sd[-1] ** 2, sdd[-1])
+    return finish_solution(problem, "toppra", grid, g, t_grid, sd, sdd, T, mvc, [], stats, region)
 
 
 #: toppra's speeds² in units where a typical one is this large (module doc)
