@@ -234,16 +234,34 @@ class TrackingResult:
 class _Allocator:
     """Real-time allocation with the controller's Ĝ (state kept along the run), timed."""
 
-    def __init__(self, fy: np.ndarray, method: str, min_tension: float | None) -> None:
+    def __init__(self, fy: np.ndarray, method: str, min_tension: float | None,
+                 box: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """``box``: the plan's tension limits ``(lo, hi)`` for ``"inf"`` and ``"2"``, whose
+        objective is then centred on the box centre as the plan's (``allocate_profile``):
+        ``τ − G lo`` allocated on ``[0, hi − lo]``, ``lo`` added back. Without it the
+        objective is centred on ``f_y/2`` (the same η where the box is centred there)."""
         self.method, self.min_tension = method, min_tension
-        self.rt = RealTimeAllocator(fy, method, min_tension)
+        self.lo = None if box is None else np.asarray(box[0], float)
+        self.width = fy if box is None else np.asarray(box[1], float) - self.lo
+        self.rt = RealTimeAllocator(self.width, method, min_tension)
         self.wall = 0.0
 
-    def __call__(self, G: np.ndarray, tau: np.ndarray):
+    def __call__(self, G: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The commanded tensions for ``τ``."""
         c0 = time.perf_counter()
-        res = self.rt.step(G, tau)
+        if self.lo is None:
+            t = self.rt.step(G, tau).tensions
+        else:
+            t = self.rt.step(G, tau - G @ self.lo).tensions + self.lo
         self.wall += time.perf_counter() - c0
-        return res
+        return t
+
+    def batch(self, G: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Tensions for a stack of ``(G, τ)`` by the same rule (no state kept)."""
+        if self.lo is None:
+            return allocate_batch(G, tau, self.width, self.method, self.min_tension).tensions
+        shifted = tau - np.einsum("knm,m->kn", G, self.lo)
+        return allocate_batch(G, shifted, self.width, self.method, self.min_tension).tensions + self.lo
 
 
 def _parts_on(model: TendonModel, q: np.ndarray, v: np.ndarray) -> list[np.ndarray]:
@@ -327,9 +345,8 @@ class _Loop:
         v_ref, a_ref = joint_rates(dq, ddq, sd, sdd)
         z, zd = q - q_ref, v - v_ref
         out = self.law(z, zd, nu, q_ref, v_ref, a_ref, v, M, V, g)
-        res = self.alloc(G, out.tau)
+        t_cmd = self.alloc(G, out.tau)
         self.steps += 1
-        t_cmd = res.tensions
         t_app = np.clip(t_cmd, 0.0, self.fy)
         self.wall += time.perf_counter() - c0
         return t_cmd, t_app, z, zd, (q_ref, v_ref, a_ref), out, G
@@ -364,7 +381,7 @@ def _design_gain(loop: _Loop, law: RobustLyapunov, T: float, peak_speed: float, 
     M, V, g, G = _parts_on(loop.true, q, v)
     tau_hat = np.array([probe(zero, zero, zero, q[k], v[k], a[k], v[k], Mh[k], Vh[k], gh[k]).tau
                         for k in range(samples)])
-    t_nom = allocate_batch(Gh, tau_hat, loop.fy, loop.alloc.method, loop.alloc.min_tension).tensions
+    t_nom = loop.alloc.batch(Gh, tau_hat)
     Gh_pinv = batch_range_and_null_space(Gh).G_pinv  # the package's rank rule
     for k, tk in enumerate(times):
         tau_true = probe.ideal(zero, zero, zero, v[k], a[k], v[k], M[k], V[k], g[k], Mh[k])
@@ -503,7 +520,11 @@ def track(
     v_s, tau_s = _reference_torques(true, ref, 201)
     d_w = dist.resolve(np.abs(tau_s).max(axis=0), T)
     peak_speed = float(np.abs(v_s).max())
-    alloc = _Allocator(fy, method, min_tension)
+    # "inf" and "2" allocate as the plan does: centred on its tension box, which a
+    # [limits] min_tension_n moves off f_y/2 (the same tensions for the plan's torque)
+    plan = reference.source if isinstance(reference.source, Problem) else prob
+    box = plan.tension_bounds() if method in ("inf", "2") and plan.limits.min_tension_n is not None else None
+    alloc = _Allocator(fy, method, min_tension, box)
     loop = _Loop(true, est, ref, None, alloc, d_w, fy)
     if isinstance(law_spec, RobustLyapunov):
         if law_spec.gain is not None:  # given: nothing to design
