@@ -350,8 +350,10 @@ class _Layout:
 
     def __init__(self, N: int, d: int, n: int, m: int, with_lambda: bool) -> None:
         K = N * d
+        # w0, lam0: the tensions (and multipliers) at the start node, where the tendon
+        # equation holds with s̈ the derivative of the first interval's ṡ polynomial
         sizes = [("T", 1), ("s", N + 1), ("sd", N + 1), ("sc", K), ("sdc", K), ("a", K), ("w", m * K),
-                 ("lam", n * K if with_lambda else 0)]
+                 ("lam", n * K if with_lambda else 0), ("w0", m), ("lam0", n if with_lambda else 0)]
         self.slices: dict[str, slice] = {}
         i = 0
         for name, size in sizes:
@@ -551,11 +553,12 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     Solution
         On the collocation nodes (interval starts and collocation points, in time order):
         ``T`` (the optimal free final time), ``t``, ``s``, ``sd``, ``sdd``; ``tensions`` from
-        the project's allocation along that profile, checked at the collocation points
-        (where the NLP imposes the limits; the start node and, for Legendre, the interval
-        ends are not collocation points). ``stats``: ``iterations``, ``return_status``,
-        ``ipopt_wall_s``, ``build_s``, ``warm_start``, ``hessian``, ``path_model``, and the NLP's own tensions
-        ``decision_tensions`` (K, m) at the rows ``decision_index`` of ``s``, with their
+        the project's allocation along that profile, checked at the collocation points and
+        the start node (where the NLP imposes the limits; for Legendre, the interval ends
+        are not collocation points). ``stats``: ``iterations``, ``return_status``,
+        ``ipopt_wall_s``, ``build_s``, ``warm_start``, ``hessian``, ``path_model``, and the
+        NLP's own tensions ``decision_tensions`` (K + 1, m: the start node's first) at the
+        rows ``decision_index`` of ``s``, with their
         largest limit violation ``decision_violation`` and tendon-equation residual
         ``decision_residual`` (N), and ``between_violation`` (N), the largest violation
         of the tendon limits along the polynomials between the nodes; a solution that
@@ -624,9 +627,11 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     x0[L["sdc"]] = sd_c * T0
     x0[L["a"]] = sdd_c * T0**2
     x0[L["w"]] = w_guess.ravel()  # point-major: w of point k at [k m, (k + 1) m)
+    x0[L["w0"]] = w_guess[0]  # the start's tensions: the first collocation point's
     if with_lambda:
         lam = np.einsum("knm,km->kn", np.linalg.pinv(np.transpose(g_c.G, (0, 2, 1))), t_guess - box.centre)
         x0[L["lam"]] = (lam / lam_scale).ravel()
+        x0[L["lam0"]] = lam[0] / lam_scale
 
     # ------------------------------------------------------------- symbolic NLP
     X = ca.MX.sym("x", L.size)
@@ -654,8 +659,17 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     lam = ca.reshape(X[L["lam"]], n, K) if with_lambda else None
     cons += [ca.vec(c) for c in _constraints(P, ca.vec(SDc).T / T0, ca.vec(Ac).T / T0**2, Tn, lam, n, m, box,
                                               torque_scale, lam_scale)]
+    # the start node is no collocation point (Radau's points are (0, 1]); the tendon
+    # equation and the box hold there too, with s̈ the first ṡ polynomial's derivative
+    # (the profile's own s̈ at s = 0, which is reported there): unconstrained, its
+    # tensions came out up to 1e-4 N beyond a limit with a start speed
+    sdd0 = ca.mtimes(ca.DM(co.dstart).T, SDall[:, 0]) * N / (Th * T0**2)
+    T0n = ca.DM(box.centre) + ca.DM(box.radius) * X[L["w0"]]
+    lam0 = X[L["lam0"]] if with_lambda else None
+    cons += [ca.vec(c) for c in _constraints(model.function(Sn[0]), SDn[0] / T0, sdd0, T0n, lam0, n, m, box,
+                                              torque_scale, lam_scale)]
     g = ca.vertcat(*cons)
-    n_bounds = 2 * m * K + 2 * (N + 1 + K) + K
+    n_bounds = 2 * m * (K + 1) + 2 * (N + 1 + K) + K
     hessian = opts.hessian
     if hessian == "auto":
         big = model.kind == "exact" and model.function.n_nodes() > LBFGS_NODES
@@ -678,6 +692,7 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     for name in ("sd", "sdc"):
         lbx[L[name]] = 0.0
     lbx[L["w"]], ubx[L["w"]] = -1.0, 1.0
+    lbx[L["w0"]], ubx[L["w0"]] = -1.0, 1.0
     i_s, i_sd = L["s"].start, L["sd"].start
     sd0, sd1 = problem.boundary.start_speed_per_s * T0, problem.boundary.end_speed_per_s * T0
     lbx[i_s] = ubx[i_s] = 0.0
@@ -711,7 +726,7 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     sc = x[L["sc"]].reshape(N, d)
     sdc = x[L["sdc"]].reshape(N, d) / T0
     ac = x[L["a"]].reshape(N, d) / T0**2
-    tens = box.centre + box.radius * x[L["w"]].reshape(K, m)
+    tens = box.centre + box.radius * np.vstack([x[L["w0"]][None, :], x[L["w"]].reshape(K, m)])  # start first
     # s̈ at the nodes that are not collocation points: derivative of the ṡ interpolant
     sd_all = np.concatenate([sdn[:N, None], sdc], axis=1)  # (N, d + 1)
     sdd_start = sd_all @ co.dstart / h
@@ -730,7 +745,7 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     sd_out = np.concatenate([sdn[:1], SD.ravel()])
     sdd_out = np.concatenate([sdd_start[:1], SDD.ravel()])
     t_out = np.concatenate([[0.0], TT.ravel()])
-    checked = np.concatenate([[False], COL.ravel()])
+    checked = np.concatenate([[True], COL.ravel()])  # the start node is constrained too
     t_out[-1] = T
     s_out = np.clip(s_out, 0.0, 1.0)
     g_out = dyn.evaluate(s_out)

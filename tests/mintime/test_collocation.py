@@ -62,7 +62,7 @@ def pulley_time(prob) -> float:
 
 def check_collocation_tensions(check_decision_tensions, prob, sol) -> None:
     """The shared check (conftest) at exactly the N d collocation points."""
-    assert sol.stats["decision_index"].size == sol.stats["intervals"] * sol.stats["degree"]
+    assert sol.stats["decision_index"].size == sol.stats["intervals"] * sol.stats["degree"] + 1  # + the start
     check_decision_tensions(prob, sol)
 
 
@@ -362,3 +362,22 @@ def test_no_admissible_slow_profile_starts_from_the_phase_plane():
     assert sol.ok and ref.ok, (sol.message, ref.message)
     assert sol.stats["warm_start"].startswith("phase-plane")
     assert sol.T == pytest.approx(ref.T, rel=5e-3)
+
+
+def test_start_node_tensions_are_within_the_limits():
+    """A two-link arm with joint pulleys and a cable that starts and ends moving (ṡ = 2
+    and 1): the start node is no Radau collocation point, and its tensions (from the
+    first ṡ polynomial's derivative) were 1.1e-4 N beyond a limit while max_violation
+    said 5e-8. The NLP now imposes the tendon equation and box there too. Checked
+    against the limits read from the file by hand (δ = 1: [0, f_y], f_y 100 N and 60 N
+    for the elbow's ccw tendon): within Ipopt's tolerance (1e-6 N, measured 5e-8), and
+    the start is counted in max_violation; T stays within the module's 0.5 % of the
+    phase plane (measured 2.7e-7)."""
+    prob = load_problem(str(DATA / "arm-pulleys-start-speed.toml"))
+    sol = solve(prob, method="collocation", grid=100)
+    assert sol.ok, sol.message
+    f_y = np.array([100.0, 100.0, 60.0, 100.0, 100.0])  # s-ccw, s-cw, e-ccw, e-cw, mid
+    t0 = sol.tensions[0]
+    assert np.all(t0 >= -1e-6) and np.all(t0 <= f_y + 1e-6), t0
+    assert sol.max_violation >= max(float(np.max(-t0)), float(np.max(t0 - f_y)), 0.0)
+    assert sol.T == pytest.approx(solve(prob, grid=200).T, rel=5e-3)
