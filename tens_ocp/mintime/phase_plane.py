@@ -693,8 +693,10 @@ class _PredictingDOP853(DOP853):
     which: str = "max"  # the curve: maximum ("max") or minimum ("min") acceleration
     _compiled: np.ndarray | None = None  # the last step's dense-output coefficients, if it was compiled
 
-    def __init__(self, fun, t0, y0, t_bound, oracle: "_Oracle", which: str, **options) -> None:
+    def __init__(self, fun, t0, y0, t_bound, oracle: "_Oracle", which: str, breaks: np.ndarray | None = None,
+                 **options) -> None:
         self.oracle, self.which = oracle, which  # before the first right-hand side call
+        self._breaks = np.zeros(0) if breaks is None else np.asarray(breaks, float)
         super().__init__(fun, t0, y0, t_bound, **options)
         inner, self._calls = self.fun, -1  # right-hand side calls in the current step (-1: none)
         per_try = len(self.C)  # stages 2..n and the end point of each try
@@ -748,11 +750,26 @@ class _PredictingDOP853(DOP853):
 
     def _span(self, h_abs: float) -> tuple[float, float]:
         """``(t_new, h)`` of a try of length ``h_abs`` from ``self.t``, ending at the bound
-        if it would pass it (scipy's rule)."""
+        (scipy's rule) or at the path's next breakpoint (:meth:`_bound`) if it would pass it."""
         t_new = self.t + h_abs * self.direction
-        if self.direction * (t_new - self.t_bound) > 0:
-            t_new = self.t_bound
+        bound = self._bound()
+        if self.direction * (t_new - bound) > 0:
+            t_new = bound
         return t_new, t_new - self.t
+
+    def _bound(self) -> float:
+        """Where the step from ``self.t`` must end at the latest: the integration's bound,
+        or the path's first breakpoint ahead (beyond 10 ulp of t; a derivative of q jumps
+        there, :attr:`~tens_ocp.path.base.GeometricPath.breakpoints`): a step across one
+        can be accepted with an error far above the tolerance (a spline's knot: 1.1e-6 in
+        T at rtol 1e-10, measured on a pulley link)."""
+        b = self._breaks
+        if b.size:
+            gap = 10 * abs(np.nextafter(self.t, self.direction * np.inf) - self.t)
+            ahead = b[(self.direction * (b - self.t) > gap) & (self.direction * (self.t_bound - b) > 0)]
+            if ahead.size:
+                return float(ahead.min() if self.direction > 0 else ahead.max())
+        return self.t_bound
 
     def _step_impl(self):
         self._compiled = None
@@ -764,10 +781,12 @@ class _PredictingDOP853(DOP853):
             return self._certified_step()
         self.oracle.prefetch(self._points(self._first_try()))
         self._calls = 0
+        t_bound, self.t_bound = self.t_bound, self._bound()  # scipy's step ends at t_bound
         try:
             return super()._step_impl()
         finally:
             self._calls = -1
+            self.t_bound = t_bound
 
     def _compiled_step(self):
         """The step with one compiled call per try (:class:`CompiledBounds`), with the step
@@ -918,7 +937,8 @@ def _arc(oracle: _Oracle, s0: float, b0: float, s_end: float, which: str, events
     def rhs(s, y):
         return [2.0 * oracle.accel(s, y[0], which)]
 
-    solver = _PredictingDOP853(rhs, s0, [b0], s_end, oracle, which, rtol=opts.rtol, atol=opts.atol)
+    solver = _PredictingDOP853(rhs, s0, [b0], s_end, oracle, which, oracle.region.dynamics.path.breakpoints,
+                               rtol=opts.rtol, atol=opts.atol)
     if not oracle.region.point_certified:
         return integrate_arc(solver, events)
     oracle.defer(True)

@@ -49,6 +49,14 @@ class GeometricPath:
         self.q_expr, self.dq_expr, self.ddq_expr = q, dq, ddq
         self.function = ca.Function("path", [s], [q, dq, ddq], ["s"], ["q", "dq", "ddq"])
 
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """Interior path points where a derivative of q jumps (q‴ at a cubic spline's
+        knots; none for a smooth path): there the path dynamics' derivatives jump, which
+        a Runge–Kutta step across one does not resolve (its error estimate may not see
+        it), so the phase-plane integration ends its steps at them."""
+        return np.zeros(0)
+
     @lru_cache(maxsize=8)
     def _mapped(self, N: int) -> ca.Function:
         return self.function.map(N)

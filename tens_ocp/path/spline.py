@@ -65,6 +65,11 @@ class SplinePath(GeometricPath):
         self.knots = knots
         self.end_condition = end_condition
 
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """The interior knots, where q‴ jumps."""
+        return np.asarray(self.knots[1:-1], float)
+
 
 def spline_knots(waypoints: np.ndarray, knots: str | Sequence[float] = "uniform") -> np.ndarray:
     """Knots ``s_0 = 0 < s_1 < … < s_K = 1`` of a spline through ``waypoints``.

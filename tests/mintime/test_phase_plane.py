@@ -52,6 +52,25 @@ def test_pulley_link_with_start_speed_matches_closed_form(problem_file):
     assert sol.sd[0] == pytest.approx(0.8, rel=1e-9)
 
 
+
+def test_spline_knots_end_the_integration_steps():
+    """A pulley link along a monotone natural spline (-59° → 76.6° → 334.8°): rest to rest
+    with a constant torque limit ±δ r f_y the time does not depend on the path's shape,
+    T = 2 √(Δθ I / (δ r f_y)) (closed form). At the knot s = 0.5 q‴ jumps, so the path
+    dynamics' slope does; a compiled step across it was accepted with its error estimate
+    below the tolerance and T came out 1.1e-6 off (found by a stress round). Steps now
+    end at the path's breakpoints: within 1e-10 at the default rtol 1e-10 (measured
+    2.5e-12)."""
+    from pathlib import Path
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "pulley-spline-knot.toml"))
+    assert prob.path.breakpoints.tolist() == [0.5]
+    I, r, fy, dth = pulley_constants(prob)
+    delta = prob.limits.delta
+    sol = solve(prob, grid=200)
+    assert sol.status is Status.OK
+    assert sol.T == pytest.approx(2 * math.sqrt(dth * I / (delta * r * fy)), rel=1e-10)
+
 def test_delta_scales_pulley_time_as_one_over_sqrt_delta():
     """Torque limit δ r f_y: T(δ) = T(1)/√δ (closed form)."""
     prob = load_problem("pulley-link")
