@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..dips import refined_zeros
 from ..dynamics import PathDynamics, PathDynamicsGrid
@@ -144,7 +145,39 @@ def _interior_rest(problem: Problem) -> float | None:
 
     dips = refined_zeros(grid, dq, speed, _ZERO_VELOCITY_RTOL * scale, dip=_DIP * scale)
     inside = [x for x, _ in dips if 1e-9 < x < 1.0 - 1e-9]
+    if scale > 0:
+        inside += _rest_beside_end(problem, grid, dq, scale)
     return min(inside) if scale > 0 and inside else None
+
+
+def _rest_beside_end(problem: Problem, grid: np.ndarray, dq: np.ndarray, scale: float) -> list[float]:
+    """Rest points inside the first or last sample interval of a path at rest at that end.
+
+    The end's zero of |q′| hides one beside it from :func:`~tens_ocp.dips.refined_zeros`
+    (one sampled minimum, at the end): a clamped spline that overshoots its first waypoint
+    reverses 0.0019 from the start, |q′| 1.4e-8 of its largest between (found by a stress
+    round; the solvers then crashed or took a minute). The coordinate moving fastest at
+    the interval's inner sample changes sign inside it there: its root is refined (Brent)
+    and counts if the whole q′ vanishes there (the rule of the other rest points)."""
+    found = []
+    tol = _ZERO_VELOCITY_RTOL * scale
+    for end, inner in ((0, 1), (grid.size - 1, grid.size - 2)):
+        if dq[end] > tol:
+            continue
+        a, c = float(grid[end]), float(grid[inner])
+        j = int(np.argmax(np.abs(problem.path(c, 1))))
+
+        def comp(x: float) -> float:
+            return float(problem.path(x, 1)[j])
+
+        near = a + 1e-6 * (c - a)  # beside the end's own zero
+        f_near, f_inner = comp(near), comp(c)
+        if f_near == 0.0 or np.sign(f_near) == np.sign(f_inner):
+            continue
+        x = float(brentq(comp, near, c, xtol=1e-16, rtol=4 * np.finfo(float).eps))
+        if float(np.linalg.norm(problem.path(x, 1))) <= tol and 1e-9 < x < 1.0 - 1e-9:
+            found.append(x)
+    return found
 
 
 def _singular_values(G: np.ndarray) -> np.ndarray:

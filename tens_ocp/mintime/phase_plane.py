@@ -1155,12 +1155,21 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
         pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=arc.dense: d(s)[0], arc.dense.breaks()))
         if s_stop <= 0.0 or not arc.fired[0]:
             break
+        if float(arc.dense(s_stop)[0]) <= 1e-12 * (1.0 + b_cur) and not oracle.mvc(s_stop) <= 1e-9 * (1.0 + b_cur):
+            # at b = 0 the margin's velocity row fires with the stall, in the same step (the
+            # MVC well above: not a curve that met an MVC at zero speed)
+            raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even maximum "
+                              "deceleration brings the speed to zero there")
         s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
         if s_sw < s_stop:
             pieces.append(_Piece(s_sw, s_stop, "mvc", lambda x: oracle.tops_many(np.atleast_1d(x))[0]))
         if s_sw <= 0.0:
             break
         s_cur, b_cur = s_sw, oracle.mvc(s_sw) * (1 - 1e-12)
+        if not np.isfinite(b_cur):  # no MVC there: the curve left the region through a least speed
+            raise _Infeasible(s_sw, f"the end state cannot be reached from s < {s_sw:.6g}: the deceleration "
+                              "curve leaves the admissible region there below its least admissible speed (no "
+                              "tensions hold the structure that slowly)")
     else:
         raise _Infeasible(s_cur, f"more than {opts.max_arcs} switching curves; the MVC is too irregular")
     return sorted(pieces, key=lambda p: p.s0)

@@ -10,6 +10,7 @@ minimum time is the bang-bang closed form 2√(Δθ I / (r f_y)) (seed §5).
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -261,3 +262,47 @@ def test_tendons_that_cannot_decelerate_cannot_end_at_rest(problem_file, method)
     sol = solve(prob, method=method, grid=100)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 1.0
     assert "cannot come to rest" in sol.message
+
+
+def test_a_curve_that_stalls_at_the_end_is_infeasible_for_every_method():
+    """A hanging tensegrity link that must arrive at ṡ = 0.51/s, where even the largest
+    deceleration still speeds it up (a_lo > 0): integrated back from the end, the curve
+    reaches b = 0 about b₁/(2 a_lo) before s = 1 (the local closed form of b′ = 2 a_lo,
+    3.5e-4). The phase plane's margin event (its velocity row b ≥ 0) fired with the stall
+    in one step, and the solvers crashed on a non-finite start (found by a stress round);
+    now the methods say infeasible there (collocation too, after 27 s of Ipopt: left out
+    here), and the CLI exits 1."""
+    from tens_ocp.cli import main
+    from tens_ocp.mintime.common import region_of
+
+    f = Path(__file__).parent / "data" / "tensegrity-vertical-end-stall.toml"
+    prob = load_problem(str(f))
+    b1 = prob.boundary.end_speed_per_s ** 2
+    a_lo = region_of(prob).halfplanes(1.0).accel_bounds(b1)[0]
+    assert a_lo > 0
+    expected = 1.0 - b1 / (2.0 * a_lo)
+    for method in ("phase-plane", "convex", "toppra"):
+        sol = solve(prob, method=method, grid=200)
+        assert sol.status is Status.INFEASIBLE, (method, sol.message)
+        # the phase plane to its integration (the local form's curvature: 1e-5); toppra
+        # to its grid point
+        assert sol.infeasible_at == pytest.approx(expected, abs=1e-5 if method != "toppra" else 1e-2), method
+    assert main(["solve", str(f), "--grid", "50"]) == 1
+
+
+def test_a_reversal_beside_a_rest_end_is_found():
+    """A pulley link on a clamped spline (q′ = 0 at both ends) through 161.08°, 152.4°,
+    126.2°: the spline overshoots its first waypoint and reverses at s ≈ 0.0019, where
+    |q′| is 1.4e-8 of its largest, inside the first of the 401 samples and hidden by the
+    end's own zero. It was missed: the solvers crashed or took a minute. Now every method
+    refuses the path there; checked against the largest q on 2e5 points of [0, 0.01]
+    (where the angle turns back), to the sampling step."""
+    f = Path(__file__).parent / "data" / "pulley-clamped-overshoot.toml"
+    prob = load_problem(str(f))
+    s = np.linspace(0.0, 0.01, 200_001)
+    peak = float(s[np.argmax(prob.path.evaluate(s)[0][:, 0])])
+    for method in ("phase-plane", "convex"):
+        sol = solve(prob, method=method, grid=200)
+        assert sol.status is Status.FAILED, (method, sol.message)
+        assert sol.infeasible_at == pytest.approx(peak, abs=1e-7)
+        assert "at rest in the coordinates" in sol.message
