@@ -349,6 +349,9 @@ def end_acceleration(region: AdmissibleRegion, s_end: float, b_end: float, a_lef
     neither T nor the motion), so the admissible s̈ at the end state nearest to ``a_left``
     is reported; ``a_left`` itself where the end state admits none (the check then says so).
     """
+    if region.point_certified:  # n ≥ 3, "inf": one allocation tells whether a_left is admissible
+        if region.certify(*region.dynamics.at(float(s_end)), np.array([[float(a_left), float(b_end)]])):
+            return float(a_left)  # (the exact polygon costs LPs: 0.15 s on the 12-coordinate helix)
     lo, hi = region.accel_bounds(float(s_end), float(b_end))
     if not lo <= hi:
         return float(a_left)
