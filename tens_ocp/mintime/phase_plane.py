@@ -1135,6 +1135,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
     end state ``(s_end, b_end)`` (``s_end < 1`` next to a zero-inertia end, see :func:`solve`)."""
     pieces: list[_Piece] = []
     s_cur, b_cur = s_end, b_end
+    creep = 0  # curves in a row that met the MVC again at once
     for _ in range(opts.max_arcs):
         def hit_mvc(s, y):
             return oracle.margin(s, y[0])
@@ -1165,7 +1166,14 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
             pieces.append(_Piece(s_sw, s_stop, "mvc", lambda x: oracle.tops_many(np.atleast_1d(x))[0]))
         if s_sw <= 0.0:
             break
-        s_cur, b_cur = s_sw, oracle.mvc(s_sw) * (1 - 1e-12)
+        # a curve that met the MVC again within 1e-9 of its start (at a corner of the MVC,
+        # where the polygon's top changes vertex, the margin near the top is at round-off)
+        # starts the next one further below it, 1e-9 relative and 10x more each time up to
+        # 1e-7 (B is then that much low over the curve's first steps): the curves had crept
+        # left by ~1e-13 each until max_arcs (a two-link arm on a spline, at some grids)
+        creep = creep + 1 if s_cur - s_stop < 1e-9 else 0
+        drop = 1e-12 if creep == 0 else 1e-9 * 10.0 ** min(creep - 1, 2)
+        s_cur, b_cur = s_sw, oracle.mvc(s_sw) * (1 - drop)
         if not np.isfinite(b_cur):  # no MVC there: the curve left the region through a least speed
             raise _Infeasible(s_sw, f"the end state cannot be reached from s < {s_sw:.6g}: the deceleration "
                               "curve leaves the admissible region there below its least admissible speed (no "

@@ -226,3 +226,18 @@ def test_splines_with_a_kinked_mvc_match_the_extrapolated_convex_time(problem_fi
     T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
     assert sol.T == pytest.approx(2.0 * T2 - T1, rel=5e-6)
     assert abs(sol.T - T2) < abs(sol.T - T1)  # and the convex times approach it
+
+
+def test_curves_that_meet_the_mvc_at_once_do_not_creep():
+    """A two-link arm along a spline whose MVC has a sharp corner (slope −37 → +1098, the
+    top's vertex and a_lo jumping 8.9 → −1114 at s = 0.388076): the deceleration curve
+    started at the switching point there met the MVC again within 1e-12, and the next
+    search returned the same point; the curves crept left by ~1e-13 each until 'more
+    than 200 switching curves' at grid 200 (found by a stress round). Now ok, with the T
+    of grid 100, which never crept: within 1e-9 (measured 1.9e-11)."""
+    from pathlib import Path
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm-spline-mvc-corner.toml"))
+    at_200, at_100 = solve(prob, grid=200), solve(prob, grid=100)
+    assert at_200.ok and at_100.ok, (at_200.message, at_100.message)
+    assert at_200.T == pytest.approx(at_100.T, rel=1e-9)
