@@ -241,3 +241,36 @@ def test_curves_that_meet_the_mvc_at_once_do_not_creep():
     at_200, at_100 = solve(prob, grid=200), solve(prob, grid=100)
     assert at_200.ok and at_100.ok, (at_200.message, at_100.message)
     assert at_200.T == pytest.approx(at_100.T, rel=1e-9)
+
+
+def test_the_first_point_without_admissible_tensions_is_refined_between_grid_points():
+    """A two-link arm under gravity along a spline that no tensions hold from s ≈ 0.440989
+    on, at any speed: the reported point was the first grid point past it (0.44898,
+    0.44221, 0.44144 at grids 50, 200, 1000, found by a stress round); it is now bisected
+    on the exact polygons, the same at every grid to 1e-10. Checked against an
+    independent LP (scipy's HiGHS): some (s̈, ṡ² ≥ 0) and tensions in the box with
+    G t = u s̈ + v₂ ṡ² + v₀ exist 1e-8 before the point and none 1e-8 after it."""
+    from pathlib import Path
+
+    from scipy.optimize import linprog
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm-no-tensions-stretch.toml"))
+    sols = [solve(prob, grid=N) for N in (50, 200, 1000)]
+    assert all(s.status is Status.INFEASIBLE for s in sols)
+    at = [s.infeasible_at for s in sols]
+    assert max(at) - min(at) < 1e-10, at
+    from tens_ocp.mintime.common import path_dynamics
+
+    lo, hi = prob.tension_bounds()
+    dyn = path_dynamics(prob)
+
+    def admissible(s: float) -> bool:
+        u, v2, v0, G = dyn.at(s)
+        n, m = G.shape
+        # variables (a, b, t): G t − u a − v₂ b = v₀, b ≥ 0, lo ≤ t ≤ hi
+        A_eq = np.hstack([-u[:, None], -v2[:, None], G])
+        bounds = [(None, None), (0.0, None)] + list(zip(lo, hi))
+        res = linprog(np.zeros(m + 2), A_eq=A_eq, b_eq=v0, bounds=bounds, method="highs")
+        return res.status == 0
+
+    assert admissible(at[1] - 1e-8) and not admissible(at[1] + 1e-8)
