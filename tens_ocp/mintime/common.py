@@ -240,6 +240,29 @@ def boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
                           lambda: _boundary_diagnosis(problem))
 
 
+def first_inadmissible(region: AdmissibleRegion, grid: np.ndarray, k: int, why: str,
+                        tol: float = 1e-12) -> tuple[float, str]:
+    """Where the stretch without admissible tensions that grid point ``k`` is the first
+    of begins, to ``tol``, with the polygon's reason there (``why`` that of grid point k).
+
+    Bisected between it and the grid point before on the exact polygons (nonempty or
+    not), so that the point the methods report does not move with their grid (it did:
+    0.44898, 0.44221, 0.44144 at grids 50, 200, 1000 on a two-link arm, against
+    0.440989), as the rank check's does not.
+    """
+    if k == 0:
+        return 0.0, why
+    lo, hi = float(grid[k - 1]), float(grid[k])
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        hp = region.halfplanes(mid)
+        if hp.feasible:
+            lo = mid
+        else:
+            hi, why = mid, hp.reason or why
+    return hi, why
+
+
 def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
     region = region_of(problem)
     dyn = path_dynamics(problem)

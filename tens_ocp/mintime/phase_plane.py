@@ -48,8 +48,8 @@ from ..region import _ALPHA_ZERO, AdmissibleRegion, HalfPlanes, Top, strip_secti
 from ..solution import Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
 from .compiled_bounds import ROW_C, CompiledBounds
-from .common import (boundary_diagnosis, end_speed_band, finish_solution, free_ends, make_region_stack,
-                     region_on_grid)
+from .common import (boundary_diagnosis, end_speed_band, finish_solution, first_inadmissible, free_ends,
+                     make_region_stack, region_on_grid)
 
 __all__ = ["PhasePlaneOptions", "solve"]
 
@@ -1373,26 +1373,6 @@ def _grid_region(problem: Problem, grid: np.ndarray, compiled: bool = True):
     return _Oracle(region, compiled), g, mvc, reasons, stack.accel_bounds
 
 
-def _first_inadmissible(region: AdmissibleRegion, grid: np.ndarray, k: int, why: str,
-                        tol: float = 1e-12) -> tuple[float, str]:
-    """Where the stretch without admissible tensions that grid point ``k`` is the first
-    of begins, to ``tol``: bisected between it and the grid point before on the exact
-    polygons (nonempty or not), so that the reported point does not move with the grid
-    (it did: 0.44898, 0.44221, 0.44144 at grids 50, 200, 1000 on a two-link arm), as the
-    rank check's; with the polygon's reason there."""
-    if k == 0:
-        return 0.0, why
-    lo, hi = float(grid[k - 1]), float(grid[k])
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        hp = region.halfplanes(mid)
-        if hp.feasible:
-            lo = mid
-        else:
-            hi, why = mid, hp.reason or why
-    return hi, why
-
-
 def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solution:
     """Minimum-time maneuver of ``problem`` by the phase-plane switching-point method.
 
@@ -1425,7 +1405,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     lo_t, hi_t = region.lower, region.upper
     if reasons:
         k = min(reasons)
-        s_bad, why = _first_inadmissible(region, grid, k, reasons[k])
+        s_bad, why = first_inadmissible(region, grid, k, reasons[k])
         return Solution(status=Status.INFEASIBLE, s=grid, mvc=mvc_grid,
                         message=f"no admissible tensions at s = {s_bad:.6g}: {why}",
                         infeasible_at=s_bad, tension_lower=lo_t, tension_upper=hi_t,

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..problem import Problem
 from ..solution import Solution, Status
-from .common import end_acceleration, end_speed_band, finish_solution, free_ends, make_region
+from .common import end_acceleration, end_speed_band, finish_solution, first_inadmissible, free_ends, make_region
 
 __all__ = ["ToppraOptions", "solve", "polygon_constraint"]
 
@@ -168,9 +168,9 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
                 tension_lower=region.lower, tension_upper=region.upper, s=grid)
     bad = [k for k, hp in enumerate(polys) if not hp.feasible]
     if bad:
-        k = bad[0]
-        return Solution(status=Status.INFEASIBLE, infeasible_at=float(grid[k]),
-                        message=f"no admissible tensions at s = {grid[k]:.6g}: {polys[k].reason}",
+        s_bad, why = first_inadmissible(region, grid, bad[0], polys[bad[0]].reason)
+        return Solution(status=Status.INFEASIBLE, infeasible_at=s_bad,
+                        message=f"no admissible tensions at s = {s_bad:.6g}: {why}",
                         stats={"wall_s": time.perf_counter() - t0}, **base)
     t_region = time.perf_counter() - t0
     mvc = np.array([_top(hp) for hp in polys])

@@ -247,15 +247,15 @@ def test_the_first_point_without_admissible_tensions_is_refined_between_grid_poi
     """A two-link arm under gravity along a spline that no tensions hold from s ≈ 0.440989
     on, at any speed: the reported point was the first grid point past it (0.44898,
     0.44221, 0.44144 at grids 50, 200, 1000, found by a stress round); it is now bisected
-    on the exact polygons, the same at every grid to 1e-10. Checked against an
-    independent LP (scipy's HiGHS): some (s̈, ṡ² ≥ 0) and tensions in the box with
+    on the exact polygons, the same at every grid to 1e-10, and toppra's too. Checked
+    against an independent LP (scipy's HiGHS): some (s̈, ṡ² ≥ 0) and tensions in the box with
     G t = u s̈ + v₂ ṡ² + v₀ exist 1e-8 before the point and none 1e-8 after it."""
     from pathlib import Path
 
     from scipy.optimize import linprog
 
     prob = load_problem(str(Path(__file__).parent / "data" / "arm-no-tensions-stretch.toml"))
-    sols = [solve(prob, grid=N) for N in (50, 200, 1000)]
+    sols = [solve(prob, grid=N) for N in (50, 200, 1000)] + [solve(prob, method="toppra", grid=200)]
     assert all(s.status is Status.INFEASIBLE for s in sols)
     at = [s.infeasible_at for s in sols]
     assert max(at) - min(at) < 1e-10, at
