@@ -79,7 +79,11 @@ second derivatives (measured on helix-mcmp, N = 100: 11 s instead of 30 s).
 guess is a slow admissible profile: ``ṡ² = b(s) = b₀(1 − s) + b₁ s + 4B s(1 − s)``
 (constant acceleration near rest ends) with the largest B (within a factor 2) for which
 the project's allocation finds admissible tensions on a check grid; or the phase-plane or
-convex solution (``warm_start``).
+convex solution (``warm_start``). Where no slow profile is admissible the phase-plane
+solution is the start; where there is none either and the phase plane locates why
+(infeasible, with its path point), that verdict is returned and the NLP not solved: from
+an inadmissible start Ipopt can only end at a point of local infeasibility, no proof,
+after up to half a minute.
 """
 
 from __future__ import annotations
@@ -339,7 +343,20 @@ def _guess(problem: Problem, opts: CollocationOptions, check: PathDynamicsGrid) 
     ref = _solved_by(problem, "phase-plane")
     if ref.ok:
         return _profile_of(ref), f"phase-plane (T = {ref.T:.6g} s; no slow profile was admissible)"
+    if ref.status is Status.INFEASIBLE:
+        raise _NoStart(ref)
     return prof, f"{prof.source} (not admissible; nor is there a phase-plane solution to start from)"
+
+
+class _NoStart(Exception):
+    """No admissible profile to start from, and the phase plane locates why: the NLP is not
+    run (Ipopt ground 27 s from an inadmissible slow profile to fail on a hanging link whose
+    end speed cannot be reached, which ``tens_ocp.solve`` then explained by the same
+    verdict)."""
+
+    def __init__(self, ref: Solution) -> None:
+        super().__init__(ref.message)
+        self.ref = ref
 
 
 # ---------------------------------------------------------------------------------------
@@ -594,7 +611,11 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
         loss = lost[0][1]
         return unsolved(Status.INFEASIBLE, loss.message, loss.s)
 
-    prof, note = _guess(problem, opts, check)
+    try:
+        prof, note = _guess(problem, opts, check)
+    except _NoStart as no:
+        return unsolved(Status.INFEASIBLE, f"{no.ref.message} (phase-plane check; collocation: no admissible "
+                                           "profile to start from, the NLP was not solved)", no.ref.infeasible_at)
     stats["warm_start"] = note
     T0 = prof.T
     if not (np.isfinite(T0) and T0 > 0):

@@ -245,22 +245,24 @@ def test_lagrange_coefficients_differentiate_polynomials_exactly():
         assert co.dstart @ x == pytest.approx(p.deriv()(0.0), abs=1e-12)
 
 
-def test_gravity_that_cannot_be_held_fails_with_ipopts_message(tmp_path):
+def test_gravity_that_cannot_be_held_is_the_phase_planes_verdict(tmp_path):
     """Tendons of 10 N cannot hold the vertical pulley link: no slow profile is admissible,
-    Ipopt ends at a point of local infeasibility, and since the NLP is not convex the
-    result is 'failed' with Ipopt's status (the convex method proves infeasibility).
-    The module is called directly: :func:`tens_ocp.solve` decides this case before any
-    method runs (the end-state check, asserted last)."""
+    and the phase plane, asked for a start instead, locates why (the link cannot start
+    from rest against gravity, at s = 0). The module reports that verdict without solving
+    the NLP (from an inadmissible profile Ipopt could only end at a point of local
+    infeasibility, no proof: it ground 27 s on a hanging link) and says so. The module is
+    called directly: :func:`tens_ocp.solve` decides this case before any method runs (the
+    end-state check, asserted last)."""
     from tens_ocp.mintime import collocation
 
     src = open(load_problem("pulley-link-vertical").source).read()
     f = tmp_path / "weak.toml"
     f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
     sol = collocation.solve(load_problem(str(f)), CollocationOptions(grid=30))
-    assert sol.status in (Status.FAILED, Status.INFEASIBLE)
+    assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
     assert math.isnan(sol.T)
-    assert "Ipopt" in sol.message and sol.stats["return_status"] in sol.message
-    assert "not admissible" in sol.message  # the initial guess says so too
+    assert "phase-plane check" in sol.message and "the NLP was not solved" in sol.message
+    assert "iterations" not in sol.stats  # Ipopt did not run
     shared = solve(load_problem(str(f)), method="collocation", grid=30)
     assert shared.status is Status.INFEASIBLE and shared.infeasible_at == 0.0
     assert "cannot start from rest" in shared.message
@@ -337,18 +339,21 @@ def test_a_solution_that_jumps_over_a_stretch_without_tensions_is_refused():
     0.74176) (a static closed form): Ipopt 'converged' to a solution whose first interval
     covers nearly the whole path (T = 134 s at N = 100, 'ok' before), or whose s runs
     backwards between the points (N = 20). Both are refused: the module says failed and
-    why; tens_ocp.solve then reports the phase plane's verdict, infeasible at its first
-    grid point past 0.25824."""
+    why. (Started from the convex solution, which does not exist, so that Ipopt runs
+    from the inadmissible slow profile: by default the module now takes the phase
+    plane's verdict when no admissible profile exists to start from.) tens_ocp.solve
+    reports that verdict, infeasible where the tensions give out, 0.25824 to the
+    bisection's 1e-12."""
     from tens_ocp.mintime.collocation import solve as collocation
 
     prob = load_problem(str(DATA / "free-bar-sag.toml"))
-    raw = collocation(prob, CollocationOptions(grid=20))
+    raw = collocation(prob, CollocationOptions(grid=20, warm_start="convex"))
     assert raw.status is Status.FAILED
     assert "between its collocation points" in raw.message
     sol = solve(prob, method="collocation", grid=20)
     assert sol.status is Status.INFEASIBLE
-    assert 0.25824 < sol.infeasible_at < 0.25824 + 1e-3  # the phase plane's grid of 1000 points
-    assert "collocation: Ipopt converged" in sol.message
+    assert sol.infeasible_at == pytest.approx(0.25824, abs=1e-5)  # the static closed form, to its digits
+    assert "phase-plane check" in sol.message
 
 
 def test_no_admissible_slow_profile_starts_from_the_phase_plane():

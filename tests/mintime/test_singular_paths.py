@@ -270,8 +270,9 @@ def test_a_curve_that_stalls_at_the_end_is_infeasible_for_every_method():
     reaches b = 0 about b₁/(2 a_lo) before s = 1 (the local closed form of b′ = 2 a_lo,
     3.5e-4). The phase plane's margin event (its velocity row b ≥ 0) fired with the stall
     in one step, and the solvers crashed on a non-finite start (found by a stress round);
-    now the methods say infeasible there (collocation too, after 27 s of Ipopt: left out
-    here), and the CLI exits 1."""
+    now every method says infeasible there (collocation, which has no admissible profile
+    to start from, takes the phase plane's verdict instead of 27 s of Ipopt), and the CLI
+    exits 1."""
     from tens_ocp.cli import main
     from tens_ocp.mintime.common import region_of
 
@@ -281,7 +282,7 @@ def test_a_curve_that_stalls_at_the_end_is_infeasible_for_every_method():
     a_lo = region_of(prob).halfplanes(1.0).accel_bounds(b1)[0]
     assert a_lo > 0
     expected = 1.0 - b1 / (2.0 * a_lo)
-    for method in ("phase-plane", "convex", "toppra"):
+    for method in ("phase-plane", "convex", "collocation", "toppra"):
         sol = solve(prob, method=method, grid=200)
         assert sol.status is Status.INFEASIBLE, (method, sol.message)
         # the phase plane to its integration (the local form's curvature: 1e-5); toppra
