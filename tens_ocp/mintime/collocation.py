@@ -685,9 +685,9 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     # (the profile's own s̈ at s = 0, which is reported there): unconstrained, its
     # tensions came out up to 1e-4 N beyond a limit with a start speed
     sdd0 = ca.mtimes(ca.DM(co.dstart).T, SDall[:, 0]) * N / (Th * T0**2)
-    T0n = ca.DM(box.centre) + ca.DM(box.radius) * X[L["w0"]]
+    tens0 = ca.DM(box.centre) + ca.DM(box.radius) * X[L["w0"]]  # the start node's tensions (N)
     lam0 = X[L["lam0"]] if with_lambda else None
-    cons += [ca.vec(c) for c in _constraints(model.function(Sn[0]), SDn[0] / T0, sdd0, T0n, lam0, n, m, box,
+    cons += [ca.vec(c) for c in _constraints(model.function(Sn[0]), SDn[0] / T0, sdd0, tens0, lam0, n, m, box,
                                               torque_scale, lam_scale)]
     g = ca.vertcat(*cons)
     n_bounds = 2 * m * (K + 1) + 2 * (N + 1 + K) + K

@@ -248,7 +248,7 @@ def first_inadmissible(region: AdmissibleRegion, grid: np.ndarray, k: int, why: 
     Bisected between it and the grid point before on the exact polygons (nonempty or
     not), so that the point the methods report does not move with their grid (it did:
     0.44898, 0.44221, 0.44144 at grids 50, 200, 1000 on a two-link arm, against
-    0.440989), as the rank check's does not.
+    0.440989), as the rank check's point does not either (:func:`rank_loss`).
     """
     if k == 0:
         return 0.0, why

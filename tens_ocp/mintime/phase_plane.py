@@ -993,10 +993,9 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
     Returns the switching point: the largest s < s_hit where ``2 a_lo − MVC′ > 0``
     (0.0 if the MVC is controllable all the way to the start). The grid is scanned
     leftwards in growing blocks of points evaluated together (:func:`_first_true`); the
-    switching point is then
-    located between the first grid point where the test holds and its right neighbour,
-    to 1e-13, by Brent's method (:func:`_boundary`), and moved onto a kink of the MVC just
-    left of it if there is one (:func:`_kink_left`).
+    switching point is then located between the first grid point where the test holds and
+    its right neighbour, to 1e-13, by Brent's method (:func:`_boundary`), and moved onto a
+    kink of the MVC just left of it if there is one (:func:`_kink_left`).
     """
     ks = np.nonzero(grid < s_hit)[0][::-1]
     j = _first_true(lambda k: _uncontrollable(oracle, grid[ks[k]], mvc_grid[ks[k]]), ks.size)
@@ -1150,17 +1149,15 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
         if arc.status < 0:
             raise _Infeasible(s_cur, f"deceleration curve integration failed: {arc.message}")
         s_stop = arc.t_end
-        if arc.fired[1]:
+        # a stall: its event, or the margin's velocity row b ≥ 0 firing with it in the same
+        # step at b = 0 (with the MVC well above: not a curve that met an MVC at zero speed)
+        if arc.fired[1] or (arc.fired[0] and float(arc.dense(s_stop)[0]) <= 1e-12 * (1.0 + b_cur)
+                            and not oracle.mvc(s_stop) <= 1e-9 * (1.0 + b_cur)):
             raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even "
                               "maximum deceleration brings the speed to zero there")
         pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=arc.dense: d(s)[0], arc.dense.breaks()))
         if s_stop <= 0.0 or not arc.fired[0]:
             break
-        if float(arc.dense(s_stop)[0]) <= 1e-12 * (1.0 + b_cur) and not oracle.mvc(s_stop) <= 1e-9 * (1.0 + b_cur):
-            # at b = 0 the margin's velocity row fires with the stall, in the same step (the
-            # MVC well above: not a curve that met an MVC at zero speed)
-            raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even maximum "
-                              "deceleration brings the speed to zero there")
         s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
         if s_sw < s_stop:
             pieces.append(_Piece(s_sw, s_stop, "mvc", lambda x: oracle.tops_many(np.atleast_1d(x))[0]))

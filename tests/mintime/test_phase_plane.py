@@ -234,13 +234,18 @@ def test_curves_that_meet_the_mvc_at_once_do_not_creep():
     started at the switching point there met the MVC again within 1e-12, and the next
     search returned the same point; the curves crept left by ~1e-13 each until 'more
     than 200 switching curves' at grid 200 (found by a stress round). Now ok, with the T
-    of grid 100, which never crept: within 1e-9 (measured 1.9e-11)."""
+    of grid 100, which never crept: within 1e-9 (measured 1.9e-11). Checked against the
+    convex method too: its Richardson extrapolation from N = 1000 and 2000 is 1.3e-4 from
+    the phase plane here (the path's slow stretches leave a large second-order term:
+    1.9e-5 from N = 4000 and 8000), so 3e-4."""
     from pathlib import Path
 
     prob = load_problem(str(Path(__file__).parent / "data" / "arm-spline-mvc-corner.toml"))
     at_200, at_100 = solve(prob, grid=200), solve(prob, grid=100)
     assert at_200.ok and at_100.ok, (at_200.message, at_100.message)
     assert at_200.T == pytest.approx(at_100.T, rel=1e-9)
+    T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
+    assert at_200.T == pytest.approx(2.0 * T2 - T1, rel=3e-4)
 
 
 def test_the_first_point_without_admissible_tensions_is_refined_between_grid_points():
