@@ -115,6 +115,16 @@ def ipopt_options(tol: float, max_iter: int, *, linear: bool = False, exact_boun
         "acceptable_constr_viol_tol": 100.0 * tol,
         "acceptable_dual_inf_tol": 100.0 * tol,
         "acceptable_compl_inf_tol": 100.0 * tol,
+        # MUMPS workspace: 5 % over its own estimate instead of Ipopt's default 1000 %
+        # (Ipopt enlarges it and refactorizes if MUMPS reports it too small). The oversized
+        # block was allocated and released at every factorization; together with no
+        # forced refinement step (below) helix-mcmp convex at N = 1000 went from 0.99 to
+        # 0.86 s (best of 6, interleaved in one process), with the same iterates.
+        "mumps_mem_percent": 5,
+        # iterative refinement only when the residual asks for it (residual_ratio_max),
+        # not one forced step per solve: on every named problem, convex at N = 100 and
+        # 1000 and collocation at N = 50 and 100, the iteration counts and T are unchanged
+        "min_refinement_steps": 0,
     }
     if linear:
         ip["jac_c_constant"] = "yes"
