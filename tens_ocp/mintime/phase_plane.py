@@ -987,7 +987,7 @@ def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = Non
 _BIG = 1e300  # a test value standing for ±inf in the root searches
 
 
-def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.ndarray) -> float:
+def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray) -> float:
     """From a point where a backward curve met the MVC, ride left while controllable.
 
     Returns the switching point: the largest s < s_hit where ``2 a_lo − MVC′ > 0``
@@ -998,7 +998,7 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray, mvc_grid: np.nda
     kink of the MVC just left of it if there is one (:func:`_kink_left`).
     """
     ks = np.nonzero(grid < s_hit)[0][::-1]
-    j = _first_true(lambda k: _uncontrollable(oracle, grid[ks[k]], mvc_grid[ks[k]]), ks.size)
+    j = _first_true(lambda k: _uncontrollable(oracle, grid[ks[k]]), ks.size)
     if j is None:
         return 0.0
     lo, hi = float(grid[ks[j]]), (float(grid[ks[j - 1]]) if j > 0 else s_hit)
@@ -1072,43 +1072,102 @@ def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
     """Where a profile riding the MVC from ``s0`` must leave it (``s1`` if it can ride to
     the end of the piece): the first s in ``[s0, s1]`` where :func:`_exit_value` turns
     positive, bracketed on the grid points inside and located to 1e-13 by :func:`_boundary`
-    (``s0`` for a ride shorter than ``_KINK_SPAN``)."""
+    (``s0`` for a ride shorter than ``_KINK_SPAN``), then moved onto a kink of the MVC just
+    right of it if the MVC is a trajectory up to there (:func:`_kink_right`)."""
     pts = np.concatenate([[s0], grid[(grid > s0) & (grid < s1)], [s1]])
     j = _first_true(lambda k: _exit_value(oracle, pts[k]) > 0, pts.size)
     if j is None:
         return s1
-    if j == 0:
-        return s0
-    end = _boundary(lambda x: _exit_value(oracle, x), float(pts[j - 1]), float(pts[j]))
+    end = s0 if j == 0 else _boundary(lambda x: _exit_value(oracle, x), float(pts[j - 1]), float(pts[j]))
     # a ride shorter than the slopes' resolution is the test's tolerance at a tangent
     # point, not an arc: leave at once (an accelerating curve meets a real one again)
-    return s0 if end - s0 < _KINK_SPAN else end
+    return _kink_right(oracle, s0 if end - s0 < _KINK_SPAN else end, s1)
 
 
 _KINK_SPAN = 4e-7  # a few times the slopes' difference step (1e-7)
+
+SEARCH_MIN_POINTS = 256
+"""Fewest points over [0, 1] the switching-point searches scan, whatever the grid."""
+
+
+def _search_points(grid: np.ndarray) -> np.ndarray:
+    """The points the switching-point searches scan (:func:`_ride_left`, :func:`_mvc_exit`):
+    the grid's, and ``SEARCH_MIN_POINTS`` + 1 equally spaced ones.
+
+    A search brackets a change of its test between neighbouring points; a stretch of MVC
+    that cannot be followed, shorter than their spacing, is missed. On a two-link arm
+    along a spline one 0.0099 long began at a corner of the MVC between the grid-50
+    points 0.102 and 0.122: B rode the MVC over it and T came out 2.4e-4 low, with no
+    violation at any grid point (grids 100 to 2000 agree to 2e-8). The scan's cost is
+    about 30 µs a point (compiled tops) over the stretches ridden.
+    """
+    return np.union1d(grid, np.linspace(0.0, 1.0, SEARCH_MIN_POINTS + 1))
 
 
 def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float = 1e-14) -> float:
     """The switching point at a kink of the MVC up to ``span`` left of ``s``, else ``s``.
 
-    Where the top of the polygon changes vertex the MVC has a kink and ``a_lo`` at the top
-    jumps. A switching point located with finite-difference slopes (step 1e-7) lies up to
-    that step right of such a kink, on the MVC a deceleration curve cannot leave (it
-    would meet the MVC again at once). The jump is bracketed by 16-section (batched tops;
-    Brent's answer could fall on either side of it) to ``tol``, and the bracket's left end
-    returned. A jump is a change of ``a_lo`` over ``span`` above 1e-6 relative with
-    ``a_lo`` at the middle of the span near one end's value, not halfway as a smooth
-    ``a_lo`` (changing by ``span · a_lo′``) would be.
+    Where the top of the polygon changes vertex the MVC has a kink and the a-range at the
+    top jumps. A switching point located with finite-difference slopes (step 1e-7) lies
+    up to that step right of such a kink, on the MVC a deceleration curve cannot leave
+    (it would meet the MVC again at once). The kink is a jump of ``a_lo``
+    (:func:`_jump`), and the bracket's left end is returned.
     """
-    lo, hi = max(s - span, 0.0), s
-    a_left, a_mid, a_right = oracle.tops_many(np.array([lo, 0.5 * (lo + hi), hi]))[1]
-    jump = abs(a_left - a_right)
-    if not (jump > 1e-6 * (1.0 + abs(a_left) + abs(a_right))
-            and min(abs(a_mid - a_left), abs(a_mid - a_right)) < 0.25 * jump):
-        return s  # no change, or a smooth one (a_lo halfway at the middle)
+    at = _jump(oracle, max(s - span, 0.0), s, 1, tol)
+    return s if at is None else at
+
+
+def _kink_right(oracle: _Oracle, s: float, s1: float, span: float = _KINK_SPAN, tol: float = 1e-14) -> float:
+    """The exit from an MVC ride at a kink of the MVC up to ``span`` right of ``s`` (not
+    past ``s1``), else ``s``: the mirror of :func:`_kink_left` for :func:`_mvc_exit`.
+
+    Where the exit test's forward difference (step 1e-7) straddles a kink, it turns
+    positive up to that step left of it, on a stretch of MVC the profile can still ride:
+    an accelerating curve started there met the MVC again within 1e-12, each time, until
+    ``max_arcs`` (a two-link arm on a spline at grid 50, where the MVC is set by a row
+    with |α| ~ 1e-7 and rises with slope 2 a_hi up to a corner 1e-8 on). The kink is a
+    jump of ``a_hi`` (:func:`_jump`). The exit moves onto it only if the MVC is a
+    trajectory up to there: on four equal chords of ``[s, kink]`` half the chord slope
+    is at most ``a_hi`` at the top, with :func:`_exit_value`'s tolerance; else ``s``.
+    """
+    hi = min(s + span, s1)
+    at = _jump(oracle, s, hi, 2, tol) if hi > s else None
+    if at is None or not at > s:
+        return s
+    x = s + (at - s) * np.arange(5) / 4.0
+    b, _, a_hi = oracle.tops_many(x)
+    half = 0.5 * np.diff(b) / np.diff(x)
+    rideable = half <= a_hi[:-1] + 1e-6 * (1.0 + np.abs(a_hi[:-1]) + np.abs(half))
+    return at if bool(np.all(rideable)) else s
+
+
+def _jump(oracle: _Oracle, lo: float, hi: float, col: int, tol: float) -> float | None:
+    """Where the top's ``a_lo`` (``col`` 1) or ``a_hi`` (``col`` 2) jumps in ``[lo, hi]``:
+    the left end of a bracket of the jump ``tol`` wide, or None if it changes smoothly.
+
+    The value is sampled at five points across the interval (one batched tops call); a
+    jump is one difference between neighbouring samples above 1e-6 relative and more
+    than ``_JUMP_RATIO`` times every other one, where a smooth value changes by about the
+    same over each quarter. The jump is then bracketed by 16-section (Brent's answer
+    could fall on either side of it).
+
+    The ratio test replaced a three-sample one (the value at the middle near one end's),
+    which a smooth ``a_lo`` fooled when ``hi`` itself lay on a kink, 1e-13 from a vertex
+    where the top's a-range is a short edge: ``a_lo`` rose linearly by 2.7e-4 over the
+    span and its value at ``hi`` was off that line by 1.5e-4, so the switching point moved
+    3.2e-7 left of the true corner and the forward pass crept along the MVC (a two-link
+    arm on a spline, "more than 200 switching curves" at grid 2000).
+    """
+    x = lo + (hi - lo) * np.arange(5) / 4.0
+    a = oracle.tops_many(x)[col]
+    d = np.abs(np.diff(a))
+    k = int(np.argmax(d))
+    if not (d[k] > 1e-6 * (1.0 + abs(a[0]) + abs(a[-1])) and d[k] > _JUMP_RATIO * np.max(np.delete(d, k))):
+        return None
+    lo, hi, a_left, a_right = float(x[k]), float(x[k + 1]), a[k], a[k + 1]
     while hi - lo > tol:
         x = lo + (hi - lo) * np.arange(1, 16) / 16.0
-        a = oracle.tops_many(x)[1]
+        a = oracle.tops_many(x)[col]
         right = np.nonzero(np.abs(a - a_right) < np.abs(a - a_left))[0]  # already past the jump
         if right.size:
             k = int(right[0])
@@ -1116,6 +1175,9 @@ def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float =
         else:
             lo = float(x[-1])
     return lo
+
+
+_JUMP_RATIO = 8.0  # a jump against the largest other quarter's change of a smooth value
 
 
 def _classify(oracle: _Oracle, s: float) -> str:
@@ -1128,8 +1190,8 @@ def _classify(oracle: _Oracle, s: float) -> str:
     return "discontinuity" if jump else "tangent"
 
 
-def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndarray,
-              opts: PhasePlaneOptions, s_end: float = 1.0) -> list[_Piece]:
+def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneOptions,
+              s_end: float = 1.0) -> list[_Piece]:
     """Upper boundary B(s) of the controllable states, as pieces ordered by s, from the
     end state ``(s_end, b_end)`` (``s_end < 1`` next to a zero-inertia end, see :func:`solve`)."""
     pieces: list[_Piece] = []
@@ -1158,7 +1220,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, mvc_grid: np.ndar
         pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=arc.dense: d(s)[0], arc.dense.breaks()))
         if s_stop <= 0.0 or not arc.fired[0]:
             break
-        s_sw = _ride_left(oracle, s_stop, grid, mvc_grid)
+        s_sw = _ride_left(oracle, s_stop, grid)
         if s_sw < s_stop:
             pieces.append(_Piece(s_sw, s_stop, "mvc", lambda x: oracle.tops_many(np.atleast_1d(x))[0]))
         if s_sw <= 0.0:
@@ -1417,12 +1479,13 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         s_end, s_start = 1.0, 0.0
         if free1:  # start the backward pass next to the end, at its velocity limit
             b1, s_end = _end_speed2(problem, 1.0), 1.0 - _EPS_END
-        B = _backward(oracle, b1, grid, mvc_grid, opts, s_end=s_end)
+        search = _search_points(grid)
+        B = _backward(oracle, b1, search, opts, s_end=s_end)
         if free1:
             B.append(_constant_piece(s_end, 1.0, "decel", b1))
         if free0:
             b0, s_start = min(_end_speed2(problem, 0.0), _piece_at(B, _EPS_END).b(_EPS_END)), _EPS_END
-        pieces, switches = _forward(oracle, b0, B, grid, opts, s_start=s_start, s_stop=s_end)
+        pieces, switches = _forward(oracle, b0, B, search, opts, s_start=s_start, s_stop=s_end)
         if free0:
             pieces.insert(0, _constant_piece(0.0, s_start, "accel", b0))
         if free1 and pieces[-1].s1 < 1.0:

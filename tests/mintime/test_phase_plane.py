@@ -246,6 +246,42 @@ def test_curves_that_meet_the_mvc_at_once_do_not_creep():
     assert at_200.T == pytest.approx(at_100.T, rel=1e-9)
     T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
     assert at_200.T == pytest.approx(2.0 * T2 - T1, rel=3e-4)
+    # at grid 2000 the corner's switching point was moved 3.2e-7 left of it, onto a
+    # "kink" that a smooth a_lo had faked (the three-sample jump test), and the forward
+    # curves crept there instead; same tolerance as above (measured 6.7e-11)
+    at_2000 = solve(prob, grid=2000)
+    assert at_2000.ok, at_2000.message
+    assert at_2000.T == pytest.approx(at_100.T, rel=1e-9)
+
+
+def test_a_stretch_of_mvc_shorter_than_the_grid_spacing_is_not_ridden():
+    """A two-link arm along a spline whose MVC cannot be followed leftwards over
+    [0.1115, 0.1213], a stretch that begins at a corner of the MVC and lies between the
+    grid-50 points 0.102 and 0.122 (found by a stress round). The backward pass scanned
+    only the grid's points, missed it and rode the MVC over it: T came out 2.4e-4 below
+    the other grids', with no violation at any grid point; with the exit moved onto the
+    corner the forward pass had crept there instead ("more than 200 switching curves").
+    The searches now scan at least SEARCH_MIN_POINTS points whatever the grid. Checked
+    against grid 1000: the same switching points, to the searches' 1e-9 (their Brent
+    tolerance is 1e-13; the corner's is found by 16-section to 1e-14). T is not asserted
+    here: the MVC also dips to ṡ² ~ 3e-12 at s = 0.1045871, 3e-8 left of a switching
+    point, which the curves' steps cross between their ends (an open item)."""
+    from pathlib import Path
+
+    from tens_ocp.mintime.phase_plane import SEARCH_MIN_POINTS
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm-spline-short-uncontrollable.toml"))
+    coarse, fine = solve(prob, grid=50), solve(prob, grid=1000)
+    assert coarse.ok and fine.ok, (coarse.message, fine.message)
+    assert 1.0 / SEARCH_MIN_POINTS < 0.1213 - 0.1115 < 1.0 / 49  # the stretch between grid-50 points
+
+    def places(sol):
+        return np.unique(np.round([sw.s for sw in sol.switching_points], 9))
+
+    assert np.array_equal(places(coarse), places(fine)), (places(coarse), places(fine))
+    # the profile joins the deceleration curve that ends at the corner (0.1213460) at
+    # 0.1163715; riding the MVC over the stretch, it had met B at 0.117993 instead
+    assert np.any(np.abs(places(coarse) - 0.1163715) < 1e-6), places(coarse)
 
 
 def test_the_first_point_without_admissible_tensions_is_refined_between_grid_points():
