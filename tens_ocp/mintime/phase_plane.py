@@ -36,7 +36,7 @@ from typing import Callable
 
 import numpy as np
 from scipy.integrate import DOP853
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 # DOP853's dense output and step size control, for the compiled steps (scipy internals)
 from scipy.integrate._ivp.rk import MAX_FACTOR as _MAX_FACTOR
 from scipy.integrate._ivp.rk import MIN_FACTOR as _MIN_FACTOR
@@ -653,6 +653,14 @@ class _Unbounded(Exception):
         self.s = s
 
 
+class _Crossed(Exception):
+    """The profile passes above the MVC (:func:`_check_mvc_minima`)."""
+
+    def __init__(self, s: float, message: str) -> None:
+        super().__init__(message)
+        self.s, self.message = s, message
+
+
 class _Infeasible(Exception):
     def __init__(self, s: float, message: str) -> None:
         super().__init__(message)
@@ -1242,6 +1250,35 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
     return sorted(pieces, key=lambda p: p.s0)
 
 
+def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, mvc_grid: np.ndarray,
+                      opts: PhasePlaneOptions) -> None:
+    """Raise :class:`_Crossed` where the profile passes above the MVC at one of its minima.
+
+    The curves meet the MVC through an event tested at their step ends, so a dip of the
+    MVC narrower than a step goes unseen: on a two-link arm along a spline the MVC falls
+    to ṡ² ≈ 3e-12 at s = 0.1045871 (a tendon's static tension at its limit), over ~1e-7,
+    and a deceleration curve stepped over it at ṡ² ≈ 1e-7 (T came out 2.9202 s at every
+    grid, with no violation at any grid point; the convex method gave 2.2–2.4 s). Each
+    local minimum of the MVC on the grid is refined by bounded Brent minimization between
+    its neighbours (to 1e-10: a crossing of the integration tolerance shows on an MVC of
+    slope up to 10 on either side), and the profile may exceed the MVC there by the
+    integration tolerance only (1e3 times ``atol + rtol b``). A dip narrower than the grid
+    spacing that the grid's MVC does not show is not found. Measured ~1.5 ms a minimum on
+    the two-link models (~30 compiled tops), 80 ms on helix-mcmp at grid 200 (certified).
+    """
+    fin = np.isfinite(mvc_grid)
+    m = np.where(fin, mvc_grid, np.inf)
+    for k in np.nonzero(fin[1:-1] & (m[1:-1] < m[:-2]) & (m[1:-1] <= m[2:]))[0] + 1:
+        found = minimize_scalar(oracle.mvc, bounds=(float(grid[k - 1]), float(grid[k + 1])), method="bounded",
+                                options={"xatol": 1e-10})
+        s = float(found.x)
+        b = _piece_at(pieces, s).b(s)
+        if b - found.fun > 1e3 * (opts.atol + opts.rtol * abs(b)):
+            raise _Crossed(s, f"the profile passes above the MVC at s = {s:.9g} (ṡ² = {b:.6g} against the MVC's "
+                           f"{found.fun:.6g}): the MVC dips there over less than the integrator's steps, "
+                           "which step over it; no admissible profile was computed")
+
+
 def _piece_at(pieces: list[_Piece], s: float) -> _Piece:
     for p in pieces:
         if p.s0 - 1e-14 <= s <= p.s1 + 1e-14:
@@ -1444,7 +1481,9 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     -------
     Solution
         ``status`` ok with T and the profiles, or infeasible with the path point and the
-        reason (never an exception for an infeasible maneuver). ``stats``: ``wall_s``;
+        reason (never an exception for an infeasible maneuver); failed, with the point,
+        where the profile passes above the MVC at one of its minima, a dip the curves'
+        steps went over (:func:`_check_mvc_minima`), or s̈ is unbounded. ``stats``: ``wall_s``;
         ``region_evaluations`` (polygons built whole); ``certified_queries`` (answers from
         remembered facets, certified by an allocation), ``rewinds`` (curve integrations
         gone back to a step with a wrong answer), ``certified_tries`` (Runge–Kutta tries
@@ -1490,6 +1529,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             pieces.insert(0, _constant_piece(0.0, s_start, "accel", b0))
         if free1 and pieces[-1].s1 < 1.0:
             pieces.append(B[-1])
+        _check_mvc_minima(oracle, pieces, grid, mvc_grid, opts)
         b_arrive = pieces[-1].b(1.0)
         if abs(b_arrive - b1) > 1e-6 * max(1.0, b1):
             raise _Infeasible(1.0, f"the end speed² {b1:.6g} cannot be reached (the fastest admissible "
@@ -1499,6 +1539,9 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
                         infeasible_at=float(exc.s), tension_lower=lo_t, tension_upper=hi_t,
                         stats={"wall_s": time.perf_counter() - t0, "region_evaluations": oracle.evaluations},
                         **base)
+    except _Crossed as exc:
+        return Solution(status=Status.FAILED, s=grid, mvc=mvc_grid, infeasible_at=exc.s, message=exc.message,
+                        tension_lower=lo_t, tension_upper=hi_t, stats={"wall_s": time.perf_counter() - t0}, **base)
     except _Unbounded as exc:
         return Solution(status=Status.FAILED, s=grid, mvc=mvc_grid, infeasible_at=float(exc.s),
                         message=f"the path acceleration is unbounded at s = {exc.s:.6g} (the tendons do not "

@@ -258,30 +258,69 @@ def test_a_stretch_of_mvc_shorter_than_the_grid_spacing_is_not_ridden():
     """A two-link arm along a spline whose MVC cannot be followed leftwards over
     [0.1115, 0.1213], a stretch that begins at a corner of the MVC and lies between the
     grid-50 points 0.102 and 0.122 (found by a stress round). The backward pass scanned
-    only the grid's points, missed it and rode the MVC over it: T came out 2.4e-4 below
-    the other grids', with no violation at any grid point; with the exit moved onto the
-    corner the forward pass had crept there instead ("more than 200 switching curves").
-    The searches now scan at least SEARCH_MIN_POINTS points whatever the grid. Checked
-    against grid 1000: the same switching points, to the searches' 1e-9 (their Brent
-    tolerance is 1e-13; the corner's is found by 16-section to 1e-14). T is not asserted
-    here: the MVC also dips to ṡ² ~ 3e-12 at s = 0.1045871, 3e-8 left of a switching
-    point, which the curves' steps cross between their ends (an open item)."""
+    only the grid's points, missed it and rode the MVC over it: B was the MVC there, and
+    T came out 2.4e-4 below the other grids', with no violation at any grid point. The
+    searches now scan at least SEARCH_MIN_POINTS points whatever the grid. Checked on the
+    upper boundary B of the backward pass against grid 1000's: the same switching points
+    to the searches' 1e-9 (their Brent tolerance is 1e-13), the stretch's ends among them.
+    (The full solve of this file fails, loudly: see the next test.)"""
     from pathlib import Path
 
-    from tens_ocp.mintime.phase_plane import SEARCH_MIN_POINTS
+    from tens_ocp.mintime import phase_plane as pp
 
     prob = load_problem(str(Path(__file__).parent / "data" / "arm-spline-short-uncontrollable.toml"))
-    coarse, fine = solve(prob, grid=50), solve(prob, grid=1000)
-    assert coarse.ok and fine.ok, (coarse.message, fine.message)
-    assert 1.0 / SEARCH_MIN_POINTS < 0.1213 - 0.1115 < 1.0 / 49  # the stretch between grid-50 points
+    assert 1.0 / pp.SEARCH_MIN_POINTS < 0.1213 - 0.1115 < 1.0 / 49  # the stretch between grid-50 points
 
-    def places(sol):
-        return np.unique(np.round([sw.s for sw in sol.switching_points], 9))
+    def upper_boundary(N: int) -> np.ndarray:
+        grid = np.linspace(0.0, 1.0, N)
+        oracle = pp._grid_region(prob, grid)[0]
+        B = pp._backward(oracle, 0.0, pp._search_points(grid), pp.PhasePlaneOptions(grid=N))
+        return np.unique(np.round([p.s0 for p in B], 9))
 
-    assert np.array_equal(places(coarse), places(fine)), (places(coarse), places(fine))
-    # the profile joins the deceleration curve that ends at the corner (0.1213460) at
-    # 0.1163715; riding the MVC over the stretch, it had met B at 0.117993 instead
-    assert np.any(np.abs(places(coarse) - 0.1163715) < 1e-6), places(coarse)
+    coarse, fine = upper_boundary(50), upper_boundary(1000)
+    assert np.array_equal(coarse, fine), (coarse, fine)
+    for end in (0.1115265, 0.1213460):
+        assert np.any(np.abs(coarse - end) < 1e-6), coarse
+
+
+def test_a_dip_of_the_mvc_narrower_than_the_steps_fails_loudly():
+    """The same arm: its MVC falls to ṡ² ~ 1e-9 at s = 0.1045871 (a tendon's tension at
+    rest reaches its limit there) from ~1e-7 within 3e-8, and the deceleration curves
+    stepped over the dip at ṡ² ≈ 1e-7: T = 2.9202 s at every grid, no violation at any
+    grid point, while the convex method gave 2.2–2.4 s. The solver now refines the MVC's
+    minima on the grid and reports the crossing instead (status failed, with the point).
+    The dip is checked against an independent LP (scipy's HiGHS): the largest ṡ² with
+    admissible tensions there, max b over (s̈, b, t) with G t = u s̈ + v₂ b + v₀ and t in
+    the box, is below a tenth of the profile's 9.6e-8 at the point, and above 1e-6 at
+    1e-6 on either side."""
+    from pathlib import Path
+
+    from scipy.optimize import linprog
+
+    from tens_ocp.mintime.common import path_dynamics
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm-spline-short-uncontrollable.toml"))
+    for N in (50, 1000):
+        sol = solve(prob, grid=N)
+        assert sol.status is Status.FAILED, (N, sol.status, sol.message)
+        assert "passes above the MVC" in sol.message
+        assert sol.infeasible_at == pytest.approx(0.1045871, abs=1e-7)
+    lo, hi = prob.tension_bounds()
+    dyn = path_dynamics(prob)
+
+    def lp_mvc(s: float) -> float:
+        u, v2, v0, G = dyn.at(s)
+        n, m = G.shape
+        A_eq = np.hstack([-u[:, None], -v2[:, None], G])  # G t − u a − v₂ b = v₀
+        res = linprog(np.r_[0.0, -1.0, np.zeros(m)], A_eq=A_eq, b_eq=v0,
+                      bounds=[(None, None), (0.0, None)] + list(zip(lo, hi)), method="highs")
+        assert res.status == 0, res.message
+        return float(res.x[1])
+
+    at = float(sol.infeasible_at)
+    # HiGHS's feasibility tolerance (1e-7 on rows of ~10 N) leaves ṡ² accurate to ~1e-9
+    assert lp_mvc(at) < 9.6e-9  # measured 0.0: ten times below the profile at least
+    assert min(lp_mvc(at - 1e-6), lp_mvc(at + 1e-6)) > 1e-6  # measured 1.4e-6, 3.3e-6: narrow
 
 
 def test_the_first_point_without_admissible_tensions_is_refined_between_grid_points():
