@@ -1079,17 +1079,18 @@ def _slopes_right(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.n
 def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
     """Where a profile riding the MVC from ``s0`` must leave it (``s1`` if it can ride to
     the end of the piece): the first s in ``[s0, s1]`` where :func:`_exit_value` turns
-    positive, bracketed on the grid points inside and located to 1e-13 by :func:`_boundary`
-    (``s0`` for a ride shorter than ``_KINK_SPAN``), then moved onto a kink of the MVC just
-    right of it if the MVC is a trajectory up to there (:func:`_kink_right`)."""
+    positive, bracketed on the search points inside and located to 1e-13 by
+    :func:`_boundary` (``s0`` for a ride shorter than ``_KINK_SPAN``)."""
     pts = np.concatenate([[s0], grid[(grid > s0) & (grid < s1)], [s1]])
     j = _first_true(lambda k: _exit_value(oracle, pts[k]) > 0, pts.size)
     if j is None:
         return s1
-    end = s0 if j == 0 else _boundary(lambda x: _exit_value(oracle, x), float(pts[j - 1]), float(pts[j]))
+    if j == 0:
+        return s0
+    end = _boundary(lambda x: _exit_value(oracle, x), float(pts[j - 1]), float(pts[j]))
     # a ride shorter than the slopes' resolution is the test's tolerance at a tangent
     # point, not an arc: leave at once (an accelerating curve meets a real one again)
-    return _kink_right(oracle, s0 if end - s0 < _KINK_SPAN else end, s1)
+    return s0 if end - s0 < _KINK_SPAN else end
 
 
 _KINK_SPAN = 4e-7  # a few times the slopes' difference step (1e-7)
@@ -1121,42 +1122,18 @@ def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float =
     (it would meet the MVC again at once). The kink is a jump of ``a_lo``
     (:func:`_jump`), and the bracket's left end is returned.
     """
-    at = _jump(oracle, max(s - span, 0.0), s, 1, tol)
+    at = _jump(oracle, max(s - span, 0.0), s, tol)
     return s if at is None else at
 
 
-def _kink_right(oracle: _Oracle, s: float, s1: float, span: float = _KINK_SPAN, tol: float = 1e-14) -> float:
-    """The exit from an MVC ride at a kink of the MVC up to ``span`` right of ``s`` (not
-    past ``s1``), else ``s``: the mirror of :func:`_kink_left` for :func:`_mvc_exit`.
+def _jump(oracle: _Oracle, lo: float, hi: float, tol: float) -> float | None:
+    """Where the top's ``a_lo`` jumps in ``[lo, hi]``: the left end of a bracket of the
+    jump ``tol`` wide, or None if it changes smoothly.
 
-    Where the exit test's forward difference (step 1e-7) straddles a kink, it turns
-    positive up to that step left of it, on a stretch of MVC the profile can still ride:
-    an accelerating curve started there met the MVC again within 1e-12, each time, until
-    ``max_arcs`` (a two-link arm on a spline at grid 50, where the MVC is set by a row
-    with |α| ~ 1e-7 and rises with slope 2 a_hi up to a corner 1e-8 on). The kink is a
-    jump of ``a_hi`` (:func:`_jump`). The exit moves onto it only if the MVC is a
-    trajectory up to there: on four equal chords of ``[s, kink]`` half the chord slope
-    is at most ``a_hi`` at the top, with :func:`_exit_value`'s tolerance; else ``s``.
-    """
-    hi = min(s + span, s1)
-    at = _jump(oracle, s, hi, 2, tol) if hi > s else None
-    if at is None or not at > s:
-        return s
-    x = s + (at - s) * np.arange(5) / 4.0
-    b, _, a_hi = oracle.tops_many(x)
-    half = 0.5 * np.diff(b) / np.diff(x)
-    rideable = half <= a_hi[:-1] + 1e-6 * (1.0 + np.abs(a_hi[:-1]) + np.abs(half))
-    return at if bool(np.all(rideable)) else s
-
-
-def _jump(oracle: _Oracle, lo: float, hi: float, col: int, tol: float) -> float | None:
-    """Where the top's ``a_lo`` (``col`` 1) or ``a_hi`` (``col`` 2) jumps in ``[lo, hi]``:
-    the left end of a bracket of the jump ``tol`` wide, or None if it changes smoothly.
-
-    The value is sampled at five points across the interval (one batched tops call); a
+    It is sampled at five points across the interval (one batched tops call); a
     jump is one difference between neighbouring samples above 1e-6 relative and more
-    than ``_JUMP_RATIO`` times every other one, where a smooth value changes by about the
-    same over each quarter. The jump is then bracketed by 16-section (Brent's answer
+    than ``_JUMP_RATIO`` times every other one, where a smooth ``a_lo`` changes by about
+    the same over each quarter. The jump is then bracketed by 16-section (Brent's answer
     could fall on either side of it).
 
     The ratio test replaced a three-sample one (the value at the middle near one end's),
@@ -1167,7 +1144,7 @@ def _jump(oracle: _Oracle, lo: float, hi: float, col: int, tol: float) -> float 
     arm on a spline, "more than 200 switching curves" at grid 2000).
     """
     x = lo + (hi - lo) * np.arange(5) / 4.0
-    a = oracle.tops_many(x)[col]
+    a = oracle.tops_many(x)[1]
     d = np.abs(np.diff(a))
     k = int(np.argmax(d))
     if not (d[k] > 1e-6 * (1.0 + abs(a[0]) + abs(a[-1])) and d[k] > _JUMP_RATIO * np.max(np.delete(d, k))):
@@ -1175,7 +1152,7 @@ def _jump(oracle: _Oracle, lo: float, hi: float, col: int, tol: float) -> float 
     lo, hi, a_left, a_right = float(x[k]), float(x[k + 1]), a[k], a[k + 1]
     while hi - lo > tol:
         x = lo + (hi - lo) * np.arange(1, 16) / 16.0
-        a = oracle.tops_many(x)[col]
+        a = oracle.tops_many(x)[1]
         right = np.nonzero(np.abs(a - a_right) < np.abs(a - a_left))[0]  # already past the jump
         if right.size:
             k = int(right[0])
