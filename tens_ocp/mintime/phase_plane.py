@@ -1251,9 +1251,14 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
         s = float(found.x)
         b = _piece_at(pieces, s).b(s)
         if b - found.fun > 1e3 * (opts.atol + opts.rtol * abs(b)):
+            hint = ""
+            if found.fun < 1e-6 * float(np.max(m[fin])):
+                hint = (" The MVC all but touches zero there: the tendons can barely hold that configuration "
+                        "at rest, and a maneuver through it crawls, with a minimum time that depends on how "
+                        "close to zero the MVC comes (a path further from it is better conditioned).")
             raise _Crossed(s, f"the profile passes above the MVC at s = {s:.9g} (ṡ² = {b:.6g} against the MVC's "
                            f"{found.fun:.6g}): the MVC dips there over less than the integrator's steps, "
-                           "which step over it; no admissible profile was computed")
+                           "which step over it; no admissible profile was computed." + hint)
 
 
 def _piece_at(pieces: list[_Piece], s: float) -> _Piece:
