@@ -304,7 +304,7 @@ def test_a_dip_of_the_mvc_narrower_than_the_steps_fails_loudly():
         sol = solve(prob, grid=N)
         assert sol.status is Status.FAILED, (N, sol.status, sol.message)
         assert "passes above the MVC" in sol.message
-        assert "all but touches zero" in sol.message  # the hint: 1e-9 against an MVC of ~10
+        assert "all but touches zero" in sol.message  # the hint: ~1e-9 against an MVC up to 354
         assert sol.infeasible_at == pytest.approx(0.1045871, abs=1e-7)
     lo, hi = prob.tension_bounds()
     dyn = path_dynamics(prob)
