@@ -1233,21 +1233,35 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
 
     The curves meet the MVC through an event tested at their step ends, so a dip of the
     MVC narrower than a step goes unseen: on a two-link arm along a spline the MVC falls
-    to ṡ² ≈ 3e-12 at s = 0.1045871 (a tendon's static tension at its limit), over ~1e-7,
-    and a deceleration curve stepped over it at ṡ² ≈ 1e-7 (T came out 2.9202 s at every
-    grid, with no violation at any grid point; the convex method gave 2.2–2.4 s). Each
-    local minimum of the MVC on the grid is refined by bounded Brent minimization between
-    its neighbours (to 1e-10: a crossing of the integration tolerance shows on an MVC of
-    slope up to 10 on either side), and the profile may exceed the MVC there by the
-    integration tolerance only (1e3 times ``atol + rtol b``). A dip narrower than the grid
-    spacing that the grid's MVC does not show is not found. Measured ~1.5 ms a minimum on
-    the two-link models (~30 compiled tops), 80 ms on helix-mcmp at grid 200 (certified).
+    to ṡ² ~ 1e-9 at s = 0.1045871 (a tendon's static tension at its limit) from ~1e-7
+    within 3e-8, and a deceleration curve stepped over it at ṡ² ≈ 1e-7 (T came out
+    2.9202 s at every grid, with no violation at any grid point; the convex method gave
+    2.2–2.4 s). Each local minimum of the MVC on the grid is refined by bounded Brent
+    minimization between its neighbours (to 1e-10: a crossing of the integration
+    tolerance shows on an MVC of slope up to 10 on either side), and the profile may
+    exceed the MVC there by the integration tolerance only (1e3 times ``atol + rtol b``).
+
+    A minimum is not refined where the profile stays clearly below it: its largest value
+    at five equally spaced points over the two grid intervals, raised by eight times its
+    largest slope between neighbouring samples times half their spacing, is below the
+    MVC's value at the minimum's grid point, lowered by eight times the MVC's largest slope
+    between the three grid points times their spacing (bounds that hold unless a slope
+    there exceeds eight times the sampled ones). On the
+    named problems every minimum is skipped so; a refinement costs ~30 MVC evaluations
+    (~1.5 ms compiled, ~0.2 s certified on helix-mcmp). A dip narrower than the grid
+    spacing that the grid's MVC does not show is not found.
     """
     fin = np.isfinite(mvc_grid)
     m = np.where(fin, mvc_grid, np.inf)
     for k in np.nonzero(fin[1:-1] & (m[1:-1] < m[:-2]) & (m[1:-1] <= m[2:]))[0] + 1:
-        found = minimize_scalar(oracle.mvc, bounds=(float(grid[k - 1]), float(grid[k + 1])), method="bounded",
-                                options={"xatol": 1e-10})
+        lo, hi = float(grid[k - 1]), float(grid[k + 1])
+        mvc_lo = m[k] - 8.0 * np.max(np.abs(np.diff(m[k - 1:k + 2])))
+        x = np.linspace(lo, hi, 5)
+        prof = np.array([_piece_at(pieces, float(s)).b(float(s)) for s in x])
+        prof_hi = np.max(prof) + 8.0 * np.max(np.abs(np.diff(prof))) * 0.5
+        if prof_hi < mvc_lo:
+            continue
+        found = minimize_scalar(oracle.mvc, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
         s = float(found.x)
         b = _piece_at(pieces, s).b(s)
         if b - found.fun > 1e3 * (opts.atol + opts.rtol * abs(b)):
