@@ -142,16 +142,21 @@ class _Oracle:
         return self._fast
 
     def hp(self, s: float) -> HalfPlanes:
+        """The exact polygon at ``s`` (or a predicted point's within ``_NEAR``); raises
+        :class:`_NoTensions` where the polygon at ``s`` itself is empty."""
         s = float(min(max(s, 0.0), 1.0))
         hp = self._cache.get(s)
         if hp is None:
             hp = self._near_hp(s)
-        if hp is None:
+            if hp is not None:
+                return hp
             self.evaluations += 1
             hp = self.region.halfplanes(s)
             if len(self._cache) > 4096:
                 self._cache.clear()
             self._cache[s] = hp
+        if not hp.feasible:  # no tensions at any speed here: no maneuver along the path
+            raise _NoTensions(s, hp.reason)
         return hp
 
     def _near_point(self, s: float) -> float | None:
@@ -651,6 +656,14 @@ class _Unbounded(Exception):
     def __init__(self, s: float) -> None:
         super().__init__(s)
         self.s = s
+
+
+class _NoTensions(Exception):
+    """A polygon met between the grid points is empty (:meth:`_Oracle.hp`)."""
+
+    def __init__(self, s: float, reason: str) -> None:
+        super().__init__(reason)
+        self.s, self.reason = s, reason
 
 
 class _Crossed(Exception):
@@ -1535,6 +1548,16 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
                         infeasible_at=float(exc.s), tension_lower=lo_t, tension_upper=hi_t,
                         stats={"wall_s": time.perf_counter() - t0, "region_evaluations": oracle.evaluations},
                         **base)
+    except _NoTensions as exc:
+        # a stretch without tensions between two grid points (where the grid's polygons
+        # all exist): located from the grid point before it, as a grid point's would be
+        # (a two-link arm at grid 50: its curves had ground 146 s through the stretch
+        # until DOP853's step fell below the spacing of floats, at 0.428, not 0.425868)
+        k = int(np.searchsorted(grid, exc.s))
+        s_bad, why = first_inadmissible(region, np.array([grid[max(k - 1, 0)], exc.s]), 1, exc.reason)
+        return Solution(status=Status.INFEASIBLE, s=grid, mvc=mvc_grid, infeasible_at=s_bad,
+                        message=f"no admissible tensions at s = {s_bad:.6g}: {why}", tension_lower=lo_t,
+                        tension_upper=hi_t, stats={"wall_s": time.perf_counter() - t0}, **base)
     except _Crossed as exc:
         return Solution(status=Status.FAILED, s=grid, mvc=mvc_grid, infeasible_at=exc.s, message=exc.message,
                         tension_lower=lo_t, tension_upper=hi_t, stats={"wall_s": time.perf_counter() - t0}, **base)
