@@ -587,6 +587,15 @@ def _row_switches(s: np.ndarray, width: np.ndarray, used: np.ndarray, which: str
             break
         key = rows[i]
         if key != key0:
+            if not np.isfinite(used[key, last]):
+                # a row that bounds s̈ on the followed side at i but not at the point before
+                # (its α changed sign between them: a nearly flat row, a velocity limit
+                # there, whose bound sweeps through every value): a kink of unknown size
+                # between the points, to be stepped up to (infinite jump). On a pulley arm
+                # one step of 0.0023 past such a row at the start was accepted with error
+                # norm 0.4 and the curve came out 1.2e-3 off (T 1.4e-6)
+                found.append((float(0.5 * (s[last] + s[i])), np.inf))
+                break
             da = sign * (used[key, last] - used[key0, last])
             db = sign * (used[key, i] - used[key0, i])
             if not (np.isfinite(da) and np.isfinite(db) and da >= 0 > db):

@@ -254,6 +254,24 @@ def test_curves_that_meet_the_mvc_at_once_do_not_creep():
     assert at_2000.T == pytest.approx(at_100.T, rel=1e-9)
 
 
+def test_a_step_across_a_row_that_changes_side_is_retried_short():
+    """A two-link pulley arm along a clamped spline (found by a stress round): an
+    accelerating curve leaves the MVC at s = 0.2930348 where a polygon row's α changes sign
+    (a nearly flat row, a velocity limit there) between the first two points of the first
+    try. The kink hints could not tell a row that was not on the followed side at the point
+    before, and DOP853 accepted one step of 0.0023 with error norm 0.4: the curve came out
+    1.2e-3 off and T 1.4e-6 below T at rtol 1e-12, which takes 59 steps there. Such a
+    change is now a kink to step up to. Checked against the solve at rtol 1e-12 (atol
+    1e-14): within 1e-9, the default tolerance 1e-10 over the profile's 42 arcs
+    (measured 3.4e-12)."""
+    from pathlib import Path
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "pulley-arm-spline-flat-row.toml"))
+    default, tight = solve(prob, grid=200), solve(prob, grid=200, rtol=1e-12, atol=1e-14)
+    assert default.ok and tight.ok, (default.message, tight.message)
+    assert default.T == pytest.approx(tight.T, rel=1e-9)
+
+
 def test_a_stretch_of_mvc_shorter_than_the_grid_spacing_is_not_ridden():
     """A two-link arm along a spline whose MVC cannot be followed leftwards over
     [0.1115, 0.1213], a stretch that begins at a corner of the MVC and lies between the
