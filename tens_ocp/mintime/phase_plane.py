@@ -1128,9 +1128,10 @@ def _search_points(grid: np.ndarray) -> np.ndarray:
     A search brackets a change of its test between neighbouring points; a stretch of MVC
     that cannot be followed, shorter than their spacing, is missed. On a two-link arm
     along a spline one 0.0099 long began at a corner of the MVC between the grid-50
-    points 0.102 and 0.122: B rode the MVC over it and T came out 2.4e-4 low, with no
-    violation at any grid point (grids 100 to 2000 agree to 2e-8). The scan's cost is
-    about 30 µs a point (compiled tops) over the stretches ridden.
+    points 0.102 and 0.122: B rode the MVC over it and T came out 2.4e-4 below the other
+    grids', with no violation at any grid point (that path's MVC also dips where the
+    curves step over it, so its solve now fails: :func:`_check_mvc_minima`). The scan
+    costs about 30 µs a point (compiled tops) over the stretches ridden.
     """
     return np.union1d(grid, np.linspace(0.0, 1.0, SEARCH_MIN_POINTS + 1))
 
@@ -1268,10 +1269,10 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
     largest slope between neighbouring samples times half their spacing, is below the
     MVC's value at the minimum's grid point, lowered by eight times the MVC's largest slope
     between the three grid points times their spacing (bounds that hold unless a slope
-    there exceeds eight times the sampled ones). On the
-    named problems every minimum is skipped so; a refinement costs ~30 MVC evaluations
-    (~1.5 ms compiled, ~0.2 s certified on helix-mcmp). A dip narrower than the grid
-    spacing that the grid's MVC does not show is not found.
+    there exceeds eight times the sampled ones). On the named problems every minimum is
+    skipped so; a refinement costs ~30 MVC evaluations (~1.5 ms compiled, ~0.2 s
+    certified on helix-mcmp). A dip narrower than the grid spacing that the grid's MVC
+    does not show is not found.
     """
     fin = np.isfinite(mvc_grid)
     m = np.where(fin, mvc_grid, np.inf)
