@@ -1242,6 +1242,10 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
         drop = 1e-12 if creep == 0 else 1e-9 * 10.0 ** min(creep - 1, 2)
         s_cur, b_cur = s_sw, oracle.mvc(s_sw) * (1 - drop)
         if not np.isfinite(b_cur):  # no MVC there: the curve left the region through a least speed
+            # or into a stretch without tensions, whose start is then the verdict (as where a
+            # grid point falls in it: a two-link arm had reported 0.914277 at grids 50 and 200,
+            # the stretch's end, and 0.909845 at 1000)
+            oracle.hp(s_sw)  # raises _NoTensions where the polygon is empty
             raise _Infeasible(s_sw, f"the end state cannot be reached from s < {s_sw:.6g}: the deceleration "
                               "curve leaves the admissible region there below its least admissible speed (no "
                               "tensions hold the structure that slowly)")

@@ -342,24 +342,29 @@ def test_a_dip_of_the_mvc_narrower_than_the_steps_fails_loudly():
     assert min(lp_mvc(at - 1e-6), lp_mvc(at + 1e-6)) > 1e-6  # measured 1.4e-6, 3.3e-6: narrow
 
 
-@pytest.mark.parametrize("name", ["arm-no-tensions-stretch", "arm-no-tensions-between-grid-points"])
-def test_the_first_point_without_admissible_tensions_is_refined_between_grid_points(name):
-    """Two-link arms under gravity along splines that no tensions hold, at any speed, from
-    s ≈ 0.440989 on (the first file) and over a stretch from s ≈ 0.425868 that no grid-50
-    point falls in (the second; both found by stress rounds). The reported point was the
-    first grid point past it (0.44898, 0.44221, 0.44144 at grids 50, 200, 1000); it is
-    now bisected on the exact polygons, the same at every grid to 1e-10, and toppra's
-    too. On the second file at grid 50 the curves had run into the stretch and ground for
-    146 s until DOP853's step fell below the spacing of floats, reporting 0.428028; an
-    empty polygon met anywhere now ends the solve with the stretch's start. Checked against an
-    independent LP (scipy's HiGHS): some (s̈, ṡ² ≥ 0) and tensions in the box with
+@pytest.mark.parametrize("name, toppra_grid", [("arm-no-tensions-stretch", 200),
+                                               ("arm-no-tensions-between-grid-points", 200),
+                                               ("arm-no-tensions-before-the-end", 1000)])
+def test_the_first_point_without_admissible_tensions_is_refined_between_grid_points(name, toppra_grid):
+    """Two-link arms along splines that no tensions hold, at any speed, from s ≈ 0.440989
+    on (the first file), over a stretch from s ≈ 0.425868 that no grid-50 point falls in
+    (the second) and over [0.909845, 0.914277], right of which the end lies (the third;
+    all found by stress rounds). The reported point was the first grid point past it
+    (0.44898, 0.44221, 0.44144 at grids 50, 200, 1000); it is now bisected on the exact
+    polygons, the same at every grid to 1e-10, and toppra's too on a grid with a point in
+    the stretch (toppra sees only its grid). On the second file at grid 50 the curves had
+    run into the stretch and ground for 146 s until DOP853's step fell below the spacing of
+    floats, reporting 0.428028; an empty polygon met anywhere now ends the solve with the
+    stretch's start. On the third, at grids 50 and 200, the backward pass from the end
+    met the stretch and reported its end, 0.914277. Checked against an independent LP
+    (scipy's HiGHS): some (s̈, ṡ² ≥ 0) and tensions in the box with
     G t = u s̈ + v₂ ṡ² + v₀ exist 1e-8 before the point and none 1e-8 after it."""
     from pathlib import Path
 
     from scipy.optimize import linprog
 
     prob = load_problem(str(Path(__file__).parent / "data" / f"{name}.toml"))
-    sols = [solve(prob, grid=N) for N in (50, 200, 1000)] + [solve(prob, method="toppra", grid=200)]
+    sols = [solve(prob, grid=N) for N in (50, 200, 1000)] + [solve(prob, method="toppra", grid=toppra_grid)]
     assert all(s.status is Status.INFEASIBLE for s in sols)
     at = [s.infeasible_at for s in sols]
     assert max(at) - min(at) < 1e-10, at
