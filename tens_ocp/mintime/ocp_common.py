@@ -122,7 +122,7 @@ def ipopt_options(tol: float, max_iter: int, *, linear: bool = False, exact_boun
         # 0.86 s (best of 6, interleaved in one process), with the same iterates.
         "mumps_mem_percent": 5,
         # iterative refinement only when the residual asks for it (residual_ratio_max),
-        # not one forced step per solve: on every named problem, convex at N = 100 and
+        # not one forced step per linear solve: on every named problem, convex at N = 100 and
         # 1000 and collocation at N = 50 and 100, the iteration counts and T are unchanged
         "min_refinement_steps": 0,
     }

@@ -1021,11 +1021,12 @@ def _ride_left(oracle: _Oracle, s_hit: float, grid: np.ndarray) -> float:
     """From a point where a backward curve met the MVC, ride left while controllable.
 
     Returns the switching point: the largest s < s_hit where ``2 a_lo − MVC′ > 0``
-    (0.0 if the MVC is controllable all the way to the start). The grid is scanned
-    leftwards in growing blocks of points evaluated together (:func:`_first_true`); the
-    switching point is then located between the first grid point where the test holds and
-    its right neighbour, to 1e-13, by Brent's method (:func:`_boundary`), and moved onto a
-    kink of the MVC just left of it if there is one (:func:`_kink_left`).
+    (0.0 if the MVC is controllable all the way to the start). The search points
+    (``grid``, :func:`_search_points`) are scanned leftwards in growing blocks of points
+    evaluated together (:func:`_first_true`); the switching point is then located between
+    the first point where the test holds and its right neighbour, to 1e-13, by Brent's
+    method (:func:`_boundary`), and moved onto a kink of the MVC just left of it if there
+    is one (:func:`_kink_left`).
     """
     ks = np.nonzero(grid < s_hit)[0][::-1]
     j = _first_true(lambda k: _uncontrollable(oracle, grid[ks[k]]), ks.size)
@@ -1118,7 +1119,8 @@ def _mvc_exit(oracle: _Oracle, s0: float, s1: float, grid: np.ndarray) -> float:
 _KINK_SPAN = 4e-7  # a few times the slopes' difference step (1e-7)
 
 SEARCH_MIN_POINTS = 256
-"""Fewest points over [0, 1] the switching-point searches scan, whatever the grid."""
+"""Fewest intervals over [0, 1] the switching-point searches scan (``SEARCH_MIN_POINTS`` + 1
+equally spaced points besides the grid's), whatever the grid."""
 
 
 def _search_points(grid: np.ndarray) -> np.ndarray:
@@ -1263,10 +1265,12 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
     to ṡ² ~ 1e-9 at s = 0.1045871 (a tendon's static tension at its limit) from ~1e-7
     within 3e-8, and a deceleration curve stepped over it at ṡ² ≈ 1e-7 (T came out
     2.9202 s at every grid, with no violation at any grid point; the convex method gave
-    2.2–2.4 s). Each local minimum of the MVC on the grid is refined by bounded Brent
-    minimization between its neighbours (to 1e-10: a crossing of the integration
+    2.2–2.4 s). Each interior local minimum of the MVC on the grid is refined by bounded
+    Brent minimization between its neighbours (to 1e-10: a crossing of the integration
     tolerance shows on an MVC of slope up to 10 on either side), and the profile may
-    exceed the MVC there by the integration tolerance only (1e3 times ``atol + rtol b``).
+    exceed the MVC there by the integration tolerance only (1e3 times ``atol + rtol b``;
+    at rtol ≥ 1e-3 the check cannot fire). A minimum at an empty polygon is a stretch
+    without tensions (:class:`_NoTensions`), as anywhere else.
 
     A minimum is not refined where the profile stays clearly below it: its largest value
     at five equally spaced points over the two grid intervals, raised by eight times its
@@ -1290,6 +1294,8 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
             continue
         found = minimize_scalar(oracle.mvc, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
         s = float(found.x)
+        if found.fun == -np.inf:  # an empty polygon (compiled tops): a stretch without tensions
+            oracle.hp(s)  # raises _NoTensions there
         b = _piece_at(pieces, s).b(s)
         if b - found.fun > 1e3 * (opts.atol + opts.rtol * abs(b)):
             hint = ""
@@ -1557,6 +1563,21 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         if abs(b_arrive - b1) > 1e-6 * max(1.0, b1):
             raise _Infeasible(1.0, f"the end speed² {b1:.6g} cannot be reached (the fastest admissible "
                               f"profile arrives with {b_arrive:.6g})")
+        # time along the profile (its quadrature and the MVC rides' slopes query the region too)
+        T = 0.0
+        t_grid = np.zeros(N)
+        b_grid = np.zeros(N)
+        kind = np.empty(N, object)
+        for p in pieces:
+            inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
+            times = _piece_times(p, np.concatenate([grid[inside], [p.s1]]))
+            t_grid[inside] = T + times[:-1]
+            if inside.size:  # a short piece may hold no grid point (a dense output refuses no points)
+                b_grid[inside] = np.maximum(np.asarray(p.fn(grid[inside]), float).ravel(), 0.0)
+            kind[inside] = p.kind
+            T += float(times[-1])
+        t_grid[-1] = T
+        a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
     except _Infeasible as exc:
         return Solution(status=Status.INFEASIBLE, message=exc.message, s=grid, mvc=mvc_grid,
                         infeasible_at=float(exc.s), tension_lower=lo_t, tension_upper=hi_t,
@@ -1580,21 +1601,6 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
                         message=f"the path acceleration is unbounded at s = {exc.s:.6g} (the tendons do not "
                         "resist motion along the path there)", tension_lower=lo_t, tension_upper=hi_t,
                         stats={"wall_s": time.perf_counter() - t0}, **base)
-    # time along the profile
-    T = 0.0
-    t_grid = np.zeros(N)
-    b_grid = np.zeros(N)
-    kind = np.empty(N, object)
-    for p in pieces:
-        inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
-        times = _piece_times(p, np.concatenate([grid[inside], [p.s1]]))
-        t_grid[inside] = T + times[:-1]
-        if inside.size:  # a short piece may hold no grid point (a dense output refuses no points)
-            b_grid[inside] = np.maximum(np.asarray(p.fn(grid[inside]), float).ravel(), 0.0)
-        kind[inside] = p.kind
-        T += float(times[-1])
-    t_grid[-1] = T
-    a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
     stats = {
         "wall_s": time.perf_counter() - t0,
         "region_evaluations": oracle.evaluations,
