@@ -239,9 +239,11 @@ class _Allocator:
         """``box``: the plan's tension limits ``(lo, hi)`` for ``"inf"`` and ``"2"``, whose
         objective is then centred on the box centre as the plan's (``allocate_profile``):
         ``τ − G lo`` allocated on ``[0, hi − lo]``, ``lo`` added back. Without it the
-        objective is centred on ``f_y/2`` (the same η where the box is centred there)."""
+        objective is centred on ``f_y/2`` (the same η where the box is centred there), and
+        ``lo`` is zero."""
         self.method, self.min_tension = method, min_tension
-        self.lo = None if box is None else np.asarray(box[0], float)
+        fy = np.asarray(fy, float)
+        self.lo = np.zeros_like(fy) if box is None else np.asarray(box[0], float)
         self.width = fy if box is None else np.asarray(box[1], float) - self.lo
         self.rt = RealTimeAllocator(self.width, method, min_tension)
         self.wall = 0.0
@@ -249,17 +251,12 @@ class _Allocator:
     def __call__(self, G: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """The commanded tensions for ``τ``."""
         c0 = time.perf_counter()
-        if self.lo is None:
-            t = self.rt.step(G, tau).tensions
-        else:
-            t = self.rt.step(G, tau - G @ self.lo).tensions + self.lo
+        t = self.rt.step(G, tau - G @ self.lo).tensions + self.lo
         self.wall += time.perf_counter() - c0
         return t
 
     def batch(self, G: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Tensions for a stack of ``(G, τ)`` by the same rule (no state kept)."""
-        if self.lo is None:
-            return allocate_batch(G, tau, self.width, self.method, self.min_tension).tensions
         shifted = tau - np.einsum("knm,m->kn", G, self.lo)
         return allocate_batch(G, shifted, self.width, self.method, self.min_tension).tensions + self.lo
 

@@ -240,19 +240,18 @@ def boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
                           lambda: _boundary_diagnosis(problem))
 
 
-def first_inadmissible(region: AdmissibleRegion, grid: np.ndarray, k: int, why: str,
+def first_inadmissible(region: AdmissibleRegion, lo: float, hi: float, why: str,
                         tol: float = 1e-12) -> tuple[float, str]:
-    """Where the stretch without admissible tensions that grid point ``k`` is the first
-    of begins, to ``tol``, with the polygon's reason there (``why`` that of grid point k).
+    """Where a stretch without admissible tensions begins, to ``tol``, between ``lo`` (a
+    point with admissible tensions, or ``hi`` itself at the path's start) and ``hi`` (one
+    without, whose polygon's reason is ``why``), with the polygon's reason there.
 
-    Bisected between it and the grid point before on the exact polygons (nonempty or
-    not), so that the point the methods report does not move with their grid (it did:
-    0.44898, 0.44221, 0.44144 at grids 50, 200, 1000 on a two-link arm, against
-    0.440989), as the rank check's point does not either (:func:`rank_loss`).
+    Bisected on the exact polygons (nonempty or not), so that the point the methods
+    report does not move with their grid (it did: 0.44898, 0.44221, 0.44144 at grids 50,
+    200, 1000 on a two-link arm, against 0.440989), as the rank check's point does not
+    either (:func:`rank_loss`).
     """
-    if k == 0:
-        return 0.0, why
-    lo, hi = float(grid[k - 1]), float(grid[k])
+    lo, hi = float(lo), float(hi)
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
         hp = region.halfplanes(mid)

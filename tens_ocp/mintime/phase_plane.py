@@ -675,19 +675,16 @@ class _NoTensions(Exception):
         self.s, self.reason = s, reason
 
 
-class _Crossed(Exception):
-    """The profile passes above the MVC (:func:`_check_mvc_minima`)."""
-
-    def __init__(self, s: float, message: str) -> None:
-        super().__init__(message)
-        self.s, self.message = s, message
-
-
 class _Infeasible(Exception):
     def __init__(self, s: float, message: str) -> None:
         super().__init__(message)
         self.s = s
         self.message = message
+
+
+class _Crossed(_Infeasible):
+    """The profile passes above the MVC (:func:`_check_mvc_minima`): a failed solve, not a
+    proof of infeasibility."""
 
 
 @dataclass
@@ -991,12 +988,11 @@ def _slopes_left(oracle: _Oracle, s: np.ndarray, h: float = 1e-7) -> tuple[np.nd
         return (b[k:2 * k] - b[2 * k:]) / h, b[:k], a_lo[:k]
 
 
-def _uncontrollability(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
+def _uncontrollability(oracle: _Oracle, s: np.ndarray) -> np.ndarray:
     """``2 a_lo − MVC′`` (left slopes, :func:`_slopes_left`) at the points, positive where
     the MVC cannot be followed leftwards; ``+_BIG`` where the MVC is unbounded, ``−_BIG``
     where the test is undefined (NaN: the MVC is then followed, as ``NaN > 0`` is false)."""
-    slope, b, a_lo = _slopes_left(oracle, s)
-    mvc = b if mvc is None else mvc
+    slope, mvc, a_lo = _slopes_left(oracle, s)
     with np.errstate(invalid="ignore"):  # MVC unbounded: inf − inf
         val = _as_big(2.0 * a_lo - slope, nan=-_BIG)
     return np.where(np.isfinite(mvc), val, _BIG)
@@ -1009,9 +1005,9 @@ def _as_big(x: np.ndarray, nan: float) -> np.ndarray:
     return np.where(np.isnan(x), nan, np.minimum(np.maximum(x, -_BIG), _BIG))
 
 
-def _uncontrollable(oracle: _Oracle, s: np.ndarray, mvc: np.ndarray | None = None) -> np.ndarray:
+def _uncontrollable(oracle: _Oracle, s: np.ndarray) -> np.ndarray:
     """Where the MVC cannot be followed leftwards: ``2 a_lo − MVC′ > 0`` or the MVC unbounded."""
-    return _uncontrollability(oracle, s, mvc) > 0
+    return _uncontrollability(oracle, s) > 0
 
 
 _BIG = 1e300  # a test value standing for ±inf in the root searches
@@ -1530,13 +1526,19 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
     region = oracle.region
     base = dict(problem=problem.name, method="phase-plane", allocation=problem.limits.allocation)
     lo_t, hi_t = region.lower, region.upper
+
+    def verdict(status: Status, s: float, message: str, **stats) -> Solution:
+        return Solution(status=status, s=grid, mvc=mvc_grid, infeasible_at=float(s), message=message,
+                        tension_lower=lo_t, tension_upper=hi_t,
+                        stats={"wall_s": time.perf_counter() - t0, **stats}, **base)
+
+    def no_tensions(lo: float, hi: float, why: str) -> Solution:
+        s_bad, why = first_inadmissible(region, lo, hi, why)
+        return verdict(Status.INFEASIBLE, s_bad, f"no admissible tensions at s = {s_bad:.6g}: {why}")
+
     if reasons:
         k = min(reasons)
-        s_bad, why = first_inadmissible(region, grid, k, reasons[k])
-        return Solution(status=Status.INFEASIBLE, s=grid, mvc=mvc_grid,
-                        message=f"no admissible tensions at s = {s_bad:.6g}: {why}",
-                        infeasible_at=s_bad, tension_lower=lo_t, tension_upper=hi_t,
-                        stats={"wall_s": time.perf_counter() - t0}, **base)
+        return no_tensions(grid[max(k - 1, 0)], grid[k], reasons[k])
     b0 = problem.boundary.start_speed_per_s ** 2
     b1 = problem.boundary.end_speed_per_s ** 2
     free0, free1 = free_ends(problem)
@@ -1578,29 +1580,18 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             T += float(times[-1])
         t_grid[-1] = T
         a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
-    except _Infeasible as exc:
-        return Solution(status=Status.INFEASIBLE, message=exc.message, s=grid, mvc=mvc_grid,
-                        infeasible_at=float(exc.s), tension_lower=lo_t, tension_upper=hi_t,
-                        stats={"wall_s": time.perf_counter() - t0, "region_evaluations": oracle.evaluations},
-                        **base)
+    except _Infeasible as exc:  # and _Crossed, a failure
+        return verdict(Status.FAILED if isinstance(exc, _Crossed) else Status.INFEASIBLE, exc.s, exc.message,
+                       region_evaluations=oracle.evaluations)
     except _NoTensions as exc:
         # a stretch without tensions between two grid points (where the grid's polygons
         # all exist): located from the grid point before it, as a grid point's would be
         # (a two-link arm at grid 50: its curves had ground 146 s through the stretch
         # until DOP853's step fell below the spacing of floats, at 0.428, not 0.425868)
-        k = int(np.searchsorted(grid, exc.s))
-        s_bad, why = first_inadmissible(region, np.array([grid[max(k - 1, 0)], exc.s]), 1, exc.reason)
-        return Solution(status=Status.INFEASIBLE, s=grid, mvc=mvc_grid, infeasible_at=s_bad,
-                        message=f"no admissible tensions at s = {s_bad:.6g}: {why}", tension_lower=lo_t,
-                        tension_upper=hi_t, stats={"wall_s": time.perf_counter() - t0}, **base)
-    except _Crossed as exc:
-        return Solution(status=Status.FAILED, s=grid, mvc=mvc_grid, infeasible_at=exc.s, message=exc.message,
-                        tension_lower=lo_t, tension_upper=hi_t, stats={"wall_s": time.perf_counter() - t0}, **base)
+        return no_tensions(grid[max(int(np.searchsorted(grid, exc.s)) - 1, 0)], exc.s, exc.reason)
     except _Unbounded as exc:
-        return Solution(status=Status.FAILED, s=grid, mvc=mvc_grid, infeasible_at=float(exc.s),
-                        message=f"the path acceleration is unbounded at s = {exc.s:.6g} (the tendons do not "
-                        "resist motion along the path there)", tension_lower=lo_t, tension_upper=hi_t,
-                        stats={"wall_s": time.perf_counter() - t0}, **base)
+        return verdict(Status.FAILED, exc.s, f"the path acceleration is unbounded at s = {exc.s:.6g} (the "
+                       "tendons do not resist motion along the path there)")
     stats = {
         "wall_s": time.perf_counter() - t0,
         "region_evaluations": oracle.evaluations,

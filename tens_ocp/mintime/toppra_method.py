@@ -168,7 +168,8 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
                 tension_lower=region.lower, tension_upper=region.upper, s=grid)
     bad = [k for k, hp in enumerate(polys) if not hp.feasible]
     if bad:
-        s_bad, why = first_inadmissible(region, grid, bad[0], polys[bad[0]].reason)
+        k = bad[0]
+        s_bad, why = first_inadmissible(region, grid[max(k - 1, 0)], grid[k], polys[k].reason)
         return Solution(status=Status.INFEASIBLE, infeasible_at=s_bad,
                         message=f"no admissible tensions at s = {s_bad:.6g}: {why}",
                         stats={"wall_s": time.perf_counter() - t0}, **base)

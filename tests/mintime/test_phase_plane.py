@@ -318,12 +318,15 @@ def test_a_dip_of_the_mvc_narrower_than_the_steps_fails_loudly():
     from tens_ocp.mintime.common import path_dynamics
 
     prob = load_problem(str(Path(__file__).parent / "data" / "arm-spline-short-uncontrollable.toml"))
-    for N in (50, 1000):
-        sol = solve(prob, grid=N)
-        assert sol.status is Status.FAILED, (N, sol.status, sol.message)
+    sols = [solve(prob, grid=N) for N in (50, 1000)]
+    for sol in sols:
+        assert sol.status is Status.FAILED, (sol.status, sol.message)
         assert "passes above the MVC" in sol.message
         assert "all but touches zero" in sol.message  # the hint: ~1e-9 against an MVC up to 354
-        assert sol.infeasible_at == pytest.approx(0.1045871, abs=1e-7)
+    # the same dip at both grids, to the minimization's 1e-10 and the dip's width (3e-8);
+    # that it is a dip of the MVC is checked by the LP below
+    assert abs(sols[0].infeasible_at - sols[1].infeasible_at) < 1e-7
+    sol = sols[1]
     lo, hi = prob.tension_bounds()
     dyn = path_dynamics(prob)
 
