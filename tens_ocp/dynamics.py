@@ -15,7 +15,7 @@ The whole chain is one CasADi Function of s, built once and mapped over grids.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import casadi as ca
 import numpy as np
@@ -51,6 +51,10 @@ class PathDynamicsGrid:
     v2: np.ndarray
     v0: np.ndarray
     G: np.ndarray
+
+    def take(self, idx: np.ndarray) -> "PathDynamicsGrid":
+        """The same dynamics at the grid points ``idx`` (an index array or mask)."""
+        return PathDynamicsGrid(*(getattr(self, f.name)[idx] for f in fields(self)))
 
     def tau(self, sdd: np.ndarray, sd: np.ndarray) -> np.ndarray:
         """Generalized forces ``u s̈ + v2 ṡ² + v0`` at every grid point, shape (N, n)."""

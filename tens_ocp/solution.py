@@ -52,7 +52,7 @@ class SwitchingPoint:
 class Solution:
     """Minimum-time maneuver along a path, whatever method produced it.
 
-    Arrays are on the solution's path grid of N points.
+    Arrays are on the solution's N samples along the path (see :attr:`grid`).
 
     Attributes
     ----------
@@ -115,7 +115,9 @@ class Solution:
 
     @property
     def grid(self) -> int:
-        """Number of path grid points."""
+        """Number of samples along the path: the grid points, or the points where the
+        method imposes the limits (convex: the N + 1 ends and interval midpoints of its
+        N-point grid; collocation: the start and the collocation points)."""
         return int(self.s.size)
 
     def summary(self) -> dict[str, Any]:

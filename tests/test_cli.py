@@ -142,7 +142,8 @@ def test_grid_of_three_runs_toppra_and_convex(tmp_path, capsys):
     assert main(["compare", "pulley-link", "--grid", "3", "--methods", "toppra", "convex",
                  "--no-resim", "--json", "--out", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert [(e["method"], e["status"], e["grid"]) for e in data["results"]] == [("toppra", "ok", 3), ("convex", "ok", 3)]
+    # convex samples its N + 1 check points (the ends and the interval midpoints)
+    assert [(e["method"], e["status"], e["grid"]) for e in data["results"]] == [("toppra", "ok", 3), ("convex", "ok", 4)]
     prob = load_problem("pulley-link")
     I, r, fy = float(prob.model.M(0.0)), prob.model_spec.tendons[0].radius_m, float(prob.model.yield_forces[0])
     closed = 2.0 * np.sqrt(float(prob.path(1.0)[0] - prob.path(0.0)[0]) * I / (r * fy))

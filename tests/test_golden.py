@@ -31,8 +31,9 @@ REPRODUCE = {
 }
 # Agreement with phase-plane (relative) at the golden grids (N = 1000; 100 collocation
 # intervals), the issue acceptance levels. Measured worst cases: toppra (collocation
-# discretization) 5.7e-4 and convex 5.7e-4 (two-link-arm, first order in 1/N),
-# collocation 5.1e-5 (two-link-pulley-arm) — all inside with margin.
+# discretization) 5.7e-4 (two-link-arm, first order in 1/N), convex 5.7e-5
+# (tensegrity-link-vertical, midpoint rows, order 1.5), collocation 5.1e-5
+# (two-link-pulley-arm) — all inside with margin.
 AGREE = {"toppra": 1e-3, "convex": 1e-3, "collocation": 5e-3}
 
 

@@ -7,19 +7,25 @@ of ERRATA §5) are linear in (a, b),
 
 and the tendon saturation constraint (seed Theorem 1, ``‖D t − e‖∞ ≤ δ``) is the box
 ``t ∈ [lo, hi]``, ``lo, hi = (1 ∓ δ) f_y/2`` (or the min-force variant). On the uniform
-grid ``0 = s_0 < … < s_{N−1} = 1`` the variables are ``b_k ≥ 0``, ``a_k`` and the
-tensions ``t_k ∈ [lo, hi]`` at every grid point, with
+grid ``0 = s_0 < … < s_{N−1} = 1`` the variables are ``b_k ≥ 0`` at the grid points,
+one acceleration ``a_k`` per interval (b is linear in s there), and the tensions ``t_j ∈
+[lo, hi]`` at the N + 1 *check points*: the two ends and the interval midpoints
+``s_{k+½}``, with
 
 .. math::
 
-    b_{k+1} - b_k = 2 a_k Δs_k \quad (k < N-1), \qquad
-    G_k t_k = u_k a_k + v_{2,k} b_k + v_{0,k} \quad (\text{all } k),
+    b_{k+1} - b_k = 2 a_k Δs_k, \qquad
+    G(s_{k+½})\, t_{k+1} = u(s_{k+½})\, a_k + v_2(s_{k+½})\, \frac{b_k + b_{k+1}}{2} + v_0(s_{k+½})
+    \quad (k < N-1),
 
-``b_0 = ṡ_start²`` and ``b_{N−1} = ṡ_end²``. Allocation ``"inf"`` (η free, seed
+``b_0 = ṡ_start²``, ``b_{N−1} = ṡ_end²``, and at the two ends ``G t = u a_e + v_2 b + v_0``
+with a free acceleration ``a_e`` of the end state (the end state is admissible). At a
+midpoint ``(b_k + b_{k+1})/2`` and ``a_k`` are the profile's exact state, so the
+tensions are those of the profile there. Allocation ``"inf"`` (η free, seed
 Theorem 2) leaves t free in the box, so the tendon constraint is exactly the path-
 acceleration constraint ``f ≤ s̈ ≤ g`` with η = η∞* chosen by the optimizer; allocation
-``"2"`` (η = η₂*, Corollary 2) replaces ``G_k t_k = τ_k`` by
-``t_k = G_k⁺ τ_k + (I − G_k⁺G_k) t_c`` (``t_c`` the box centre), which implies it where
+``"2"`` (η = η₂*, Corollary 2) replaces ``G t = τ`` by
+``t = G⁺ τ + (I − G⁺G) t_c`` (``t_c`` the box centre), which implies it where
 G has full row rank. Either way every constraint is linear.
 
 With a_k constant on ``[s_k, s_{k+1}]``, ṡ is linear in time there and the interval takes
@@ -30,10 +36,12 @@ With a_k constant on ``[s_k, s_{k+1}]``, ṡ is linear in time there and the int
 a convex function of b (``√b_k + √b_{k+1}`` is concave and positive, ``1/x`` convex and
 decreasing), the discrete form of the seed's ``J = ∫ ds/ṡ``. The NLP is convex, so
 Ipopt's local optimum is the global one and "Infeasible_Problem_Detected" certifies
-infeasibility. The tendon constraint holds at the grid points only while a_k is held over
-the interval, like an explicit Euler step of ``b′ = 2a(s, b)``: the error in T is first
-order in Δs in general, higher where the bounds vary little (measured in
-``tests/mintime/test_convex.py``).
+infeasibility. The tendon constraint holds at the check points: a midpoint rule for
+``b′ = 2a(s, b)``, second order where the profile is smooth and 1.5 next to a rest end
+(measured in ``tests/mintime/test_convex.py``). Rows at the grid points instead (each
+a_k held from its interval's start, an explicit Euler step) were first order, with large
+constants where ṡ² varies fast: 6.6 % fast at N = 1000 on a pulley link swung through
+457°, where the midpoint rows are 3.8e-5 off.
 
 **Scaling and accuracy.** Tensions are ``t = t_c + r ∘ w`` with ``|w| ≤ 1`` (see
 :mod:`.ocp_common`); a and b are divided by a reference acceleration
@@ -49,8 +57,8 @@ bounds (``bound_relax_factor = 0``) because the objective contains ``√b``.
 (a slow profile ``b = β₀ + B·4s(1 − s)`` with minimum-norm tensions halfway between rest
 and the limits, :func:`_feasible_start`) and uses the adaptive barrier update with an
 affine-scaling (Mehrotra-type) corrector step. The cost of an iteration is one sparse
-factorization of the KKT matrix (MUMPS), linear in N; on helix-mcmp (12 coordinates,
-21 tendons: 36 000 KKT rows at N = 1000) it is most of the run time. Measured there at
+factorization of the KKT matrix (MUMPS); on helix-mcmp (12 coordinates, 21 tendons:
+36 000 KKT rows at N = 1000) it is most of the run time. Measured there at
 N = 1000: 20 instead of 25 iterations; the corrector costs one more back-solve per
 iteration, so the instructions executed inside Ipopt fell by 10 % (6.7e9 to 6.0e9,
 counted under valgrind), and the MUMPS pivot order made no difference to that count.
@@ -150,15 +158,44 @@ class ConvexOptions:
             raise ValueError(f"max_iter must be >= 1, got {self.max_iter}")
 
 
+def check_points(s: np.ndarray) -> np.ndarray:
+    """Where the tendon rows live: ``s_0``, the N − 1 interval midpoints, ``s_{N−1}`` (N + 1)."""
+    return np.concatenate([s[:1], 0.5 * (s[:-1] + s[1:]), s[-1:]])
+
+
+def interleaved(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The grid and its midpoints in path order (2N − 1 points), and the indices of the
+    :func:`check_points` among them."""
+    pts = np.empty(2 * s.size - 1)
+    pts[0::2], pts[1::2] = s, 0.5 * (s[:-1] + s[1:])
+    return pts, np.concatenate([[0], np.arange(1, pts.size, 2), [pts.size - 1]])
+
+
+def at_checks(b):
+    """Point values (N, numpy) at the :func:`check_points` (N + 1): the ends, and on each
+    interval the mean of its ends (b is linear in s where a is constant)."""
+    return np.concatenate([b[:1], 0.5 * (b[:-1] + b[1:]), b[-1:]])
+
+
+def _interval_accelerations(b: np.ndarray, ds: np.ndarray) -> np.ndarray:
+    """``(b_{k+1} − b_k)/(2Δs_k)`` at the check points: each interval's at its midpoint,
+    the first and last interval's at the ends (the profile's one-sided values there)."""
+    a = np.diff(b) / (2.0 * ds)
+    return np.concatenate([a[:1], a, a[-1:]])
+
+
 @dataclass(frozen=True)
 class ConvexData:
     """The linear part of the transcription, in scaled variables.
 
-    The decision vector is ``x = [b̂ (free entries), â_0 … â_{N−1}, w_0 … w_{N−1}]``
-    (``b = a_ref b̂``, ``a = a_ref â``, ``t_k = t_c + r ∘ w_k``, ``w_k`` of length m, point
-    by point). ``b̂_1 … b̂_{N−2}`` are free; ``b̂_0`` and ``b̂_{N−1}`` are the fixed boundary
-    values, or free at a zero-inertia end (``q′ = 0``, :func:`.common.free_ends`: there
-    q̇ = q′ṡ = 0 whatever ṡ, and the tendon row of that point bounds ṡ² alone).
+    The decision vector is ``x = [b̂ (free entries), â_0 … â_N, w_0 … w_N]`` (``b = a_ref
+    b̂``, ``a = a_ref â``, ``t_j = t_c + r ∘ w_j``, ``w_j`` of length m): b̂ at the N grid
+    points, â and w at the N + 1 :func:`check_points`. ``â_j`` (0 < j < N) is interval
+    j − 1's acceleration; ``â_0``, ``â_N`` are free accelerations of the end states (fixed
+    to 0 at a zero-inertia end, where u = 0 and they act nowhere). ``b̂_1 … b̂_{N−2}`` are
+    free; ``b̂_0`` and ``b̂_{N−1}`` are the fixed boundary values, or free at a
+    zero-inertia end (``q′ = 0``, :func:`.common.free_ends`: there q̇ = q′ṡ = 0 whatever
+    ṡ, and the tendon row of that point bounds ṡ² alone).
 
     Attributes
     ----------
@@ -167,17 +204,17 @@ class ConvexData:
     a_ref : float
     b_ends : tuple of float
         ``(b̂_0, b̂_{N−1})`` where fixed (ignored at a free end).
-    free : tuple of bool
-        Is ``b̂_0`` / ``b̂_{N−1}`` a decision variable?
     A : scipy.sparse.csc_matrix, shape (rows, nx)
         Equality constraints ``A x = rhs`` (interval relations, then the tendon
-        equations of every point), rows scaled to unit largest coefficient.
+        equations of every check point), rows scaled to unit largest coefficient.
     rhs : ndarray, shape (rows,)
     m : int
     box : TensionBox
     start : ndarray, shape (nx,) or None
         A point that satisfies every constraint with the tensions strictly inside the box
         (:func:`_feasible_start`), or None if the construction found none.
+    free : tuple of bool
+        Is ``b̂_0`` / ``b̂_{N−1}`` a decision variable?
     """
 
     grid: np.ndarray
@@ -196,13 +233,23 @@ class ConvexData:
         return int(self.grid.size)
 
     @property
+    def K(self) -> int:
+        """Number of check points (N + 1)."""
+        return self.N + 1
+
+    @property
     def nb(self) -> int:
         """Number of free speeds² b̂ (the first entries of x)."""
         return self.N - 2 + int(self.free[0]) + int(self.free[1])
 
     @property
     def nx(self) -> int:
-        return self.nb + self.N + self.N * self.m
+        return self.nb + self.K + self.K * self.m
+
+    @property
+    def fixed_accelerations(self) -> list[int]:
+        """Entries of â fixed to 0: the end accelerations at zero-inertia ends."""
+        return [j for j, f in ((0, self.free[0]), (self.N, self.free[1])) if f]
 
     def with_ends(self, free_values, fixed: tuple, join):
         """The N point values from the ``nb`` of the free speeds² (numpy, CasADi or cvxpy
@@ -217,23 +264,26 @@ class ConvexData:
                               lambda parts: np.concatenate([np.asarray(p, float) for p in parts]))
 
     def unpack(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(b, a, t)`` in physical units from a decision vector: shapes (N,), (N,), (N, m)."""
-        N, m, nb = self.N, self.m, self.nb
+        """``(b, a, t)`` in physical units from a decision vector: b at the N grid points,
+        a and t at the N + 1 check points, shapes (N,), (N + 1,), (N + 1, m)."""
+        K, m, nb = self.K, self.m, self.nb
         bh = self.full_b(x[:nb])
-        ah = x[nb: nb + N]
-        w = x[nb + N:].reshape(N, m)
+        ah = x[nb: nb + K]
+        w = x[nb + K:].reshape(K, m)
         return self.a_ref * np.maximum(bh, 0.0), self.a_ref * ah, self.box.centre + self.box.radius * w
 
 
-def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> ConvexData:
-    """Assemble the scaled linear constraints of the transcription on the grid ``g.s``.
+def build_data(problem: Problem, s: np.ndarray, g: PathDynamicsGrid, box: TensionBox) -> ConvexData:
+    """Assemble the scaled linear constraints of the transcription on the grid ``s``.
 
-    All coefficients are numbers (the path dynamics are evaluated once on the grid); the
-    sparse matrix is assembled from index arrays, without a loop over the grid.
+    ``g`` holds the path dynamics at ``check_points(s)``. All coefficients are numbers;
+    the sparse matrix is assembled from index arrays, without a loop over the grid.
     """
-    s = g.s
-    N, n = g.u.shape
+    N, n = s.size, g.u.shape[1]
+    K = N + 1
     m = g.G.shape[2]
+    if g.s.shape != (K,):
+        raise ValueError(f"build_data: the dynamics must be given at the {K} check points, got {g.s.shape}")
     ds = np.diff(s)
     r, tc = box.radius, box.centre
     # reference acceleration (conditioning only): tendon range / inertia
@@ -246,23 +296,23 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
     free_ends_ = free_ends(problem)
     u_rows = g.u.copy()
     # at a zero-inertia end q′ = 0 exactly, so u = M q′ = 0: the round-off left in u would
-    # let the unconstrained last acceleration (no interval follows it) grow to ~1e19 and
-    # fake a torque u a there, allowing a speed above the end's velocity limit
-    u_rows[[k for k, f in ((0, free_ends_[0]), (N - 1, free_ends_[1])) if f]] = 0.0
+    # let the end's acceleration (which no interval relation ties) grow to ~1e19 and fake
+    # a torque u a there, allowing a speed above the end's velocity limit
+    u_rows[[j for j, f in ((0, free_ends_[0]), (K - 1, free_ends_[1])) if f]] = 0.0
     b_ends = tuple(0.0 if f else v ** 2 / a_ref for f, v in
                    zip(free_ends_, (problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s)))
-    ib = np.full(N, -1)  # column of b̂_k (-1: fixed boundary value)
+    ib = np.full(N, -1)  # column of b̂_i (-1: fixed boundary value)
     is_free = np.ones(N, bool)
     is_free[0], is_free[-1] = free_ends_
     nb = int(is_free.sum())
     ib[is_free] = np.arange(nb)
-    ia = nb + np.arange(N)
-    iw = (nb + N) + np.arange(N * m).reshape(N, m)
+    ia = nb + np.arange(K)
+    iw = (nb + K) + np.arange(K * m).reshape(K, m)
     bfix = np.zeros(N)
     bfix[0], bfix[-1] = b_ends
 
     rows, cols, vals = [], [], []
-    # interval rows: (b̂_{k+1} − b̂_k)/Δs_k − 2 â_k = 0
+    # interval rows: (b̂_{k+1} − b̂_k)/Δs_k − 2 â_{k+1} = 0
     k = np.arange(N - 1)
     rhs_int = np.zeros(N - 1)
     for sign, idx in ((1.0, k + 1), (-1.0, k)):
@@ -270,38 +320,43 @@ def build_data(problem: Problem, g: PathDynamicsGrid, box: TensionBox) -> Convex
         free = ib[idx] >= 0
         rows.append(k[free]); cols.append(ib[idx][free]); vals.append(coef[free])
         rhs_int[~free] -= coef[~free] * bfix[idx][~free]
-    rows.append(k); cols.append(ia[:-1]); vals.append(np.full(N - 1, -2.0))
+    rows.append(k); cols.append(ia[1:-1]); vals.append(np.full(N - 1, -2.0))
 
-    # tendon rows: E_k w_k − F_k (u_k â_k + v2_k b̂_k) a_ref = F_k (v0_k − G_k t_c)
+    # tendon rows: E_j w_j − F_j (u_j â_j + v2_j b̂(check j)) a_ref = F_j (v0_j − G_j t_c)
     if problem.limits.allocation == "2":
-        Fs = np.linalg.pinv(g.G)  # G⁺, (N, m, n); full row rank was checked (grid_rank_loss)
-        E = np.broadcast_to(np.diag(r), (N, m, m))
+        Fs = np.linalg.pinv(g.G)  # G⁺, (K, m, n); full row rank was checked (grid_rank_loss)
+        E = np.broadcast_to(np.diag(r), (K, m, m))
         p = m
     else:
-        Fs = np.broadcast_to(np.eye(n), (N, n, n))
+        Fs = np.broadcast_to(np.eye(n), (K, n, n))
         E = g.G * r[None, None, :]
         p = n
     Fu = np.einsum("kpn,kn->kp", Fs, u_rows) * a_ref
     Fv = np.einsum("kpn,kn->kp", Fs, g.v2) * a_ref
     rhs_dyn = np.einsum("kpn,kn->kp", Fs, g.v0 - np.einsum("knm,m->kn", g.G, tc))
-    row0 = (N - 1) + np.arange(N)[:, None] * p + np.arange(p)[None, :]  # (N, p)
+    row0 = (N - 1) + np.arange(K)[:, None] * p + np.arange(p)[None, :]  # (K, p)
     # w block
     rows.append(np.repeat(row0[:, :, None], m, axis=2).ravel())
     cols.append(np.repeat(iw[:, None, :], p, axis=1).ravel())
     vals.append(np.asarray(E).ravel())
     # a
     rows.append(row0.ravel()); cols.append(np.repeat(ia, p)); vals.append(-Fu.ravel())
-    # b (fixed ends to the right-hand side)
-    free = ib >= 0
-    rows.append(row0[free].ravel()); cols.append(np.repeat(ib[free], p)); vals.append(-Fv[free].ravel())
-    rhs_dyn = rhs_dyn + Fv * bfix[:, None] * (~free)[:, None]
+    # b at check j: Σ_i P_ji b̂_i (the end value at the ends, the interval mean between);
+    # fixed ends go to the right-hand side
+    jj = np.concatenate([[0], k + 1, k + 1, [K - 1]])
+    ii = np.concatenate([[0], k, k + 1, [N - 1]])
+    pw = np.concatenate([[1.0], np.full(2 * (N - 1), 0.5), [1.0]])
+    free = ib[ii] >= 0
+    rows.append(row0[jj[free]].ravel()); cols.append(np.repeat(ib[ii[free]], p))
+    vals.append(-(pw[free, None] * Fv[jj[free]]).ravel())
+    np.add.at(rhs_dyn, jj[~free], (pw[~free] * bfix[ii[~free]])[:, None] * Fv[jj[~free]])
 
     start = _feasible_start(s, b_ends, E, Fu, Fv, rhs_dyn, free_ends_)
     if start is not None:
         start = np.concatenate([start[:N][is_free], start[N:]])
-    nrows = (N - 1) + N * p
+    nrows = (N - 1) + K * p
     A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(nrows, nb + N + N * m)).tocsr()
+                      shape=(nrows, nb + K + K * m)).tocsr()
     A.eliminate_zeros()
     rhs = np.concatenate([rhs_int, rhs_dyn.ravel()])
     rmax = np.asarray(abs(A).max(axis=1).todense()).ravel()
@@ -323,17 +378,19 @@ def _min_norm(E: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 def _profile_shape(s: np.ndarray, b_ends: tuple[float, float],
                    free: tuple[bool, bool] = (False, False)) -> tuple[np.ndarray, ...]:
-    """``b̂ = β₀ + B β₁`` with ``β₀ = b̂_0 (1 − s) + b̂_{N−1} s``, ``β₁ = 4 s (1 − s)`` (the
-    factor s, or 1 − s, dropped at a free end, so that b̂ > 0 there), and the interval
-    accelerations ``â_k = (b̂_{k+1} − b̂_k)/(2Δs_k)`` (``â_{N−1} = â_{N−2}``) likewise split,
-    ``â = α₀ + B α₁``: returns ``β₀, β₁, α₀, α₁``."""
+    """``b̂ = β₀ + B β₁`` at the grid points with ``β₀ = b̂_0 (1 − s) + b̂_{N−1} s``,
+    ``β₁ = 4 s (1 − s)`` (the factor s, or 1 − s, dropped at a free end, so that b̂ > 0
+    there), and the accelerations at the check points (:func:`_interval_accelerations`,
+    0 at a free end, whose acceleration is fixed) likewise split, ``â = α₀ + B α₁``:
+    returns ``β₀, β₁, α₀, α₁``."""
     beta0 = b_ends[0] * (1 - s) + b_ends[1] * s
     beta1 = np.ones_like(s) * (1.0 if free[0] else 2.0 * s) * (1.0 if free[1] else 2.0 * (1 - s))
     ds = np.diff(s)
 
     def acc(beta: np.ndarray) -> np.ndarray:
-        a = np.diff(beta) / (2.0 * ds)
-        return np.concatenate([a, a[-1:]])
+        a = _interval_accelerations(beta, ds)
+        a[[j for j, f in ((0, free[0]), (a.size - 1, free[1])) if f]] = 0.0
+        return a
 
     return beta0, beta1, acc(beta0), acc(beta1)
 
@@ -344,10 +401,10 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
     """A strictly feasible starting point of the transcription, or None.
 
     The profile ``b̂ = β₀ + B β₁`` (:func:`_profile_shape`) meets the interval relations
-    and the boundary speeds for every B; the tendon rows ``E_k w_k = r_k(B)`` (before row
-    scaling) are affine in B, ``r_k = rhs_k + Fu_k â_k + Fv_k b̂_k = r⁰_k + B r¹_k``. The
-    start is the minimum-norm solution ``w_k = E_kᵀ(E_k E_kᵀ)⁻¹ r_k = w⁰_k + B w¹_k``
-    (E_k has full row rank, checked by :func:`.common.grid_rank_loss`; for allocation "2"
+    and the boundary speeds for every B; the tendon rows ``E_j w_j = r_j(B)`` (before row
+    scaling) are affine in B, ``r_j = rhs_j + Fu_j â_j + Fv_j b̂(check j) = r⁰_j + B r¹_j``.
+    The start is the minimum-norm solution ``w_j = E_jᵀ(E_j E_jᵀ)⁻¹ r_j = w⁰_j + B w¹_j``
+    (E_j has full row rank, checked by :func:`.common.grid_rank_loss`; for allocation "2"
     it is the only solution), and B the largest value that keeps every ``|w|`` below
     ``θ = (1 + ‖w⁰‖∞)/2``, halfway between the rest tensions and the limits. None if
     ``‖w⁰‖∞ ≥`` :data:`START_MAX_REST` or no B > 0 exists; then :func:`_initial_guess`
@@ -361,9 +418,9 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
     s : ndarray, shape (N,)
     b_ends : tuple of float
         Scaled boundary values ``b̂_0``, ``b̂_{N−1}``.
-    E : ndarray, shape (N, p, m)
-        Tension block of the tendon rows.
-    Fu, Fv, rhs_dyn : ndarray, shape (N, p)
+    E : ndarray, shape (N + 1, p, m)
+        Tension block of the tendon rows (at the check points).
+    Fu, Fv, rhs_dyn : ndarray, shape (N + 1, p)
         Coefficients of â and b̂ and the right-hand side (see :func:`build_data`).
     free : tuple of bool
         Free ends (zero-inertia): b̂ there is B β₁ > 0 instead of the boundary value.
@@ -375,8 +432,8 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
     """
     beta0, beta1, alpha0, alpha1 = _profile_shape(s, b_ends, free)
     E = np.asarray(E)
-    r0 = rhs_dyn + Fu * alpha0[:, None] + Fv * beta0[:, None]
-    r1 = Fu * alpha1[:, None] + Fv * beta1[:, None]
+    r0 = rhs_dyn + Fu * alpha0[:, None] + Fv * at_checks(beta0)[:, None]
+    r1 = Fu * alpha1[:, None] + Fv * at_checks(beta1)[:, None]
     w0 = _min_norm(E, r0)
     rest = float(np.max(np.abs(w0), initial=0.0))
     if not rest < START_MAX_REST:
@@ -396,12 +453,10 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
 def _initial_guess(data: ConvexData) -> np.ndarray:
     """A positive, interval-consistent starting point (the problem is convex: any will do)."""
     N, s = data.N, data.grid
-    b0, b1 = data.b_ends
-    bh = b0 * (1 - s) + b1 * s + 0.1 * _profile_shape(s, data.b_ends, data.free)[1]
-    ah = np.diff(bh) / (2 * data.ds)
+    beta0, beta1, alpha0, alpha1 = _profile_shape(s, data.b_ends, data.free)
     keep = np.ones(N, bool)
     keep[0], keep[-1] = data.free
-    return np.concatenate([bh[keep], ah, [ah[-1]], np.zeros(N * data.m)])
+    return np.concatenate([(beta0 + 0.1 * beta1)[keep], alpha0 + 0.1 * alpha1, np.zeros(data.K * data.m)])
 
 
 def _time(data: ConvexData, x: np.ndarray) -> float:
@@ -412,16 +467,15 @@ def _time(data: ConvexData, x: np.ndarray) -> float:
 
 
 def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
-    N, nb = data.N, data.nb
+    N, K, nb = data.N, data.K, data.nb
     x = ca.MX.sym("x", data.nx)
-    f1 = data.free[1]
     # a free end's √b̂ is an expression, a fixed one a constant (√0 has no derivative)
     sq = data.with_ends(ca.sqrt(x[:nb]), tuple(np.sqrt(data.b_ends)), lambda parts: ca.vertcat(*parts))
     T = ca.sum1(2.0 * data.ds / (sq[:-1] + sq[1:])) / np.sqrt(data.a_ref)
     A = sparse_dm(data.A)
     g = ca.mtimes(A, x)
     x0 = data.start if data.start is not None else _initial_guess(data)
-    n_bounds = nb + 2 * N * data.m
+    n_bounds = nb + 2 * K * data.m
     ipopt = ipopt_options(opts.tol, opts.max_iter, linear=True, exact_bounds=True, expand=False)
     ipopt["ipopt"].update(
         obj_scaling_factor=n_bounds / _time(data, x0),  # against the barrier's duality gap
@@ -437,10 +491,10 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
     p = ca.MX.sym("p", 0)
     ipopt["jac_g"] = ca.Function("jac_g", [x, p], [g, ca.MX(A)], ["x", "p"], ["g", "jac_g_x"])
     solver = ca.nlpsol("convex_mintime", "ipopt", {"x": x, "f": T, "g": g}, ipopt)
-    lbx = np.concatenate([np.zeros(nb), np.full(N, -np.inf), -np.ones(N * data.m)])
-    ubx = np.concatenate([np.full(nb, np.inf), np.full(N, np.inf), np.ones(N * data.m)])
-    if f1:  # â_{N−1} acts nowhere at a zero-inertia end (u = 0, no interval after it)
-        lbx[nb + N - 1] = ubx[nb + N - 1] = 0.0
+    lbx = np.concatenate([np.zeros(nb), np.full(K, -np.inf), -np.ones(K * data.m)])
+    ubx = np.concatenate([np.full(nb, np.inf), np.full(K, np.inf), np.ones(K * data.m)])
+    fixed = nb + np.asarray(data.fixed_accelerations, int)  # act nowhere (u = 0 at a zero-inertia end)
+    lbx[fixed] = ubx[fixed] = 0.0
     res, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
     xs = np.array(res["x"]).ravel()
     stats = out.stats()
@@ -456,11 +510,10 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
 def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
     import cvxpy as cp
 
-    N, m, nb = data.N, data.m, data.nb
-    f1 = data.free[1]
+    N, K, m, nb = data.N, data.K, data.m, data.nb
     bi = cp.Variable(nb)
-    ah = cp.Variable(N)
-    w = cp.Variable(N * m)
+    ah = cp.Variable(K)
+    w = cp.Variable(K * m)
     ci = cp.Variable(nb)  # c_k <= √b_k at the free points; fixed ends are the constants √b̂
     d = cp.Variable(N - 1)
     x = cp.hstack([bi, ah, w])
@@ -469,7 +522,7 @@ def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, 
     cons = [
         data.A @ x == data.rhs,
         w >= -1, w <= 1,
-        *([ah[N - 1] == 0] if f1 else []),  # acts nowhere at a zero-inertia end (see _solve_ipopt)
+        *[ah[j] == 0 for j in data.fixed_accelerations],  # act nowhere (see _solve_ipopt)
         cp.SOC(bi + 1, cp.vstack([2 * ci, bi - 1]), axis=0),
         cp.SOC(xc + d, cp.vstack([2 * np.ones(N - 1), xc - d]), axis=0),
     ]
@@ -504,11 +557,16 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     Returns
     -------
     Solution
-        On the N-point grid: ``T`` (the exact time of the piecewise-constant-acceleration
-        profile), ``t``, ``sd = √b``, ``sdd = a``; ``tensions`` from the project's
-        allocation along that profile (checked by :func:`.common.finish_solution`).
-        ``stats``: ``solver``, ``iterations``, ``return_status``, the solver's wall
-        time, ``build_s``, and the NLP's own tensions ``decision_tensions`` (N, m) with
+        ``T`` is the exact time of the piecewise-constant-acceleration profile on the
+        N-point grid. The samples (``s``, ``t``, ``sd``, ``sdd``, ``tensions``) are its
+        N + 1 :func:`check_points`, where the tendon limits are imposed: ``sdd`` is each
+        interval's acceleration at its midpoint and the first and last interval's at the
+        ends (there the admissible value nearest to it, :func:`.common.end_acceleration`);
+        ``tensions`` are the project's allocation along the profile, checked by
+        :func:`.common.finish_solution`. ``stats``: ``solver``, ``iterations``,
+        ``return_status``, the solver's wall time, ``build_s``; the profile at the grid
+        points ``node_s``, ``node_t``, ``node_sd`` (N); the NLP's own tensions
+        ``decision_tensions`` (N + 1, m) and accelerations ``decision_sdd`` with
         ``decision_index`` (their rows of ``s``), their largest limit violation
         ``decision_violation`` and tendon-equation residual ``decision_residual`` (N).
         ``mvc`` is not formed (nan). Infeasible or failed solves carry the solver's
@@ -519,15 +577,17 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     N = opts.grid or problem.solver.grid
     grid = np.linspace(0.0, 1.0, N)
     box = tension_box(problem)
-    g = path_dynamics(problem).evaluate(grid)
+    pts, chk = interleaved(grid)
+    g_all = path_dynamics(problem).evaluate(pts)
     stats: dict = {}
-    lost = grid_rank_loss(g)
+    lost = grid_rank_loss(g_all)  # at the grid points and the midpoints
     if lost:
         loss = lost[0][1]
         stats["wall_s"] = time.perf_counter() - t0
         return not_solved(problem, "convex", Status.INFEASIBLE, loss.message, box, stats, s=grid,
                           infeasible_at=loss.s)
-    data = build_data(problem, g, box)
+    g = g_all.take(chk)
+    data = build_data(problem, grid, g, box)
     stats["build_s"] = time.perf_counter() - t0
     run = _solve_ipopt if opts.solver == "ipopt" else _solve_clarabel
     xs, solver_stats, bad, msg = run(data, opts)
@@ -539,21 +599,24 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     b, a, t = data.unpack(xs)
     sqb = np.sqrt(b)
     dt = 2.0 * data.ds / np.maximum(sqb[:-1] + sqb[1:], 1e-300)
-    t_grid = np.concatenate([[0.0], np.cumsum(dt)])
-    T = float(t_grid[-1])
-    viol, resid = decision_check(g, t, sqb, a, box)
-    stats.update(decision_tensions=t, decision_sdd=a, decision_index=np.arange(N), decision_violation=viol,
-                 decision_residual=resid, a_ref=data.a_ref)
+    t_node = np.concatenate([[0.0], np.cumsum(dt)])
+    T = float(t_node[-1])
+    sd = np.sqrt(at_checks(b))
+    # a midpoint is reached from its interval's start at constant acceleration
+    t_mid = t_node[:-1] + data.ds / np.maximum(sqb[:-1] + sd[1:-1], 1e-300)
+    t_chk = np.concatenate([[0.0], t_mid, [T]])
+    viol, resid = decision_check(g, t, sd, a, box)
+    stats.update(decision_tensions=t, decision_sdd=a, decision_index=np.arange(data.K), decision_violation=viol,
+                 decision_residual=resid, a_ref=data.a_ref, node_s=grid, node_t=t_node, node_sd=sqb)
     stats["wall_s"] = time.perf_counter() - t0
-    # a_{N−1} is a free variable of the last point (no interval follows it); the profile's
-    # acceleration there is the left limit a_{N−2}, which the NLP does not constrain at
-    # s_{N−1}: the admissible one nearest to it is reported (end_acceleration), so that
-    # every returned tension, the last point's too, is checked against the limits.
+    # the NLP's end accelerations are free variables of the end states; the profile's
+    # accelerations there are the first and last interval's, which the NLP constrains at
+    # their midpoints only: the admissible one nearest to each is reported
+    # (end_acceleration), so that every returned tension, the ends' too, is checked.
     region = bare_region(problem, box)
-    a_profile = a.copy()
-    if N >= 2:
-        a_profile[-1] = a[-2]
-        if not data.free[1]:  # at a zero-inertia end the tensions do not depend on s̈
-            a_profile[-1] = end_acceleration(region, grid[-1], b[-1], a[-2])
-    return finish_solution(problem, "convex", grid, g, t_grid, sqb, a_profile, T, np.full(N, np.nan), [], stats,
-                           region)
+    a_profile = _interval_accelerations(b, data.ds)
+    for j, f in ((0, data.free[0]), (data.K - 1, data.free[1])):
+        if not f:  # at a zero-inertia end the tensions do not depend on s̈
+            a_profile[j] = end_acceleration(region, float(g.s[j]), float(sd[j] ** 2), float(a_profile[j]))
+    return finish_solution(problem, "convex", g.s, g, t_chk, sd, a_profile, T, np.full(data.K, np.nan), [],
+                           stats, region)

@@ -5,29 +5,35 @@ bang-bang time of the pulley link with a moving start, the SOCP of the same grid
 an independent interior-point solver (Clarabel), and the tendon limits themselves checked
 on the NLP's own tension variables.
 
-Measured grid convergence (|T_N − T_pp|/T_pp, phase-plane reference; N grid points):
+Measured grid convergence ((T_N − T_pp)/T_pp, phase-plane reference; N grid points):
 
 =========================  ========  ========  ========  ========  =====
 problem                    N = 100   N = 200   N = 400   N = 1000  order
 =========================  ========  ========  ========  ========  =====
-pulley-link                1.3e-5    3.2e-6    7.9e-7    1.3e-7    2.0
-pulley-link-vertical       2.1e-4    7.4e-5    2.6e-5    6.7e-6    1.5
-tensegrity-link            1.1e-3    4.1e-4    1.5e-4    3.9e-5    1.4
-tensegrity-link-vertical   1.5e-3    5.7e-4    2.1e-4    5.5e-5    1.4
-two-link-arm               4.8e-3    2.6e-3    1.4e-3    5.7e-4    0.91
-two-link-pulley-arm        4.7e-4    1.2e-4    2.3e-5    3.4e-6    2.2
-helix-mcmp                 2.5e-4    1.4e-4    7.3e-5    3.1e-5    0.88
+pulley-link                +1.3e-5   +3.2e-6   +7.9e-7   +1.3e-7   2.0
+pulley-link-vertical       −2.0e-4   −7.2e-5   −2.6e-5   −6.6e-6   1.5
+tensegrity-link            −1.2e-3   −4.3e-4   −1.6e-4   −4.0e-5   1.5
+tensegrity-link-vertical   −1.7e-3   −6.2e-4   −2.2e-4   −5.7e-5   1.5
+two-link-arm               −1.5e-3   −5.5e-4   −2.0e-4   −5.1e-5   1.5
+two-link-pulley-arm        +6.4e-5   +2.0e-5   +3.3e-6   +3.7e-8   2.1
+helix-mcmp                 +9.7e-5   +3.2e-5   +1.1e-5   +2.9e-6   1.5
 =========================  ========  ========  ========  ========  =====
 
-The scheme holds a_k over [s_k, s_{k+1}] but imposes the tendon constraint at s_k only,
-like an explicit Euler step of b′ = 2 a(s, b): first order in general (two-link-arm, whose
-bounds depend strongly on ṡ², and the helix), higher where the bounds vary little.
+(order: fitted over N = 100…400.) The tendon rows sit at the interval midpoints, where
+the piecewise-constant-acceleration profile's state is exact (b the mean of the ends): a
+midpoint rule, second order where the profile is smooth. Next to a rest end b ~ Δs on
+the last intervals, so an O(Δs²) error of b there is relative O(Δs) over a time ~ √Δs:
+order 1.5 on the problems that start or stop at rest at an acceleration limit that
+varies along the path. The rows at the grid points (forward differences, the scheme
+before) were first order: 5.7e-4 on two-link-arm at N = 1000, and 6.6 % on a stress
+path (test below).
 """
 
 from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -65,7 +71,10 @@ def test_time_matches_phase_plane_at_N_1000(name, reference_T, check_decision_te
     sol = solve(prob, method="convex", grid=1000)
     assert sol.status is Status.OK, sol.message
     assert abs(rel_err(sol.T, reference_T(name))) < 1e-3
-    assert sol.grid == 1000 and sol.stats["return_status"] == "Solve_Succeeded"
+    # samples at the N + 1 check points (the ends and the interval midpoints), where the
+    # tendon rows live; the profile at the N grid points is in the stats
+    assert sol.grid == 1001 and sol.stats["node_s"].size == 1000
+    assert sol.stats["return_status"] == "Solve_Succeeded"
     check_decision_tensions(prob, sol)
     # the allocation along the profile (finish_solution) also finds admissible tensions
     assert sol.max_violation <= 1e-6
@@ -75,9 +84,10 @@ def test_time_matches_phase_plane_at_N_1000(name, reference_T, check_decision_te
 def test_observed_order_of_grid_convergence(name, record_property, reference_T):
     """Fit log|T_N − T_pp| against log N over N = 100, 200, 400 (see the module table).
 
-    The scheme is first order in general (explicit-Euler-like use of a_k over an interval),
-    so the fitted order must be at least 0.8 (measured 0.88 to 2.2), and the error must
-    shrink at every refinement."""
+    The midpoint rows are second order on a smooth profile and 1.5 next to a rest end at a
+    varying limit (module docstring): measured 1.48 to 2.13, so the fitted order must be
+    at least 1.3 (the forward-difference rows measured 0.88 to 2.2 and fail this on
+    two-link-arm), and the error must shrink at every refinement."""
     prob = load_problem(name)
     Ns = np.array([100, 200, 400])
     errs = np.array([abs(rel_err(solve(prob, method="convex", grid=int(N)).T, reference_T(name))) for N in Ns])
@@ -85,7 +95,28 @@ def test_observed_order_of_grid_convergence(name, record_property, reference_T):
     record_property("observed_order", float(order))
     print(f"{name}: |T_N - T_ref|/T_ref = {errs} for N = {Ns}; observed order {order:.2f}")
     assert np.all(np.diff(errs) < 0)
-    assert order > 0.8
+    assert order > 1.3
+
+
+def test_fast_swing_matches_phase_plane():
+    """A vertical pulley link swung through 457° along a spline with a minimum tension
+    (``data/pulley-vertical-spline-swing.toml``): ṡ² spans five orders of magnitude and
+    b″/b′ is large. Checked against the phase plane, itself confirmed there by an
+    independent LSODA integration of b′ = 2 a_lo(s, b) with a_lo from an LP (to 1e-5).
+
+    With the tendon rows at the grid points convex was 6.6 % fast at N = 1000 (3.3 % at
+    2000: first order with a large constant). The midpoint rows measured +3.8e-5 at
+    N = 1000 and +1.2e-5 at N = 2000, so 1e-3 (the issue's bound) holds with margin 26 and
+    fails the old rows by a factor 66; the error must also shrink by at least 2 from
+    N = 500 to 1000 (measured 1.2e-4 → 3.8e-5, order 1.7)."""
+    prob = load_problem(str(Path(__file__).parent / "data" / "pulley-vertical-spline-swing.toml"))
+    ref = solve(prob, method="phase-plane")
+    assert ref.ok, ref.message
+    coarse, fine = (solve(prob, method="convex", grid=N) for N in (500, 1000))
+    assert coarse.ok and fine.ok, (coarse.message, fine.message)
+    assert abs(rel_err(fine.T, ref.T)) < 1e-3
+    assert abs(rel_err(fine.T, ref.T)) < 0.5 * abs(rel_err(coarse.T, ref.T))
+    assert fine.max_violation <= 1e-6
 
 
 def test_moving_start_matches_closed_form(tmp_path):
@@ -143,14 +174,27 @@ def test_free_eta_is_never_slower():
 
 
 def test_profile_is_the_transcription():
-    """b_{k+1} − b_k = 2 a_k Δs, t from the exact interval times, boundary speeds, monotone t."""
+    """Checked against the kinematics of a piecewise-constant acceleration: at the grid
+    points b_{k+1} − b_k = 2 a_k Δs with t from the exact interval times; the samples are
+    the interval midpoints (b the mean of the interval's ends, t reached at constant a_k)
+    and the ends, at the boundary speeds; t increases."""
     prob = load_problem("two-link-arm")
-    sol = solve(prob, method="convex", grid=301)
-    b, a, ds = sol.sd**2, sol.sdd, np.diff(sol.s)
-    np.testing.assert_allclose(np.diff(b), 2 * a[:-1] * ds, rtol=0, atol=1e-9 * b.max())
-    dt = 2 * ds / (sol.sd[:-1] + sol.sd[1:])
-    np.testing.assert_allclose(sol.t, np.concatenate([[0.0], np.cumsum(dt)]), rtol=1e-12)
-    assert sol.t[-1] == sol.T and sol.sd[0] == 0.0 and sol.sd[-1] == 0.0
+    N = 301
+    sol = solve(prob, method="convex", grid=N)
+    st = sol.stats
+    s, b, ds = st["node_s"], st["node_sd"] ** 2, np.diff(st["node_s"])
+    a = sol.stats["decision_sdd"][1:-1]  # the interval accelerations, at the midpoints
+    np.testing.assert_allclose(s, np.linspace(0, 1, N), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.diff(b), 2 * a * ds, rtol=0, atol=1e-9 * b.max())
+    np.testing.assert_allclose(sol.sdd[1:-1], a, rtol=1e-12)
+    dt = 2 * ds / (st["node_sd"][:-1] + st["node_sd"][1:])
+    np.testing.assert_allclose(st["node_t"], np.concatenate([[0.0], np.cumsum(dt)]), rtol=1e-12)
+    np.testing.assert_allclose(sol.s, np.concatenate([[0.0], s[:-1] + ds / 2, [1.0]]), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sol.sd[1:-1] ** 2, 0.5 * (b[:-1] + b[1:]), rtol=1e-12)
+    # from s_k to the midpoint at constant a_k: Δt = (Δs/2) / mean speed
+    np.testing.assert_allclose(sol.t[1:-1] - st["node_t"][:-1], ds / (st["node_sd"][:-1] + sol.sd[1:-1]),
+                               rtol=1e-12)
+    assert sol.t[-1] == sol.T == st["node_t"][-1] and sol.sd[0] == 0.0 and sol.sd[-1] == 0.0
     assert np.all(np.diff(sol.t) > 0)
     assert np.all(np.isnan(sol.mvc)) and sol.mvc.shape == sol.s.shape
 
@@ -160,17 +204,19 @@ def test_profile_is_the_transcription():
 def test_feasible_start_is_strictly_feasible(name, allocation):
     """The start Ipopt gets: every equality row met (to round-off of the scaled rows),
     tensions strictly inside the box (|w| ≤ θ < 1), b > 0 inside the path."""
-    from tens_ocp.mintime.convex import build_data
+    from tens_ocp.mintime.convex import build_data, check_points
     from tens_ocp.mintime.common import path_dynamics
     from tens_ocp.mintime.ocp_common import tension_box
 
     prob = load_problem(name).with_limits(allocation=allocation)
     N = 300
-    data = build_data(prob, path_dynamics(prob).evaluate(np.linspace(0.0, 1.0, N)), tension_box(prob))
+    s = np.linspace(0.0, 1.0, N)
+    data = build_data(prob, s, path_dynamics(prob).evaluate(check_points(s)), tension_box(prob))
     x = data.start
-    assert x is not None and x.shape == (data.nx,)
+    assert x is not None and x.shape == (data.nx,) and data.nb == N - 2 and data.K == N + 1
     np.testing.assert_allclose(data.A @ x, data.rhs, rtol=0, atol=1e-10)
-    w = x[2 * N - 2:]
+    w = x[data.nb + data.K:]
+    assert w.size == data.K * prob.model.m
     assert np.max(np.abs(w)) < 1.0 - 1e-3
     assert np.all(x[: N - 2] > 0)
 
@@ -178,12 +224,13 @@ def test_feasible_start_is_strictly_feasible(name, allocation):
 def test_no_feasible_start_when_rest_is_near_a_limit():
     """two-link-arm at rest: the minimum-norm tensions leave the box (max |w| = 1.31 > 0.99): no start
     is built and Ipopt begins from the generic guess (the solve is checked elsewhere)."""
-    from tens_ocp.mintime.convex import build_data
+    from tens_ocp.mintime.convex import build_data, check_points
     from tens_ocp.mintime.common import path_dynamics
     from tens_ocp.mintime.ocp_common import tension_box
 
     prob = load_problem("two-link-arm")
-    data = build_data(prob, path_dynamics(prob).evaluate(np.linspace(0.0, 1.0, 100)), tension_box(prob))
+    s = np.linspace(0.0, 1.0, 100)
+    data = build_data(prob, s, path_dynamics(prob).evaluate(check_points(s)), tension_box(prob))
     assert data.start is None
 
 
@@ -254,7 +301,7 @@ def test_cli_solver_flag(capsys):
     assert main(["solve", "tensegrity-link", "--method", "convex", "--solver", "clarabel", "--grid", "200",
                  "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["method"] == "convex" and data["status"] == "ok" and data["grid"] == 200
+    assert data["method"] == "convex" and data["status"] == "ok" and data["grid"] == 201  # N + 1 check points
     assert data["stats"]["solver"] == "clarabel"
     assert data["T"] == pytest.approx(solve(load_problem("tensegrity-link"), method="convex", grid=200).T, rel=1e-6)
     assert main(["solve", "tensegrity-link", "--solver", "clarabel"]) == 1

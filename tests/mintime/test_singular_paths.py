@@ -125,10 +125,12 @@ def test_clamped_two_dof_phase_plane_equals_the_straight_path(arm_clamped, refer
                                            ("collocation", (50, 100))])
 def test_clamped_two_dof_grid_methods_converge_to_the_straight_path(arm_clamped, reference_T, method, grids):
     """The grid methods free the end speeds too and converge to the same time. Measured
-    errors (coarse, fine): convex 1.5e-3, 3.8e-4; toppra 1.2e-2, 2.9e-3; collocation 5.5e-4,
-    3.0e-4: observed orders 1.00, 1.00, 0.86 (the first-order schemes, and collocation
-    limited by the singular ends). Asserted: the fine-grid error below about twice the
-    measured one, order >= 0.75, and the limits hold (the tolerance of finish_solution)."""
+    errors (coarse, fine): convex 5.2e-6, 2.4e-7; toppra 1.2e-2, 2.9e-3; collocation 5.5e-4,
+    3.0e-4: observed orders 2.2, 1.00, 0.86 (convex's midpoint rows, toppra's first-order
+    scheme, and collocation limited by the singular ends; convex's rows at the grid points
+    had measured 1.5e-3, 3.8e-4). Asserted: the fine-grid error below about twice the
+    measured one, the order at least the measured one less 0.25 (convex 1.9, the others
+    0.75), and the limits hold (the tolerance of finish_solution)."""
     prob, T_line = arm_clamped, reference_T("two-link-arm")
     errs = []
     for N in grids:
@@ -136,8 +138,9 @@ def test_clamped_two_dof_grid_methods_converge_to_the_straight_path(arm_clamped,
         assert sol.ok, sol.message
         errs.append(abs(sol.T - T_line) / T_line)
     order = np.log(errs[0] / errs[1]) / np.log(grids[1] / grids[0])
-    fine_bound = {"convex": 1e-3, "toppra": 6e-3, "collocation": 1e-3}[method]
-    assert errs[1] < fine_bound and order >= 0.75, (errs, order)
+    fine_bound = {"convex": 5e-7, "toppra": 6e-3, "collocation": 1e-3}[method]
+    min_order = {"convex": 1.9, "toppra": 0.75, "collocation": 0.75}[method]
+    assert errs[1] < fine_bound and order >= min_order, (errs, order)
 
 
 def test_clamped_convex_ipopt_and_socp_agree_and_respect_the_end_limit(arm_clamped, reference_T):
@@ -145,8 +148,8 @@ def test_clamped_convex_ipopt_and_socp_agree_and_respect_the_end_limit(arm_clamp
     u = M q′ Ipopt once drove it to ~1e19 and faked a torque there (T 1.1e-3 below the
     phase plane, end tensions −148..348 N against 0..200 N, hidden by the unchecked last
     node). Now u is exactly 0 there: Ipopt and the SOCP (Clarabel, an independent solver)
-    agree (1e-6, both at tolerance 1e-8..1e-9), every node's tensions are checked, and the
-    first-order time lies above the exact one."""
+    agree (1e-6, both at tolerance 1e-8..1e-9), every check point's tensions are checked,
+    and the time lies above the exact one (measured +5.2e-6)."""
     prob, T_line = arm_clamped, reference_T("two-link-arm")
     a = solve(prob, method="convex", grid=250)
     b = solve(prob, method="convex", grid=250, solver="clarabel")
