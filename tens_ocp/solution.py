@@ -62,9 +62,9 @@ class Solution:
     T : float
         Minimum time in seconds (``nan`` unless status is ok).
     s : ndarray, shape (N,)
-        Path grid.
+        Path points of the samples, increasing from 0 to 1.
     t : ndarray, shape (N,)
-        Time at each grid point, seconds (t[0] = 0, t[-1] = T).
+        Time at each sample, seconds (t[0] = 0, t[-1] = T).
     sd, sdd : ndarray, shape (N,)
         Path speed ṡ (1/s) and acceleration s̈ (1/s²).
     q : ndarray, shape (N, n)
@@ -74,7 +74,8 @@ class Solution:
     tension_lower, tension_upper : ndarray, shape (m,)
         The limits the solve used.
     max_violation : float
-        Largest tension-limit violation on the grid, newtons (0 when all within limits).
+        Largest tension-limit violation at the samples where the method imposes the
+        limits (all but collocation's interval ends), newtons (0 when all within limits).
     mvc : ndarray, shape (N,)
         Maximum velocity curve ``max ṡ²`` on the grid (``inf`` where unbounded).
     switching_points : list of SwitchingPoint

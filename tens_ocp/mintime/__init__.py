@@ -92,8 +92,11 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
     if found is not None:  # the same verdict, path point and reason for every method
         lo, hi = problem.tension_bounds()
         N = requested_grid(problem, method, opts)
+        samples = np.linspace(0.0, 1.0, N)
+        if method == "convex":  # its samples are the ends and the interval midpoints
+            samples = mod.check_points(samples)
         return Solution(problem=problem.name, method=method, status=status, message=found[1],
-                        infeasible_at=found[0], tension_lower=lo, tension_upper=hi, s=np.linspace(0.0, 1.0, N),
+                        infeasible_at=found[0], tension_lower=lo, tension_upper=hi, s=samples,
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})
     sol = mod.solve(problem, opts)
     if not sol.ok and sol.infeasible_at is None and method != "phase-plane":
@@ -108,7 +111,8 @@ def requested_grid(problem: Problem, method: str, opts: Any) -> int:
     The default is the problem's ``[solver] grid`` (path points), except for collocation,
     whose ``grid`` counts intervals and defaults to
     :data:`~tens_ocp.mintime.collocation.DEFAULT_INTERVALS`. A Solution refused before the
-    method runs reports this number as its ``grid``, as the method itself would.
+    method runs reports this number as its ``grid``, as the method itself would when it
+    refuses (convex: N + 1, its check points on the N-point grid).
     """
     grid = getattr(opts, "grid", None)
     if grid:

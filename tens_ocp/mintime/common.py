@@ -360,23 +360,25 @@ def grid_rank_loss(g: PathDynamicsGrid) -> list[tuple[int, RankLoss]]:
             for k in np.nonzero(sv[:, -1] <= RANK_RTOL * scale)[0]]
 
 
-def end_acceleration(region: AdmissibleRegion, s_end: float, b_end: float, a_left: float) -> float:
-    """The path acceleration reported at the last grid point of a piecewise-constant profile.
+def end_acceleration(region: AdmissibleRegion, s_end: float, b_end: float, a_left: float,
+                     fallback: float | None = None) -> float:
+    """The path acceleration reported at an end point of a piecewise-constant profile.
 
-    A grid method's s̈ is constant on each interval; the last point has no interval of its
-    own, and the last interval's value (its left limit) is only constrained at the
-    interval's start. At the end state (s_end, b_end) that value can lie outside the
-    admissible range (gravity changes along the interval), which would report tensions
-    outside the limits there. The point value is a convention of the profile (it changes
-    neither T nor the motion), so the admissible s̈ at the end state nearest to ``a_left``
-    is reported; ``a_left`` itself where the end state admits none (the check then says so).
+    A grid method's s̈ is constant on each interval; an end point's value is the adjacent
+    interval's (``a_left``), which the method may constrain elsewhere on that interval
+    (the convex transcription at its midpoint). At the end state
+    (s_end, b_end) that value can lie outside the admissible range (gravity changes along
+    the interval), which would report tensions outside the limits there. The point value
+    is a convention of the profile (it changes neither T nor the motion), so the
+    admissible s̈ at the end state nearest to ``a_left`` is reported; where the end state
+    admits none, ``fallback`` (default ``a_left``; the check then says so).
     """
     if region.point_certified:  # n ≥ 3, "inf": one allocation tells whether a_left is admissible
         if region.certify(*region.dynamics.at(float(s_end)), np.array([[float(a_left), float(b_end)]])):
             return float(a_left)  # (the exact polygon costs LPs: 0.15 s on the 12-coordinate helix)
     lo, hi = region.accel_bounds(float(s_end), float(b_end))
     if not lo <= hi:
-        return float(a_left)
+        return float(a_left if fallback is None else fallback)
     return float(min(max(a_left, lo), hi))
 
 

@@ -7,14 +7,13 @@ of ERRATA §5) are linear in (a, b),
 
 and the tendon saturation constraint (seed Theorem 1, ``‖D t − e‖∞ ≤ δ``) is the box
 ``t ∈ [lo, hi]``, ``lo, hi = (1 ∓ δ) f_y/2`` (or the min-force variant). On the uniform
-grid ``0 = s_0 < … < s_{N−1} = 1`` the variables are ``b_k ≥ 0`` at the grid points,
-one acceleration ``a_k`` per interval (b is linear in s there), and the tensions ``t_j ∈
-[lo, hi]`` at the N + 1 *check points*: the two ends and the interval midpoints
-``s_{k+½}``, with
+grid ``0 = s_0 < … < s_{N−1} = 1`` the variables are ``b_k ≥ 0`` at the grid points
+and the tensions ``t_j ∈ [lo, hi]`` at the N + 1 *check points*: the two ends and the
+interval midpoints ``s_{k+½}``. Each interval has the constant acceleration
+``a_k = (b_{k+1} − b_k)/(2Δs_k)`` (b′ = 2a, b linear in s there), substituted in
 
 .. math::
 
-    b_{k+1} - b_k = 2 a_k Δs_k, \qquad
     G(s_{k+½})\, t_{k+1} = u(s_{k+½})\, a_k + v_2(s_{k+½})\, \frac{b_k + b_{k+1}}{2} + v_0(s_{k+½})
     \quad (k < N-1),
 
@@ -58,7 +57,7 @@ bounds (``bound_relax_factor = 0``) because the objective contains ``√b``.
 and the limits, :func:`_feasible_start`) and uses the adaptive barrier update with an
 affine-scaling (Mehrotra-type) corrector step. The cost of an iteration is one sparse
 factorization of the KKT matrix (MUMPS); on helix-mcmp (12 coordinates, 21 tendons:
-36 000 KKT rows at N = 1000) it is most of the run time. Measured there at
+34 000 KKT rows at N = 1000) it is most of the run time. Measured there at
 N = 1000: 20 instead of 25 iterations; the corrector costs one more back-solve per
 iteration, so the instructions executed inside Ipopt fell by 10 % (6.7e9 to 6.0e9,
 counted under valgrind), and the MUMPS pivot order made no difference to that count.
@@ -188,14 +187,17 @@ def _interval_accelerations(b: np.ndarray, ds: np.ndarray) -> np.ndarray:
 class ConvexData:
     """The linear part of the transcription, in scaled variables.
 
-    The decision vector is ``x = [b̂ (free entries), â_0 … â_N, w_0 … w_N]`` (``b = a_ref
+    The decision vector is ``x = [b̂ (free entries), ê_0, ê_1, w_0 … w_N]`` (``b = a_ref
     b̂``, ``a = a_ref â``, ``t_j = t_c + r ∘ w_j``, ``w_j`` of length m): b̂ at the N grid
-    points, â and w at the N + 1 :func:`check_points`. ``â_j`` (0 < j < N) is interval
-    j − 1's acceleration; ``â_0``, ``â_N`` are free accelerations of the end states (fixed
-    to 0 at a zero-inertia end, where u = 0 and they act nowhere). ``b̂_1 … b̂_{N−2}`` are
-    free; ``b̂_0`` and ``b̂_{N−1}`` are the fixed boundary values, or free at a
-    zero-inertia end (``q′ = 0``, :func:`.common.free_ends`: there q̇ = q′ṡ = 0 whatever
-    ṡ, and the tendon row of that point bounds ṡ² alone).
+    points, w at the N + 1 :func:`check_points`. An interval's acceleration is not a
+    variable: ``â_k = (b̂_{k+1} − b̂_k)/(2Δs_k)`` is substituted into its midpoint's rows,
+    which leaves no interval relation to impose (a smaller KKT system: measured 15–20 %
+    less Ipopt time on helix-mcmp at N = 1000, the same iterates). ``ê_0``, ``ê_1`` are
+    free accelerations of the start and end states (fixed to 0 at a zero-inertia end,
+    where u = 0 and they act nowhere). ``b̂_1 … b̂_{N−2}`` are free; ``b̂_0`` and
+    ``b̂_{N−1}`` are the fixed boundary values, or free at a zero-inertia end (``q′ = 0``,
+    :func:`.common.free_ends`: there q̇ = q′ṡ = 0 whatever ṡ, and the tendon row of that
+    point bounds ṡ² alone).
 
     Attributes
     ----------
@@ -205,8 +207,8 @@ class ConvexData:
     b_ends : tuple of float
         ``(b̂_0, b̂_{N−1})`` where fixed (ignored at a free end).
     A : scipy.sparse.csc_matrix, shape (rows, nx)
-        Equality constraints ``A x = rhs`` (interval relations, then the tendon
-        equations of every check point), rows scaled to unit largest coefficient.
+        Equality constraints ``A x = rhs``: the tendon equations of every check point,
+        rows scaled to unit largest coefficient.
     rhs : ndarray, shape (rows,)
     m : int
     box : TensionBox
@@ -244,12 +246,12 @@ class ConvexData:
 
     @property
     def nx(self) -> int:
-        return self.nb + self.K + self.K * self.m
+        return self.nb + 2 + self.K * self.m
 
     @property
     def fixed_accelerations(self) -> list[int]:
-        """Entries of â fixed to 0: the end accelerations at zero-inertia ends."""
-        return [j for j, f in ((0, self.free[0]), (self.N, self.free[1])) if f]
+        """Which of ``ê_0``, ``ê_1`` are fixed to 0 (the end accelerations at zero-inertia ends)."""
+        return [j for j, f in ((0, self.free[0]), (1, self.free[1])) if f]
 
     def with_ends(self, free_values, fixed: tuple, join):
         """The N point values from the ``nb`` of the free speeds² (numpy, CasADi or cvxpy
@@ -268,8 +270,9 @@ class ConvexData:
         a and t at the N + 1 check points, shapes (N,), (N + 1,), (N + 1, m)."""
         K, m, nb = self.K, self.m, self.nb
         bh = self.full_b(x[:nb])
-        ah = x[nb: nb + K]
-        w = x[nb + K:].reshape(K, m)
+        ah = _interval_accelerations(bh, self.ds)
+        ah[0], ah[-1] = x[nb], x[nb + 1]
+        w = x[nb + 2:].reshape(K, m)
         return self.a_ref * np.maximum(bh, 0.0), self.a_ref * ah, self.box.centre + self.box.radius * w
 
 
@@ -282,8 +285,8 @@ def build_data(problem: Problem, s: np.ndarray, g: PathDynamicsGrid, box: Tensio
     N, n = s.size, g.u.shape[1]
     K = N + 1
     m = g.G.shape[2]
-    if g.s.shape != (K,):
-        raise ValueError(f"build_data: the dynamics must be given at the {K} check points, got {g.s.shape}")
+    if g.s.shape != (K,) or not np.allclose(g.s, check_points(s), rtol=0, atol=1e-14):
+        raise ValueError(f"build_data: the dynamics must be given at the {K} check points of the grid")
     ds = np.diff(s)
     r, tc = box.radius, box.centre
     # reference acceleration (conditioning only): tendon range / inertia
@@ -296,8 +299,8 @@ def build_data(problem: Problem, s: np.ndarray, g: PathDynamicsGrid, box: Tensio
     free_ends_ = free_ends(problem)
     u_rows = g.u.copy()
     # at a zero-inertia end q′ = 0 exactly, so u = M q′ = 0: the round-off left in u would
-    # let the end's acceleration (which no interval relation ties) grow to ~1e19 and fake
-    # a torque u a there, allowing a speed above the end's velocity limit
+    # let the end's free acceleration grow to ~1e19 and fake a torque u a there, allowing
+    # a speed above the end's velocity limit
     u_rows[[j for j, f in ((0, free_ends_[0]), (K - 1, free_ends_[1])) if f]] = 0.0
     b_ends = tuple(0.0 if f else v ** 2 / a_ref for f, v in
                    zip(free_ends_, (problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s)))
@@ -306,23 +309,14 @@ def build_data(problem: Problem, s: np.ndarray, g: PathDynamicsGrid, box: Tensio
     is_free[0], is_free[-1] = free_ends_
     nb = int(is_free.sum())
     ib[is_free] = np.arange(nb)
-    ia = nb + np.arange(K)
-    iw = (nb + K) + np.arange(K * m).reshape(K, m)
+    ie = nb + np.arange(2)  # the end states' accelerations
+    iw = (nb + 2) + np.arange(K * m).reshape(K, m)
     bfix = np.zeros(N)
     bfix[0], bfix[-1] = b_ends
-
-    rows, cols, vals = [], [], []
-    # interval rows: (b̂_{k+1} − b̂_k)/Δs_k − 2 â_{k+1} = 0
     k = np.arange(N - 1)
-    rhs_int = np.zeros(N - 1)
-    for sign, idx in ((1.0, k + 1), (-1.0, k)):
-        coef = sign / ds
-        free = ib[idx] >= 0
-        rows.append(k[free]); cols.append(ib[idx][free]); vals.append(coef[free])
-        rhs_int[~free] -= coef[~free] * bfix[idx][~free]
-    rows.append(k); cols.append(ia[1:-1]); vals.append(np.full(N - 1, -2.0))
-
-    # tendon rows: E_j w_j − F_j (u_j â_j + v2_j b̂(check j)) a_ref = F_j (v0_j − G_j t_c)
+    rows, cols, vals = [], [], []
+    # tendon rows: E_j w_j − F_j (u_j â_j + v2_j b̂_j) a_ref = F_j (v0_j − G_j t_c), with
+    # â_j, b̂_j the check point's acceleration and speed² (below)
     if problem.limits.allocation == "2":
         Fs = np.linalg.pinv(g.G)  # G⁺, (K, m, n); full row rank was checked (grid_rank_loss)
         E = np.broadcast_to(np.diag(r), (K, m, m))
@@ -334,31 +328,37 @@ def build_data(problem: Problem, s: np.ndarray, g: PathDynamicsGrid, box: Tensio
     Fu = np.einsum("kpn,kn->kp", Fs, u_rows) * a_ref
     Fv = np.einsum("kpn,kn->kp", Fs, g.v2) * a_ref
     rhs_dyn = np.einsum("kpn,kn->kp", Fs, g.v0 - np.einsum("knm,m->kn", g.G, tc))
-    row0 = (N - 1) + np.arange(K)[:, None] * p + np.arange(p)[None, :]  # (K, p)
+    row0 = np.arange(K)[:, None] * p + np.arange(p)[None, :]  # (K, p)
     # w block
     rows.append(np.repeat(row0[:, :, None], m, axis=2).ravel())
     cols.append(np.repeat(iw[:, None, :], p, axis=1).ravel())
     vals.append(np.asarray(E).ravel())
-    # a
-    rows.append(row0.ravel()); cols.append(np.repeat(ia, p)); vals.append(-Fu.ravel())
-    # b at check j: Σ_i P_ji b̂_i (the end value at the ends, the interval mean between);
-    # fixed ends go to the right-hand side
+    # the end states' accelerations ê
+    for j, col in ((0, ie[0]), (K - 1, ie[1])):
+        rows.append(row0[j]); cols.append(np.full(p, col)); vals.append(-Fu[j])
+    # b̂_i in the rows of check point j: −Fv b̂ at the ends; at interval k's midpoint
+    # â_k = (b̂_{k+1} − b̂_k)/(2Δs_k) and b̂ = (b̂_k + b̂_{k+1})/2, so b̂_k enters with
+    # Fu/(2Δs_k) − Fv/2 and b̂_{k+1} with −Fu/(2Δs_k) − Fv/2; fixed ends go to the
+    # right-hand side
     jj = np.concatenate([[0], k + 1, k + 1, [K - 1]])
     ii = np.concatenate([[0], k, k + 1, [N - 1]])
-    pw = np.concatenate([[1.0], np.full(2 * (N - 1), 0.5), [1.0]])
+    cu = np.concatenate([[0.0], 1.0 / (2 * ds), -1.0 / (2 * ds), [0.0]])
+    cvb = np.concatenate([[-1.0], np.full(2 * (N - 1), -0.5), [-1.0]])
+    C = cu[:, None] * Fu[jj] + cvb[:, None] * Fv[jj]  # (entries, p)
     free = ib[ii] >= 0
-    rows.append(row0[jj[free]].ravel()); cols.append(np.repeat(ib[ii[free]], p))
-    vals.append(-(pw[free, None] * Fv[jj[free]]).ravel())
-    np.add.at(rhs_dyn, jj[~free], (pw[~free] * bfix[ii[~free]])[:, None] * Fv[jj[~free]])
+    rows.append(row0[jj[free]].ravel()); cols.append(np.repeat(ib[ii[free]], p)); vals.append(C[free].ravel())
+    rhs_free = rhs_dyn.copy()  # the rows with every b̂ a variable (the feasible start's form)
+    np.add.at(rhs_dyn, jj[~free], -C[~free] * bfix[ii[~free]][:, None])
 
-    start = _feasible_start(s, b_ends, E, Fu, Fv, rhs_dyn, free_ends_)
+    start = _feasible_start(s, b_ends, E, Fu, Fv, rhs_free, free_ends_)
     if start is not None:
-        start = np.concatenate([start[:N][is_free], start[N:]])
-    nrows = (N - 1) + K * p
+        # keep the free b̂ and the end accelerations (the interval ones are substituted)
+        start = np.concatenate([start[:N][is_free], start[[N, N + K - 1]], start[N + K:]])
+    nrows = K * p
     A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(nrows, nb + K + K * m)).tocsr()
+                      shape=(nrows, nb + 2 + K * m)).tocsr()
     A.eliminate_zeros()
-    rhs = np.concatenate([rhs_int, rhs_dyn.ravel()])
+    rhs = rhs_dyn.ravel()
     rmax = np.asarray(abs(A).max(axis=1).todense()).ravel()
     rmax[rmax == 0] = 1.0
     D = sp.diags(1.0 / rmax)
@@ -400,8 +400,8 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
                    free: tuple[bool, bool] = (False, False)) -> np.ndarray | None:
     """A strictly feasible starting point of the transcription, or None.
 
-    The profile ``b̂ = β₀ + B β₁`` (:func:`_profile_shape`) meets the interval relations
-    and the boundary speeds for every B; the tendon rows ``E_j w_j = r_j(B)`` (before row
+    The profile ``b̂ = β₀ + B β₁`` (:func:`_profile_shape`) meets the boundary speeds for
+    every B, its interval accelerations are its differences; the tendon rows ``E_j w_j = r_j(B)`` (before row
     scaling) are affine in B, ``r_j = rhs_j + Fu_j â_j + Fv_j b̂(check j) = r⁰_j + B r¹_j``.
     The start is the minimum-norm solution ``w_j = E_jᵀ(E_j E_jᵀ)⁻¹ r_j = w⁰_j + B w¹_j``
     (E_j has full row rank, checked by :func:`.common.grid_rank_loss`; for allocation "2"
@@ -421,14 +421,16 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
     E : ndarray, shape (N + 1, p, m)
         Tension block of the tendon rows (at the check points).
     Fu, Fv, rhs_dyn : ndarray, shape (N + 1, p)
-        Coefficients of â and b̂ and the right-hand side (see :func:`build_data`).
+        Coefficients of a check point's â and b̂, and the right-hand side before the fixed
+        end values are moved to it (see :func:`build_data`).
     free : tuple of bool
         Free ends (zero-inertia): b̂ there is B β₁ > 0 instead of the boundary value.
 
     Returns
     -------
     ndarray or None
-        ``[b̂ at all N points, â, w]``; :func:`build_data` drops the fixed b̂.
+        ``[b̂ at all N points, â at the N + 1 check points, w]``; :func:`build_data` keeps
+        the free b̂ and the end accelerations.
     """
     beta0, beta1, alpha0, alpha1 = _profile_shape(s, b_ends, free)
     E = np.asarray(E)
@@ -456,7 +458,8 @@ def _initial_guess(data: ConvexData) -> np.ndarray:
     beta0, beta1, alpha0, alpha1 = _profile_shape(s, data.b_ends, data.free)
     keep = np.ones(N, bool)
     keep[0], keep[-1] = data.free
-    return np.concatenate([(beta0 + 0.1 * beta1)[keep], alpha0 + 0.1 * alpha1, np.zeros(data.K * data.m)])
+    al = alpha0 + 0.1 * alpha1
+    return np.concatenate([(beta0 + 0.1 * beta1)[keep], al[[0, -1]], np.zeros(data.K * data.m)])
 
 
 def _time(data: ConvexData, x: np.ndarray) -> float:
@@ -484,6 +487,12 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
         # QAMD ordering (an earlier wall-time measurement favoured it; under valgrind the
         # orders 2, 4, 5 and 6 execute the same instruction count on helix-mcmp)
         mumps_pivot_order=6,
+        # MUMPS's column permutation by a maximum-cardinality matching only (MC64 job 1),
+        # not the default's weighted matching and scaling: its analysis had grown ×13 from
+        # N = 1000 to 4000 on helix-mcmp (0.10 → 1.27 s), and the factorizations are
+        # faster too; the time per Ipopt iteration is then linear in N (16.2, 130 ms at
+        # N = 500, 4000), the same iterates (T to 1e-15)
+        mumps_permuting_scaling=1,
     )
     # the constraint Jacobian is the constant A: handing it over saves CasADi deriving its
     # sparsity through the product (measured 0.07 -> 0.03 s of solver construction on
@@ -491,8 +500,8 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
     p = ca.MX.sym("p", 0)
     ipopt["jac_g"] = ca.Function("jac_g", [x, p], [g, ca.MX(A)], ["x", "p"], ["g", "jac_g_x"])
     solver = ca.nlpsol("convex_mintime", "ipopt", {"x": x, "f": T, "g": g}, ipopt)
-    lbx = np.concatenate([np.zeros(nb), np.full(K, -np.inf), -np.ones(K * data.m)])
-    ubx = np.concatenate([np.full(nb, np.inf), np.full(K, np.inf), np.ones(K * data.m)])
+    lbx = np.concatenate([np.zeros(nb), np.full(2, -np.inf), -np.ones(K * data.m)])
+    ubx = np.concatenate([np.full(nb, np.inf), np.full(2, np.inf), np.ones(K * data.m)])
     fixed = nb + np.asarray(data.fixed_accelerations, int)  # act nowhere (u = 0 at a zero-inertia end)
     lbx[fixed] = ubx[fixed] = 0.0
     res, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
@@ -512,7 +521,7 @@ def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, 
 
     N, K, m, nb = data.N, data.K, data.m, data.nb
     bi = cp.Variable(nb)
-    ah = cp.Variable(K)
+    ah = cp.Variable(2)
     w = cp.Variable(K * m)
     ci = cp.Variable(nb)  # c_k <= √b_k at the free points; fixed ends are the constants √b̂
     d = cp.Variable(N - 1)
@@ -559,16 +568,19 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     Solution
         ``T`` is the exact time of the piecewise-constant-acceleration profile on the
         N-point grid. The samples (``s``, ``t``, ``sd``, ``sdd``, ``tensions``) are its
-        N + 1 :func:`check_points`, where the tendon limits are imposed: ``sdd`` is each
-        interval's acceleration at its midpoint and the first and last interval's at the
-        ends (there the admissible value nearest to it, :func:`.common.end_acceleration`);
+        N + 1 :func:`check_points`, where the tendon limits are imposed (failed and
+        infeasible solves report them too): ``sdd`` is each interval's acceleration at its
+        midpoint and, at an end, the admissible value nearest to the first or last
+        interval's (:func:`.common.end_acceleration`; that interval's own at a
+        zero-inertia end, where the tensions do not depend on it);
         ``tensions`` are the project's allocation along the profile, checked by
         :func:`.common.finish_solution`. ``stats``: ``solver``, ``iterations``,
         ``return_status``, the solver's wall time, ``build_s``; the profile at the grid
         points ``node_s``, ``node_t``, ``node_sd`` (N); the NLP's own tensions
         ``decision_tensions`` (N + 1, m) and accelerations ``decision_sdd`` with
         ``decision_index`` (their rows of ``s``), their largest limit violation
-        ``decision_violation`` and tendon-equation residual ``decision_residual`` (N).
+        ``decision_violation`` and tendon-equation residual ``decision_residual``
+        (newtons and N·m).
         ``mvc`` is not formed (nan). Infeasible or failed solves carry the solver's
         message and no time.
     """
@@ -584,7 +596,7 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     if lost:
         loss = lost[0][1]
         stats["wall_s"] = time.perf_counter() - t0
-        return not_solved(problem, "convex", Status.INFEASIBLE, loss.message, box, stats, s=grid,
+        return not_solved(problem, "convex", Status.INFEASIBLE, loss.message, box, stats, s=check_points(grid),
                           infeasible_at=loss.s)
     g = g_all.take(chk)
     data = build_data(problem, grid, g, box)
@@ -595,7 +607,7 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     if bad is not None:
         stats["wall_s"] = time.perf_counter() - t0
         log.info("convex (%s) on %s: %s", opts.solver, problem.name, msg)
-        return not_solved(problem, "convex", bad, msg, box, stats, s=grid)
+        return not_solved(problem, "convex", bad, msg, box, stats, s=check_points(grid))
     b, a, t = data.unpack(xs)
     sqb = np.sqrt(b)
     dt = 2.0 * data.ds / np.maximum(sqb[:-1] + sqb[1:], 1e-300)
@@ -615,8 +627,10 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     # (end_acceleration), so that every returned tension, the ends' too, is checked.
     region = bare_region(problem, box)
     a_profile = _interval_accelerations(b, data.ds)
-    for j, f in ((0, data.free[0]), (data.K - 1, data.free[1])):
+    for j, i, f in ((0, 0, data.free[0]), (data.K - 1, N - 1, data.free[1])):
         if not f:  # at a zero-inertia end the tensions do not depend on s̈
-            a_profile[j] = end_acceleration(region, float(g.s[j]), float(sd[j] ** 2), float(a_profile[j]))
+            # (the NLP's own end acceleration, admissible, where round-off leaves none)
+            a_profile[j] = end_acceleration(region, float(g.s[j]), float(b[i]), float(a_profile[j]),
+                                            fallback=float(a[j]))
     return finish_solution(problem, "convex", g.s, g, t_chk, sd, a_profile, T, np.full(data.K, np.nan), [],
                            stats, region)

@@ -51,8 +51,8 @@ def _check_decision_tensions(prob, sol, atol_n: float = 1e-6) -> None:
     assert t.shape == (idx.size, prob.model.m)
     assert np.all(t >= lo - atol_n) and np.all(t <= hi + atol_n)
     g = path_dynamics(prob).evaluate(sol.s[idx])
-    # the NLP's own accelerations (at its last point the convex profile reports the admissible
-    # s̈ nearest to the left limit, not the NLP's free last variable)
+    # the NLP's own accelerations (at its end points the convex profile reports the
+    # admissible s̈ nearest to the adjacent interval's, not the NLP's free end variables)
     tau = g.tau(sol.stats.get("decision_sdd", sol.sdd)[idx], sol.sd[idx])
     np.testing.assert_allclose(np.einsum("knm,km->kn", g.G, t), tau, rtol=0, atol=atol_n)
     if prob.limits.allocation == "2":

@@ -284,7 +284,7 @@ def test_a_refused_solve_reports_the_requested_grid(problem_file):
     assert direct.grid == 30 and direct.summary()["grid"] == 30
     assert solve(prob, method="collocation", grid=40).grid == 40
     assert solve(prob, method="collocation").grid == DEFAULT_INTERVALS
-    assert solve(prob, method="convex").grid == prob.solver.grid  # path points, unchanged
+    assert solve(prob, method="convex").grid == prob.solver.grid + 1  # its check points on the path grid
 
 
 def test_ipopt_failure_is_a_failed_solution():

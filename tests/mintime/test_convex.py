@@ -65,8 +65,8 @@ def test_registered_method():
 @pytest.mark.parametrize("name", PROBLEMS + [helix_case])
 def test_time_matches_phase_plane_at_N_1000(name, reference_T, check_decision_tensions):
     """Acceptance: within 0.1 % at N = 1000. The measured errors (module table) follow
-    C N^-p with p ≥ 0.88 and are at most 5.7e-4 (two-link-arm, first order), so 1e-3 holds
-    with margin 1.75 on the worst problem and far more on the others."""
+    C N^-p with p ≥ 1.5 and are at most 5.7e-5 (tensegrity-link-vertical), so 1e-3 holds
+    with margin 17 on the worst problem."""
     prob = load_problem(name)
     sol = solve(prob, method="convex", grid=1000)
     assert sol.status is Status.OK, sol.message
@@ -199,24 +199,32 @@ def test_profile_is_the_transcription():
     assert np.all(np.isnan(sol.mvc)) and sol.mvc.shape == sol.s.shape
 
 
-@pytest.mark.parametrize("name,allocation", [("pulley-link", "inf"), ("tensegrity-link-vertical", "2"),
-                                             pytest.param(HELIX, "2", marks=helix_case.marks)])
-def test_feasible_start_is_strictly_feasible(name, allocation):
+MOVING_ENDS = ("[solver]", "[boundary]\nstart_speed_per_s = 0.3\nend_speed_per_s = 0.2\n\n[solver]")
+
+
+@pytest.mark.parametrize("name,allocation,edit", [
+    ("pulley-link", "inf", None), ("tensegrity-link-vertical", "2", None),
+    # moving ends where v2 ≠ 0 next to them: the fixed end speeds enter the midpoint rows
+    # of the first and last interval (once counted twice in the start: residual 1.3e-3)
+    ("two-link-pulley-arm", "inf", MOVING_ENDS), ("two-link-pulley-arm", "2", MOVING_ENDS),
+    pytest.param(HELIX, "2", None, marks=helix_case.marks)])
+def test_feasible_start_is_strictly_feasible(name, allocation, edit, problem_file):
     """The start Ipopt gets: every equality row met (to round-off of the scaled rows),
     tensions strictly inside the box (|w| ≤ θ < 1), b > 0 inside the path."""
     from tens_ocp.mintime.convex import build_data, check_points
     from tens_ocp.mintime.common import path_dynamics
     from tens_ocp.mintime.ocp_common import tension_box
 
-    prob = load_problem(name).with_limits(allocation=allocation)
+    prob = load_problem(str(problem_file(name, edit)) if edit else name).with_limits(allocation=allocation)
     N = 300
     s = np.linspace(0.0, 1.0, N)
     data = build_data(prob, s, path_dynamics(prob).evaluate(check_points(s)), tension_box(prob))
     x = data.start
     assert x is not None and x.shape == (data.nx,) and data.nb == N - 2 and data.K == N + 1
     np.testing.assert_allclose(data.A @ x, data.rhs, rtol=0, atol=1e-10)
-    w = x[data.nb + data.K:]
-    assert w.size == data.K * prob.model.m
+    t = data.unpack(x)[2]
+    w = (t - data.box.centre) / data.box.radius
+    assert w.shape == (data.K, prob.model.m)
     assert np.max(np.abs(w)) < 1.0 - 1e-3
     assert np.all(x[: N - 2] > 0)
 

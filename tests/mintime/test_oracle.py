@@ -147,8 +147,9 @@ def test_strip_polygons_are_certified_not_rebuilt_by_lps():
     """A free bar on a joint line: M is constant and q″ = 0, so v₂ = 0 and every polygon
     is a strip (s̈ bounded, ṡ² free). The grid's tops (b_max = inf) are certified from
     the strip's section at b = 0 instead of two LPs per point, and equal the exact
-    polygons' (region.halfplanes_from, the reference); T agrees with the convex method's
-    Richardson extrapolation over N = 1000, 2000 (first order; measured 3e-7)."""
+    polygons' (region.halfplanes_from, the reference); T agrees with the convex method at
+    N = 2000 (measured +9.6e-7, +3.3e-7, +1.1e-7 at N = 1000, 2000, 4000: 3e-6 is a
+    factor 9 over N = 2000's)."""
     from tens_ocp.mintime import solve
     from tens_ocp.region import top_of
 
@@ -160,5 +161,4 @@ def test_strip_polygons_are_certified_not_rebuilt_by_lps():
     assert all(top_of(hp).b_max == np.inf for hp in polys)
     np.testing.assert_array_equal(sol.mvc, np.full(41, np.inf))
     assert sol.stats["lp_count"] <= 10  # the first polygons' LPs only (it was 2 per grid point)
-    c1, c2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
-    assert sol.T == pytest.approx(2 * c2 - c1, rel=1e-5)
+    assert sol.T == pytest.approx(solve(prob, method="convex", grid=2000).T, rel=3e-6)

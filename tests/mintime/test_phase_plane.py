@@ -209,14 +209,14 @@ ARM_LINE = 'kind = "joint-line"\nstart_deg = [0.0, 0.0]\nend_deg = [90.0, 450.0]
     # deceleration curve met the MVC again at once (200 switching curves, then a failure)
     ("[[0.0, 0.0], [-0.2, 51.7], [-9.7, 79.0], [106.8, 192.1], [177.2, 229.5]]", "natural"),
 ])
-def test_splines_with_a_kinked_mvc_match_the_extrapolated_convex_time(problem_file, waypoints, end):
+def test_splines_with_a_kinked_mvc_match_the_convex_time(problem_file, waypoints, end):
     """The pulley arm along splines whose MVC has kinks and stretches that are no trajectory.
 
-    Checked against the convex transcription, which converges at first order here (its
-    T(N) − T(2N) halves with N, measured for N = 500 … 4000): its Richardson extrapolation
-    from N = 1000 and 2000 agrees with the (2000, 4000) one to 1e-7 s and with the phase
-    plane to 1.0e-6 s (first case) and 1e-7 s (second); 5e-6 relative leaves room for
-    Ipopt's tolerance, while the grid error of N = 1000 alone is 1.2e-4 and 5.9e-4.
+    Checked against the convex transcription (an independent method: an NLP on the grid).
+    Its relative errors against the phase plane at N = 500, 1000, 2000, 4000: +6.0e-6,
+    +9.5e-7, +4.4e-7, +2.6e-8 (first case) and −3.9e-7, −1.7e-6, −1.3e-6, −4.2e-7
+    (second): below 2e-6 from N = 1000 on, so 5e-6 at N = 2000. (Its rows at the grid
+    points, before the midpoint rows, were 1.2e-4 and 5.9e-4 off at N = 1000.)
     """
     prob = load_problem(problem_file("two-link-pulley-arm", (ARM_LINE, f'kind = "joint-spline"\nwaypoints_deg = '
                                                                       f'{waypoints}\nend_condition = "{end}"')))
@@ -224,7 +224,7 @@ def test_splines_with_a_kinked_mvc_match_the_extrapolated_convex_time(problem_fi
     assert sol.status is Status.OK, sol.message
     assert sol.max_violation <= 1e-9  # round-off of the allocation at 100 N (measured 5.7e-14)
     T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
-    assert sol.T == pytest.approx(2.0 * T2 - T1, rel=5e-6)
+    assert sol.T == pytest.approx(T2, rel=5e-6)
     assert abs(sol.T - T2) < abs(sol.T - T1)  # and the convex times approach it
 
 
@@ -235,9 +235,11 @@ def test_curves_that_meet_the_mvc_at_once_do_not_creep():
     search returned the same point; the curves crept left by ~1e-13 each until 'more
     than 200 switching curves' at grid 200 (found by a stress round). Now ok, with the T
     of grid 100, which never crept: within 1e-9 (measured 1.9e-11). Checked against the
-    convex method too: its Richardson extrapolation from N = 1000 and 2000 is 1.3e-4 from
-    the phase plane here (the path's slow stretches leave a large second-order term:
-    1.9e-5 from N = 4000 and 8000), so 3e-4."""
+    convex method too, which converges at order 1.5 here: −1.5e-3, −5.7e-4, −2.0e-4,
+    −7.5e-5 at N = 500 … 4000 (ratios 2.6, 2.8, 2.7 per doubling). Its Richardson
+    extrapolation for that order from N = 1000 and 2000, T₂ + (T₂ − T₁)/(2^1.5 − 1), is
+    +2e-6 from the phase plane; 2e-5 leaves a factor 10 for the next-order terms, and the
+    N = 2000 time alone is 100 times farther."""
     from pathlib import Path
 
     prob = load_problem(str(Path(__file__).parent / "data" / "arm-spline-mvc-corner.toml"))
@@ -245,7 +247,7 @@ def test_curves_that_meet_the_mvc_at_once_do_not_creep():
     assert at_200.ok and at_100.ok, (at_200.message, at_100.message)
     assert at_200.T == pytest.approx(at_100.T, rel=1e-9)
     T1, T2 = (solve(prob, method="convex", grid=N).T for N in (1000, 2000))
-    assert at_200.T == pytest.approx(2.0 * T2 - T1, rel=3e-4)
+    assert at_200.T == pytest.approx(T2 + (T2 - T1) / (2**1.5 - 1), rel=2e-5)
     # at grid 2000 the corner's switching point was moved 3.2e-7 left of it, onto a
     # "kink" that a smooth a_lo had faked (the three-sample jump test), and the forward
     # curves crept there instead; same tolerance as above (measured 6.7e-11)
