@@ -63,7 +63,9 @@ class CompareResult:
     entries: list[CompareEntry] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"problem": self.problem, "grid": self.grid, "results": [e.row() for e in self.entries]}
+        """``problem``, ``grid_option`` (the grid asked for; null: each method's default)
+        and one row per method (each with the ``grid`` of samples it returned)."""
+        return {"problem": self.problem, "grid_option": self.grid, "results": [e.row() for e in self.entries]}
 
     def table(self) -> str:
         """A fixed-width table for people."""

@@ -45,6 +45,7 @@ def test_compare_json_has_results_for_every_method(capsys, tmp_path):
                  "--json", "--out", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     assert [r["method"] for r in data["results"]] == ["phase-plane", "toppra"]
+    assert data["problem"] == "tensegrity-link" and data["grid_option"] == 200
     for r in data["results"]:
         for key in ("problem", "method", "status", "T", "grid", "wall_s", "max_violation", "message", "diff_pct"):
             assert key in r
