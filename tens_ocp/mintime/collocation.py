@@ -516,6 +516,11 @@ UNRESOLVED_SPAN = 0.25
 intervals), with its tensions off their limits between its collocation points, does not
 resolve the path (see :func:`_between_check`)."""
 
+BETWEEN_MAX_RANGES = 3.0
+"""Tensions between the collocation points beyond their limits by more than this many
+tension ranges (the largest ``hi − lo``): the intervals do not resolve the path (see
+:func:`_between_check`)."""
+
 
 def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarray, ...], N: int,
                    alloc: str) -> tuple[float, str | None]:
@@ -529,7 +534,11 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     points: such an interval can jump over a stretch of the path where no tensions exist).
     Bang-bang switches inside an interval violate the limits between the points too, by
     up to ~15 % of f_y at N = 100 on the named problems, but within intervals that span a
-    few 1/N.
+    few 1/N. A violation of more than :data:`BETWEEN_MAX_RANGES` tension ranges anywhere
+    is spurious too: on 121 stress paths at N = 100 the solutions within 0.3 % of the
+    phase plane violated by at most 2.9 ranges (0.9 but for two), while 7.7 to 2150
+    ranges came with times 0.1 % to 36 % off, below the minimum as well as above it
+    (intervals of high speed passing where the tensions cannot hold the motion).
     """
     s, sd, sdd = between
     # well beyond an interpolant's dip near a node at rest (the named problems' polynomials
@@ -547,8 +556,10 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     excess = np.maximum(np.maximum(lo - t, t - hi).max(axis=1), 0.0).reshape(N, BETWEEN_SAMPLES)
     span = np.ptp(s.reshape(N, BETWEEN_SAMPLES), axis=1)
     bad = (span > max(UNRESOLVED_SPAN, 4.0 / N)) & (excess.max(axis=1) > violation_tolerance(hi))
-    if bad.any():
-        k = int(np.argmax(bad))
+    worst = excess.max(axis=1)
+    too_far = worst > BETWEEN_MAX_RANGES * float(np.max(hi - lo))
+    if bad.any() or too_far.any():
+        k = int(np.argmax(bad)) if bad.any() else int(np.argmax(worst))
         return float(excess.max()), (
             f"interval {k + 1} of {N} covers s from {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].min():.6g} "
             f"to {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].max():.6g}, and between its collocation "

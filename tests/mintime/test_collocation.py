@@ -356,6 +356,30 @@ def test_a_solution_that_jumps_over_a_stretch_without_tensions_is_refused():
     assert "phase-plane check" in sol.message
 
 
+def test_a_solution_far_beyond_the_limits_between_its_points_is_refused():
+    """A pulley link swung through 255° with a minimum tension (a stress case,
+    ``data/pulley-spline-unresolved-swing.toml``). At 100 intervals Ipopt converged to
+    T 10.4 % below the phase plane's minimum time (the reference, exact to ~1e-11, and
+    the convex method agrees to 1.5e-5 at N = 1000), reported ok: between the collocation
+    points its tensions left the limits by up to 1590 N, 110 tension ranges, where one
+    interval covers 14 % of the path. More than BETWEEN_MAX_RANGES (3) ranges is refused
+    now (the accurate stress solutions stay below 2.9): failed, with the interval named,
+    and tens_ocp.solve adds that a maneuver exists."""
+    from tens_ocp.mintime.collocation import BETWEEN_MAX_RANGES
+    from tens_ocp.mintime.collocation import solve as collocation
+
+    prob = load_problem(str(DATA / "pulley-spline-unresolved-swing.toml"))
+    lo, hi = prob.tension_bounds()
+    raw = collocation(prob, CollocationOptions(grid=100))
+    assert raw.status is Status.FAILED and math.isnan(raw.T)
+    assert raw.stats["between_violation"] > BETWEEN_MAX_RANGES * float(np.max(hi - lo))
+    assert "between its collocation points the tensions leave their limits" in raw.message
+    ref = solve(prob, method="phase-plane")
+    sol = solve(prob, method="collocation", grid=100)
+    assert ref.ok and sol.status is Status.FAILED
+    assert f"the phase-plane method finds T = {ref.T:.6g} s" in sol.message
+
+
 def test_no_admissible_slow_profile_starts_from_the_phase_plane():
     """A bar whose raised lower tension limit (min_tension_n = 25, δ = 0.6) no slow motion
     meets: collocation started from the phase-plane solution and finds its time within
