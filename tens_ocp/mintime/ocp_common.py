@@ -131,7 +131,11 @@ def ipopt_options(tol: float, max_iter: int, *, linear: bool = False, exact_boun
         ip["jac_d_constant"] = "yes"
     if exact_bounds:
         ip["bound_relax_factor"] = 0.0
-    return {"ipopt": ip, "print_time": False, "expand": expand, "error_on_fail": False}
+    # a trial point with √ of a negative round-off or 1/0 evaluates to NaN: Ipopt rejects
+    # it and shortens the step by itself, so CasADi's warning about it (printed on stderr
+    # during e.g. convex's infeasibility proofs) reports nothing to act on
+    return {"ipopt": ip, "print_time": False, "expand": expand, "error_on_fail": False,
+            "show_eval_warnings": False}
 
 
 @dataclass(frozen=True)
