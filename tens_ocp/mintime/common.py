@@ -438,8 +438,12 @@ def finish_solution(
     tensions, viol = allocate_profile(problem, g, sd, sdd, alloc, checked)
     tol = violation_tolerance(region.upper)
     ok = np.isfinite(T) and viol <= tol
-    msg = (f"minimum time {T:.6g} s" if ok else
-           f"profile violates the tendon limits by {viol:.3g} N (> {tol:.3g} N): not admissible")
+    if ok:
+        msg = f"minimum time {T:.6g} s"
+    elif not np.isfinite(T):
+        msg = f"the profile's time is not finite (T = {T}): it does not reach the end"
+    else:
+        msg = f"profile violates the tendon limits by {viol:.3g} N (> {tol:.3g} N): not admissible"
     return Solution(
         problem=problem.name, method=method, status=Status.OK if ok else Status.FAILED, message=msg,
         T=float(T) if ok else float("nan"), s=grid, t=t_grid, sd=sd, sdd=sdd, q=g.q,

@@ -1304,6 +1304,34 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
                            "which step over it; no admissible profile was computed." + hint)
 
 
+def _check_not_at_rest(oracle: _Oracle, grid: np.ndarray, b_grid: np.ndarray, T: float) -> None:
+    """Raise :class:`_Infeasible` where the fastest profile is at rest inside the path.
+
+    From rest at a point where the tendons admit no positive path acceleration (a_hi ≤ 0
+    at ṡ = 0) the structure cannot move on: the acceleration curve stays at ṡ² = 0 and
+    its time diverges (a two-link arm without gravity whose clamped spline leaves s = 0
+    in a direction its tendons cannot push, a_hi(s, 0) = 0 on (0, 0.11): T came out
+    1.8e149 s, "ok"). An interior grid point at ṡ² = 0, or a time that is not finite,
+    is that verdict: no maneuver of finite time, at the first such point.
+    """
+    rest = np.nonzero(b_grid[1:-1] <= 0.0)[0]
+    if rest.size == 0 and np.isfinite(T):
+        return
+    k = int(rest[0]) + 1 if rest.size else int(np.argmin(b_grid[1:-1])) + 1
+    while k > 0 and b_grid[k - 1] <= 0.0:  # where that stay at rest begins (the start, at rest)
+        k -= 1
+    s_rest = float(grid[k])
+    s_in = float(grid[max(k, 1)])  # inside the path (at a zero-inertia end s̈ is free)
+    try:
+        a_hi = oracle.bounds(s_in, 0.0, "max")[1]
+        detail = f" (the largest path acceleration from rest at s = {s_in:.6g} is {a_hi:.3g} 1/s²)"
+    except (_NoTensions, ValueError, ArithmeticError):  # the verdict stands without the detail
+        detail = ""
+    raise _Infeasible(s_rest, f"the fastest admissible profile stays at rest from s = {s_rest:.6g}{detail}: "
+                      "from rest there the tendons cannot move the structure on along the path, so no "
+                      "maneuver takes a finite time")
+
+
 def _piece_at(pieces: list[_Piece], s: float) -> _Piece:
     for p in pieces:
         if p.s0 - 1e-14 <= s <= p.s1 + 1e-14:
@@ -1579,6 +1607,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             kind[inside] = p.kind
             T += float(times[-1])
         t_grid[-1] = T
+        _check_not_at_rest(oracle, grid, b_grid, T)
         a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
     except _Infeasible as exc:  # and _Crossed, a failure
         return verdict(Status.FAILED if isinstance(exc, _Crossed) else Status.INFEASIBLE, exc.s, exc.message,

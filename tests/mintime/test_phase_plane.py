@@ -8,6 +8,7 @@ time-reversal symmetry of a reversible maneuver, the second allocation as a boun
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -388,3 +389,25 @@ def test_the_first_point_without_admissible_tensions_is_refined_between_grid_poi
         return res.status == 0
 
     assert admissible(at[1] - 1e-8) and not admissible(at[1] + 1e-8)
+
+
+@pytest.mark.parametrize("grid", [50, 1000])
+def test_a_structure_that_cannot_leave_rest_is_infeasible(grid):
+    """A two-link arm without gravity on a clamped spline (``arm-clamped-cannot-start.toml``,
+    a stress case): from rest its tendons admit no positive path acceleration on
+    (0, 0.11), checked here on the exact polygons (the region's own LP bounds), so the
+    structure cannot start. The acceleration curve stayed at ṡ² = 0 and the solve
+    reported T = 1.8e149 s, ok; now no maneuver of finite time, infeasible at the start,
+    and tens_ocp.solve gives every method that verdict."""
+    from tens_ocp.mintime.ocp_common import bare_region, tension_box
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm-clamped-cannot-start.toml"))
+    region = bare_region(prob, tension_box(prob))
+    for s in (1e-3, 0.05, 0.1):
+        assert region.accel_bounds(s, 0.0)[1] <= 1e-9  # no forward acceleration from rest
+    sol = solve(prob, method="phase-plane", grid=grid)
+    assert sol.status is Status.INFEASIBLE and math.isnan(sol.T)
+    assert sol.infeasible_at == 0.0
+    assert "stays at rest from s = 0" in sol.message
+    conv = solve(prob, method="convex", grid=200)
+    assert conv.status is Status.INFEASIBLE and conv.infeasible_at == 0.0
