@@ -155,6 +155,9 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     -------
     Solution
         With ``stats["discretization"]``; T from toppra's constant-acceleration duration.
+        Infeasible where a grid point admits no tensions (exact); failed where toppra's
+        controllable sets are empty (a property of its discretization), with the point in
+        the message and ``stats["toppra_infeasible_at"]``.
     """
     import toppra
     import toppra.algorithm as ta
@@ -214,8 +217,14 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
                 at, where = _stall(inst, grid, sd0, root, sigma)
                 where += (f" (the controllable set at s = 0, [{K[0, 0]:.6g}, {K[0, 1]:.6g}], lies above the "
                           f"start speed² {sd0 ** 2:.6g})")
-        return Solution(status=Status.INFEASIBLE, infeasible_at=at,
-                        message=f"toppra found no admissible profile ({code.value if hasattr(code, 'value') else code}){where}",
+        # toppra's controllable sets are those of its discretization, not a proof for the
+        # path: on a stress path it found "no state at s = 0.586587" where the phase
+        # plane (exact) and convex find a maneuver. So failed, with toppra's point in the
+        # message; tens_ocp.solve adds the phase plane's verdict (and its point).
+        stats["toppra_infeasible_at"] = at
+        return Solution(status=Status.FAILED, infeasible_at=None,
+                        message=f"toppra found no admissible profile on its grid "
+                                f"({code.value if hasattr(code, 'value') else code}){where}",
                         stats=stats, **base)
     sd = root * np.asarray(sd_vec, float)
     traj = toppra.parametrizer.ParametrizeConstAccel(_toppra_path(problem.path), grid, sd)

@@ -62,11 +62,17 @@ def test_toppra_time_scales_as_the_square_root_of_the_mass(problem_file, mass):
 ])
 def test_toppra_places_an_unreachable_boundary_speed_where_the_phase_plane_does(problem_file, edit, at):
     """Against the phase plane's verdict: a start speed above the controllable set is an
-    obstruction at s = 0, a start below it (the end speed cannot be reached) one at s = 1."""
+    obstruction at s = 0, a start below it (the end speed cannot be reached) one at s = 1.
+    toppra's own point (its controllable sets, a discretization, so its verdict is a
+    failure that tens_ocp.solve hands to the phase plane) is in its stats."""
+    from tens_ocp.mintime import toppra_method
+
     prob = load_problem(problem_file("tensegrity-link", edit))
     tp, pp = solve(prob, method="toppra", grid=200), solve(prob, method="phase-plane", grid=200)
     assert tp.status.value == pp.status.value == "infeasible"
     assert tp.infeasible_at == pp.infeasible_at == at
+    own = toppra_method.solve(prob, toppra_method.ToppraOptions(grid=200))
+    assert own.status.value == "failed" and own.stats["toppra_infeasible_at"] == at
 
 
 
@@ -76,9 +82,33 @@ def test_toppra_places_a_stall_where_the_phase_plane_does():
     reachable sets) names the last point it reaches, within one grid spacing of the phase
     plane's stall point (an adaptive integration, to ~1e-10); it named s = 1."""
     prob = load_problem(str(Path(__file__).parent / "data" / "bar-stall.toml"))
+    from tens_ocp.mintime import toppra_method
+
     N = 400
     tp, pp = solve(prob, method="toppra", grid=N), solve(prob, method="phase-plane", grid=N)
     assert tp.status.value == pp.status.value == "infeasible"
     assert 0.1 < pp.infeasible_at < 0.2
-    assert abs(tp.infeasible_at - pp.infeasible_at) <= 1.0 / (N - 1)
-    assert "cannot keep moving" in tp.message
+    own = toppra_method.solve(prob, toppra_method.ToppraOptions(grid=N))
+    assert own.status.value == "failed" and "it cannot keep moving there" in own.message
+    assert abs(own.stats["toppra_infeasible_at"] - pp.infeasible_at) <= 1.0 / (N - 1)
+
+
+def test_an_empty_controllable_set_is_no_proof_of_infeasibility():
+    """``pulley-spline-toppra-false-obstruction.toml`` (a stress case): toppra's
+    controllable sets are empty from s = 0.5866 at N = 1000, where the phase plane (exact
+    to ~1e-10) and the convex method (an independent NLP, 1.3e-5 from it at N = 1000)
+    find a maneuver. toppra had reported the problem infeasible there; its discretization
+    is no proof, so it is a failure, with toppra's point, and tens_ocp.solve adds that a
+    maneuver exists."""
+    from tens_ocp.mintime import toppra_method
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "pulley-spline-toppra-false-obstruction.toml"))
+    pp = solve(prob, method="phase-plane")
+    cv = solve(prob, method="convex", grid=1000)
+    assert pp.ok and cv.ok
+    assert cv.T == pytest.approx(pp.T, rel=1e-4)  # measured 1.3e-5
+    own = toppra_method.solve(prob, toppra_method.ToppraOptions(grid=1000))
+    assert own.status.value == "failed" and own.infeasible_at is None
+    assert own.stats["toppra_infeasible_at"] == pytest.approx(0.5866, abs=1e-3)
+    tp = solve(prob, method="toppra", grid=1000)
+    assert tp.status.value == "failed" and f"the phase-plane method finds T = {pp.T:.6g} s" in tp.message
