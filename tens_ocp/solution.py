@@ -118,7 +118,8 @@ class Solution:
     def grid(self) -> int:
         """Number of samples along the path: the grid points, or the points where the
         method imposes the limits (convex: the N + 1 ends and interval midpoints of its
-        N-point grid; collocation: the start and the collocation points)."""
+        N-point grid; collocation: the start and the collocation points, and the interval
+        ends for the Legendre scheme)."""
         return int(self.s.size)
 
     def summary(self) -> dict[str, Any]:

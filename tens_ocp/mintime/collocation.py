@@ -516,7 +516,7 @@ UNRESOLVED_SPAN = 0.25
 intervals), with its tensions off their limits between its collocation points, does not
 resolve the path (see :func:`_between_check`)."""
 
-BETWEEN_MAX_RANGES = 3.0
+BETWEEN_MAX_RANGES = 5.0
 """Tensions between the collocation points beyond their limits by more than this many
 tension ranges (the largest ``hi − lo``): the intervals do not resolve the path (see
 :func:`_between_check`)."""
@@ -538,7 +538,9 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     is spurious too: on 121 stress paths at N = 100 the solutions within 0.3 % of the
     phase plane violated by at most 2.9 ranges (0.9 but for two), while 7.7 to 2150
     ranges came with times 0.1 % to 36 % off, below the minimum as well as above it
-    (intervals of high speed passing where the tensions cannot hold the motion).
+    (intervals of high speed passing where the tensions cannot hold the motion); 5 lies
+    between, a factor 1.7 from the one and 1.5 from the other. The named problems stay
+    below 1.3 ranges at every grid and degree tried (N = 3 … 100, degrees 1 … 5).
     """
     s, sd, sdd = between
     # well beyond an interpolant's dip near a node at rest (the named problems' polynomials
@@ -563,7 +565,8 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
         return float(excess.max()), (
             f"interval {k + 1} of {N} covers s from {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].min():.6g} "
             f"to {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].max():.6g}, and between its collocation "
-            f"points the tensions leave their limits by up to {excess[k].max():.3g} N: the solution does not "
+            f"points the tensions leave their limits by up to {excess[k].max():.3g} N "
+            f"({excess[k].max() / float(np.max(hi - lo)):.3g} tension ranges): the solution does not "
             "resolve the path (the constraints hold only at the points)")
     return float(excess.max()), None
 
@@ -591,7 +594,9 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
         ``decision_residual`` (N), and ``between_violation`` (N), the largest violation
         of the tendon limits along the polynomials between the nodes; a solution that
         :func:`_between_check` finds spurious there (s leaves [0, 1] or runs backwards,
-        or an unresolving interval jumps over part of the path) is a failed Solution.
+        an unresolving interval jumps over part of the path, or the tensions between the
+        nodes break the limits by more than :data:`BETWEEN_MAX_RANGES` tension ranges) is
+        a failed Solution.
         ``mvc`` is not formed (nan). An Ipopt failure is a
         failed Solution with Ipopt's status and no time (the NLP is not convex, so a
         reported local infeasibility is not called a proof). A Solution without a time

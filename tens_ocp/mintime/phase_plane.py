@@ -1304,32 +1304,45 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
                            "which step over it; no admissible profile was computed." + hint)
 
 
-def _check_not_at_rest(oracle: _Oracle, grid: np.ndarray, b_grid: np.ndarray, T: float) -> None:
-    """Raise :class:`_Infeasible` where the fastest profile is at rest inside the path.
+#: Speed² at or below which a profile counts as at rest (the stall events' threshold).
+_REST_B = 1e-14
+
+
+def _check_not_at_rest(oracle: _Oracle, pieces: list[_Piece]) -> None:
+    """Raise :class:`_Infeasible` where the fastest profile stays at rest inside the path.
 
     From rest at a point where the tendons admit no positive path acceleration (a_hi ≤ 0
     at ṡ = 0) the structure cannot move on: the acceleration curve stays at ṡ² = 0 and
     its time diverges (a two-link arm without gravity whose clamped spline leaves s = 0
-    in a direction its tendons cannot push, a_hi(s, 0) = 0 on (0, 0.11): T came out
-    1.8e149 s, "ok"). An interior grid point at ṡ² = 0, or a time that is not finite,
-    is that verdict: no maneuver of finite time, at the first such point.
+    in a direction its tendons cannot push, a_hi(s, 0) = 0 on (0, 0.18): T came out
+    1.8e149 s, "ok"). Every piece is sampled at 17 points and its step ends, so a rest
+    shorter than the output grid's spacing is seen too; a rest point counts only where
+    a_hi(s, 0) ≤ 0 there (a profile may pass ṡ² = 0 where the MVC touches zero and then
+    accelerate, in finite time). The verdict is reported from where the rest begins
+    among those samples (the start, for a start at rest).
     """
-    rest = np.nonzero(b_grid[1:-1] <= 0.0)[0]
-    if rest.size == 0 and np.isfinite(T):
-        return
-    k = int(rest[0]) + 1 if rest.size else int(np.argmin(b_grid[1:-1])) + 1
-    while k > 0 and b_grid[k - 1] <= 0.0:  # where that stay at rest begins (the start, at rest)
-        k -= 1
-    s_rest = float(grid[k])
-    s_in = float(grid[max(k, 1)])  # inside the path (at a zero-inertia end s̈ is free)
-    try:
-        a_hi = oracle.bounds(s_in, 0.0, "max")[1]
-        detail = f" (the largest path acceleration from rest at s = {s_in:.6g} is {a_hi:.3g} 1/s²)"
-    except (_NoTensions, ValueError, ArithmeticError):  # the verdict stands without the detail
-        detail = ""
-    raise _Infeasible(s_rest, f"the fastest admissible profile stays at rest from s = {s_rest:.6g}{detail}: "
-                      "from rest there the tendons cannot move the structure on along the path, so no "
-                      "maneuver takes a finite time")
+    s_all, b_all = [], []
+    for p in pieces:
+        x = np.unique(np.concatenate([np.linspace(p.s0, p.s1, 17), p.breaks[(p.breaks > p.s0) & (p.breaks < p.s1)]]))
+        s_all.append(x)
+        b_all.append(np.asarray(p.fn(x), float).ravel())
+    s_all, b_all = np.concatenate(s_all), np.concatenate(b_all)
+    order = np.argsort(s_all, kind="stable")
+    s_all, b_all = s_all[order], b_all[order]
+    inside = (s_all > _EPS_END) & (s_all < 1.0 - _EPS_END)
+    for k in np.nonzero(inside & (b_all <= _REST_B))[0]:
+        s_in = float(s_all[k])
+        lo, hi = oracle.bounds(s_in, 0.0, "max")
+        if not hi <= 1e-9 * max(1.0, abs(lo)):  # it can accelerate from rest there
+            continue
+        j = int(k)
+        while j > 0 and b_all[j - 1] <= _REST_B:
+            j -= 1
+        s_rest = float(s_all[j])
+        raise _Infeasible(s_rest, f"the fastest admissible profile stays at rest from s = {s_rest:.6g} (the largest "
+                          f"path acceleration from rest at s = {s_in:.6g} is {hi:.3g} 1/s²): the tendons cannot "
+                          "move the structure on along the path from rest there, so no maneuver takes a "
+                          "finite time")
 
 
 def _piece_at(pieces: list[_Piece], s: float) -> _Piece:
@@ -1589,6 +1602,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         if free1 and pieces[-1].s1 < 1.0:
             pieces.append(B[-1])
         _check_mvc_minima(oracle, pieces, grid, mvc_grid, opts)
+        _check_not_at_rest(oracle, pieces)
         b_arrive = pieces[-1].b(1.0)
         if abs(b_arrive - b1) > 1e-6 * max(1.0, b1):
             raise _Infeasible(1.0, f"the end speed² {b1:.6g} cannot be reached (the fastest admissible "
@@ -1607,7 +1621,6 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             kind[inside] = p.kind
             T += float(times[-1])
         t_grid[-1] = T
-        _check_not_at_rest(oracle, grid, b_grid, T)
         a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
     except _Infeasible as exc:  # and _Crossed, a failure
         return verdict(Status.FAILED if isinstance(exc, _Crossed) else Status.INFEASIBLE, exc.s, exc.message,

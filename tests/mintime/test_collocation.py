@@ -362,7 +362,7 @@ def test_a_solution_far_beyond_the_limits_between_its_points_is_refused():
     T 10.4 % below the phase plane's minimum time (the reference, exact to ~1e-11, and
     the convex method agrees to 1.5e-5 at N = 1000), reported ok: between the collocation
     points its tensions left the limits by up to 1590 N, 110 tension ranges, where one
-    interval covers 14 % of the path. More than BETWEEN_MAX_RANGES (3) ranges is refused
+    interval covers 14 % of the path. More than BETWEEN_MAX_RANGES (5) ranges is refused
     now (the accurate stress solutions stay below 2.9): failed, with the interval named,
     and tens_ocp.solve adds that a maneuver exists."""
     from tens_ocp.mintime.collocation import BETWEEN_MAX_RANGES

@@ -391,19 +391,20 @@ def test_the_first_point_without_admissible_tensions_is_refined_between_grid_poi
     assert admissible(at[1] - 1e-8) and not admissible(at[1] + 1e-8)
 
 
-@pytest.mark.parametrize("grid", [50, 1000])
+@pytest.mark.parametrize("grid", [5, 50, 1000])
 def test_a_structure_that_cannot_leave_rest_is_infeasible(grid):
     """A two-link arm without gravity on a clamped spline (``arm-clamped-cannot-start.toml``,
     a stress case): from rest its tendons admit no positive path acceleration on
-    (0, 0.11), checked here on the exact polygons (the region's own LP bounds), so the
+    (0, 0.18), checked here on the exact polygons (the region's own LP bounds), so the
     structure cannot start. The acceleration curve stayed at ṡ² = 0 and the solve
     reported T = 1.8e149 s, ok; now no maneuver of finite time, infeasible at the start,
-    and tens_ocp.solve gives every method that verdict."""
+    and tens_ocp.solve gives every method that verdict. Grid 5 too: the profile itself is
+    sampled, not the output grid (at grids 3 to 6 a check of the grid points missed it)."""
     from tens_ocp.mintime.ocp_common import bare_region, tension_box
 
     prob = load_problem(str(Path(__file__).parent / "data" / "arm-clamped-cannot-start.toml"))
     region = bare_region(prob, tension_box(prob))
-    for s in (1e-3, 0.05, 0.1):
+    for s in (1e-3, 0.05, 0.1, 0.17):
         assert region.accel_bounds(s, 0.0)[1] <= 1e-9  # no forward acceleration from rest
     sol = solve(prob, method="phase-plane", grid=grid)
     assert sol.status is Status.INFEASIBLE and math.isnan(sol.T)

@@ -183,8 +183,9 @@ def test_unstoppable_start_speed_is_located_by_every_method(problem_file, method
     prob = load_problem(problem_file("pulley-link", ("start_speed_per_s = 0.0", "start_speed_per_s = 3.0")))
     sol = solve(prob, method=method, grid=100)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0
-    assert ("exceeds the largest one from which the end can still be reached" in sol.message
-            or "above the controllable set" in sol.message)  # toppra's own, equivalent verdict
+    # the phase plane's verdict (toppra's own controllable-set point is only a failure of
+    # its discretization, added to the message)
+    assert "exceeds the largest one from which the end can still be reached" in sol.message
     I, r, fy, dth = _pulley_constants()
     assert f"{2 * r * fy / (I * dth):.6g}" in sol.message  # the closed form
 
@@ -288,9 +289,9 @@ def test_a_curve_that_stalls_at_the_end_is_infeasible_for_every_method():
     for method in ("phase-plane", "convex", "collocation", "toppra"):
         sol = solve(prob, method=method, grid=200)
         assert sol.status is Status.INFEASIBLE, (method, sol.message)
-        # the phase plane to its integration (the local form's curvature: 1e-5); toppra
-        # to its grid point
-        assert sol.infeasible_at == pytest.approx(expected, abs=1e-5 if method != "toppra" else 1e-2), method
+        # the phase plane's point, to its integration (the local form's curvature: 1e-5),
+        # for every method (toppra's own is a failure of its discretization, in its stats)
+        assert sol.infeasible_at == pytest.approx(expected, abs=1e-5), method
     assert main(["solve", str(f), "--grid", "50"]) == 1
 
 
