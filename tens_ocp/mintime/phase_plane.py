@@ -1304,7 +1304,7 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
                            "which step over it; no admissible profile was computed." + hint)
 
 
-#: Speed² at or below which a profile counts as at rest (the stall events' threshold).
+#: Speed², relative to the profile's largest, at or below which it counts as at rest.
 _REST_B = 1e-14
 
 
@@ -1316,8 +1316,9 @@ def _check_not_at_rest(oracle: _Oracle, pieces: list[_Piece]) -> None:
     its time diverges (a two-link arm without gravity whose clamped spline leaves s = 0
     in a direction its tendons cannot push, a_hi(s, 0) = 0 on (0, 0.18): T came out
     1.8e149 s, "ok"). Every piece is sampled at 17 points and its step ends, so a rest
-    shorter than the output grid's spacing is seen too; a rest point counts only where
-    a_hi(s, 0) ≤ 0 there (a profile may pass ṡ² = 0 where the MVC touches zero and then
+    shorter than the output grid's spacing is seen too (at rest: ṡ² ≤ 1e-14 of the
+    profile's largest, so that a 1e100 kg bar's slow profile is none); a rest point
+    counts only where a_hi(s, 0) ≤ 1e-9 |a_lo(s, 0)| there (a profile may pass ṡ² = 0 where the MVC touches zero and then
     accelerate, in finite time). The verdict is reported from where the rest begins
     among those samples (the start, for a start at rest).
     """
@@ -1330,13 +1331,14 @@ def _check_not_at_rest(oracle: _Oracle, pieces: list[_Piece]) -> None:
     order = np.argsort(s_all, kind="stable")
     s_all, b_all = s_all[order], b_all[order]
     inside = (s_all > _EPS_END) & (s_all < 1.0 - _EPS_END)
-    for k in np.nonzero(inside & (b_all <= _REST_B))[0]:
+    rest = b_all <= _REST_B * float(np.max(b_all, initial=0.0))  # relative: no scale is assumed
+    for k in np.nonzero(inside & rest)[0]:
         s_in = float(s_all[k])
         lo, hi = oracle.bounds(s_in, 0.0, "max")
-        if not hi <= 1e-9 * max(1.0, abs(lo)):  # it can accelerate from rest there
+        if not hi <= 1e-9 * (abs(lo) if np.isfinite(lo) else 0.0):  # it can accelerate from rest there
             continue
         j = int(k)
-        while j > 0 and b_all[j - 1] <= _REST_B:
+        while j > 0 and rest[j - 1]:
             j -= 1
         s_rest = float(s_all[j])
         raise _Infeasible(s_rest, f"the fastest admissible profile stays at rest from s = {s_rest:.6g} (the largest "
