@@ -92,9 +92,9 @@ def solve(problem: Problem | str, method: str = "phase-plane", **options: Any) -
     if found is not None:  # the same verdict, path point and reason for every method
         lo, hi = problem.tension_bounds()
         N = requested_grid(problem, method, opts)
-        samples = np.linspace(0.0, 1.0, N)
-        if method == "convex":  # its samples are the ends and the interval midpoints
-            samples = mod.check_points(samples)
+        # a method whose samples are not its grid points says where they are (convex: the
+        # ends and the interval midpoints)
+        samples = getattr(mod, "sample_points", lambda n: np.linspace(0.0, 1.0, n))(N)
         return Solution(problem=problem.name, method=method, status=status, message=found[1],
                         infeasible_at=found[0], tension_lower=lo, tension_upper=hi, s=samples,
                         allocation=problem.limits.allocation, stats={"wall_s": time.perf_counter() - t0})

@@ -557,16 +557,17 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     t, _ = allocate_profile(problem, g, np.maximum(sd, 0.0), sdd, alloc)
     excess = np.maximum(np.maximum(lo - t, t - hi).max(axis=1), 0.0).reshape(N, BETWEEN_SAMPLES)
     span = np.ptp(s.reshape(N, BETWEEN_SAMPLES), axis=1)
-    bad = (span > max(UNRESOLVED_SPAN, 4.0 / N)) & (excess.max(axis=1) > violation_tolerance(hi))
     worst = excess.max(axis=1)
-    too_far = worst > BETWEEN_MAX_RANGES * float(np.max(hi - lo))
+    tension_range = float(np.max(hi - lo))
+    bad = (span > max(UNRESOLVED_SPAN, 4.0 / N)) & (worst > violation_tolerance(hi))
+    too_far = worst > BETWEEN_MAX_RANGES * tension_range
     if bad.any() or too_far.any():
         k = int(np.argmax(bad)) if bad.any() else int(np.argmax(worst))
         return float(excess.max()), (
             f"interval {k + 1} of {N} covers s from {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].min():.6g} "
             f"to {s[k * BETWEEN_SAMPLES:(k + 1) * BETWEEN_SAMPLES].max():.6g}, and between its collocation "
-            f"points the tensions leave their limits by up to {excess[k].max():.3g} N "
-            f"({excess[k].max() / float(np.max(hi - lo)):.3g} tension ranges): the solution does not "
+            f"points the tensions leave their limits by up to {worst[k]:.3g} N "
+            f"({worst[k] / tension_range:.3g} tension ranges): the solution does not "
             "resolve the path (the constraints hold only at the points)")
     return float(excess.max()), None
 

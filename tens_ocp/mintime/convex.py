@@ -157,9 +157,22 @@ class ConvexOptions:
             raise ValueError(f"max_iter must be >= 1, got {self.max_iter}")
 
 
+def at_checks(x: np.ndarray) -> np.ndarray:
+    """Grid-point values (N) at the N + 1 check points, for a quantity linear in s on each
+    interval (s itself, or b where a is constant): the two ends, and on each interval the
+    mean of its ends. ``at_checks(s)`` are the check points themselves."""
+    return np.concatenate([x[:1], 0.5 * (x[:-1] + x[1:]), x[-1:]])
+
+
 def check_points(s: np.ndarray) -> np.ndarray:
     """Where the tendon rows live: ``s_0``, the N − 1 interval midpoints, ``s_{N−1}`` (N + 1)."""
-    return np.concatenate([s[:1], 0.5 * (s[:-1] + s[1:]), s[-1:]])
+    return at_checks(s)
+
+
+def sample_points(N: int) -> np.ndarray:
+    """The path points a convex Solution on an N-point grid is sampled at (its check
+    points), also when it is refused before it runs (:func:`tens_ocp.solve`)."""
+    return check_points(np.linspace(0.0, 1.0, N))
 
 
 def interleaved(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -168,12 +181,6 @@ def interleaved(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     pts = np.empty(2 * s.size - 1)
     pts[0::2], pts[1::2] = s, 0.5 * (s[:-1] + s[1:])
     return pts, np.concatenate([[0], np.arange(1, pts.size, 2), [pts.size - 1]])
-
-
-def at_checks(b):
-    """Point values (N, numpy) at the :func:`check_points` (N + 1): the ends, and on each
-    interval the mean of its ends (b is linear in s where a is constant)."""
-    return np.concatenate([b[:1], 0.5 * (b[:-1] + b[1:]), b[-1:]])
 
 
 def _interval_accelerations(b: np.ndarray, ds: np.ndarray) -> np.ndarray:
@@ -401,8 +408,9 @@ def _feasible_start(s: np.ndarray, b_ends: tuple[float, float], E: np.ndarray, F
     """A strictly feasible starting point of the transcription, or None.
 
     The profile ``b̂ = β₀ + B β₁`` (:func:`_profile_shape`) meets the boundary speeds for
-    every B, its interval accelerations are its differences; the tendon rows ``E_j w_j = r_j(B)`` (before row
-    scaling) are affine in B, ``r_j = rhs_j + Fu_j â_j + Fv_j b̂(check j) = r⁰_j + B r¹_j``.
+    every B, and its interval accelerations are its differences; the tendon rows
+    ``E_j w_j = r_j(B)`` (before row scaling) are affine in B,
+    ``r_j = rhs_j + Fu_j â_j + Fv_j b̂(check j) = r⁰_j + B r¹_j``.
     The start is the minimum-norm solution ``w_j = E_jᵀ(E_j E_jᵀ)⁻¹ r_j = w⁰_j + B w¹_j``
     (E_j has full row rank, checked by :func:`.common.grid_rank_loss`; for allocation "2"
     it is the only solution), and B the largest value that keeps every ``|w|`` below
@@ -596,7 +604,7 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     if lost:
         loss = lost[0][1]
         stats["wall_s"] = time.perf_counter() - t0
-        return not_solved(problem, "convex", Status.INFEASIBLE, loss.message, box, stats, s=check_points(grid),
+        return not_solved(problem, "convex", Status.INFEASIBLE, loss.message, box, stats, s=sample_points(N),
                           infeasible_at=loss.s)
     g = g_all.take(chk)
     data = build_data(problem, grid, g, box)
@@ -607,7 +615,7 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     if bad is not None:
         stats["wall_s"] = time.perf_counter() - t0
         log.info("convex (%s) on %s: %s", opts.solver, problem.name, msg)
-        return not_solved(problem, "convex", bad, msg, box, stats, s=check_points(grid))
+        return not_solved(problem, "convex", bad, msg, box, stats, s=sample_points(N))
     b, a, t = data.unpack(xs)
     sqb = np.sqrt(b)
     dt = 2.0 * data.ds / np.maximum(sqb[:-1] + sqb[1:], 1e-300)

@@ -1318,13 +1318,14 @@ def _check_not_at_rest(oracle: _Oracle, pieces: list[_Piece]) -> None:
     1.8e149 s, "ok"). Every piece is sampled at 17 points and its step ends, so a rest
     shorter than the output grid's spacing is seen too (at rest: ṡ² ≤ 1e-14 of the
     profile's largest, so that a 1e100 kg bar's slow profile is none); a rest point
-    counts only where a_hi(s, 0) ≤ 1e-9 |a_lo(s, 0)| there (a profile may pass ṡ² = 0 where the MVC touches zero and then
-    accelerate, in finite time). The verdict is reported from where the rest begins
+    counts only where a_hi(s, 0) ≤ 1e-9 |a_lo(s, 0)| there (a profile may pass ṡ² = 0
+    where the MVC touches zero and then accelerate, in finite time). The verdict is reported from where the rest begins
     among those samples (the start, for a start at rest).
     """
     s_all, b_all = [], []
     for p in pieces:
-        x = np.unique(np.concatenate([np.linspace(p.s0, p.s1, 17), p.breaks[(p.breaks > p.s0) & (p.breaks < p.s1)]]))
+        steps = p.breaks[(p.breaks > p.s0) & (p.breaks < p.s1)]
+        x = np.unique(np.concatenate([np.linspace(p.s0, p.s1, 17), steps]))
         s_all.append(x)
         b_all.append(np.asarray(p.fn(x), float).ravel())
     s_all, b_all = np.concatenate(s_all), np.concatenate(b_all)

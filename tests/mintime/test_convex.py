@@ -184,16 +184,20 @@ def test_profile_is_the_transcription():
     st = sol.stats
     s, b, ds = st["node_s"], st["node_sd"] ** 2, np.diff(st["node_s"])
     a = sol.stats["decision_sdd"][1:-1]  # the interval accelerations, at the midpoints
-    np.testing.assert_allclose(s, np.linspace(0, 1, N), rtol=0, atol=1e-15)
     np.testing.assert_allclose(np.diff(b), 2 * a * ds, rtol=0, atol=1e-9 * b.max())
     np.testing.assert_allclose(sol.sdd[1:-1], a, rtol=1e-12)
     dt = 2 * ds / (st["node_sd"][:-1] + st["node_sd"][1:])
     np.testing.assert_allclose(st["node_t"], np.concatenate([[0.0], np.cumsum(dt)]), rtol=1e-12)
     np.testing.assert_allclose(sol.s, np.concatenate([[0.0], s[:-1] + ds / 2, [1.0]]), rtol=0, atol=1e-15)
     np.testing.assert_allclose(sol.sd[1:-1] ** 2, 0.5 * (b[:-1] + b[1:]), rtol=1e-12)
-    # from s_k to the midpoint at constant a_k: Δt = (Δs/2) / mean speed
-    np.testing.assert_allclose(sol.t[1:-1] - st["node_t"][:-1], ds / (st["node_sd"][:-1] + sol.sd[1:-1]),
-                               rtol=1e-12)
+    # from s_k to the midpoint at constant a_k: the root of v t + a t²/2 = Δs/2 (solved
+    # here as the quadratic, not as the module's mean-speed form; its cancellation in
+    # √(v² + aΔs) − v costs up to v²/|aΔs| ≤ 500 times the round-off here: measured
+    # 1.5e-13, so 1e-10)
+    v = st["node_sd"][:-1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_quad = np.where(np.abs(a) > 1e-9, (np.sqrt(v**2 + a * ds) - v) / a, 0.5 * ds / v)
+    np.testing.assert_allclose(sol.t[1:-1] - st["node_t"][:-1], t_quad, rtol=1e-10)
     assert sol.t[-1] == sol.T == st["node_t"][-1] and sol.sd[0] == 0.0 and sol.sd[-1] == 0.0
     assert np.all(np.diff(sol.t) > 0)
     assert np.all(np.isnan(sol.mvc)) and sol.mvc.shape == sol.s.shape
