@@ -62,6 +62,19 @@ N = 1000: 20 instead of 25 iterations; the corrector costs one more back-solve p
 iteration, so the instructions executed inside Ipopt fell by 10 % (6.7e9 to 6.0e9,
 counted under valgrind), and the MUMPS pivot order made no difference to that count.
 
+**Coarse start** (default for N ≥ ~800, :func:`coarse_grids`). The iteration count from
+the slow profile grows with N (helix-mcmp: 18, 20, 21, 23 at N = 500, 1000, 2000, 4000),
+which made the whole solve grow as N^1.1 while one iteration is linear in N. The grid
+is therefore solved after coarser ones with 4 times fewer intervals, each started from
+the one before (:func:`_transfer`: the solution and its multipliers interpolated, with the
+barrier parameter small): the finer the grid, the closer the coarser solution, and the
+fewer iterations it needs (18 + 18 at N = 1000, 18 + 18 + 14 at 4000 on helix-mcmp; the
+coarse solves cost a quarter, a sixteenth, … of an iteration each). Measured there in one
+run (``benchmarks/bench_ocp.py``): 0.97, 0.84, 0.72 times the slow-profile start's wall
+time at N = 1000, 2000, 4000, growth N^0.87 from 1000 to 4000 against N^1.09. The
+monotone barrier update of the warm solves ends ~5e-11 from the optimum in T, the
+adaptive one of the cold solve ~5e-12 (both inside the tolerance).
+
 **SOCP cross-check** (``solver="clarabel"``). With auxiliary variables
 ``c_k ≤ √b_k`` and ``d_k ≥ 1/(c_k + c_{k+1})`` (epigraph form) the problem is the
 second-order cone program
@@ -136,13 +149,21 @@ class ConvexOptions:
         feasibility tolerances (default 1e-8, Clarabel's own: tighter ones often end
         "inaccurate" on these problems).
     max_iter : int
-        Iteration limit of either solver.
+        Iteration limit of either solver (of each Ipopt run, with ``coarse_start``).
+    coarse_start : bool
+        Ipopt only: first solve on coarser grids (:func:`coarse_grids`) and start each
+        finer solve from the one before, primal and dual (:func:`_transfer`), instead of
+        from the slow profile. The result is the same NLP's optimum on the N-point grid;
+        where a coarse or warm-started solve does not succeed, the N-point grid is solved
+        from the slow profile, as without this option, so every verdict is the cold
+        solve's.
     """
 
     grid: int | None = None
     solver: str = "ipopt"
     tol: float | None = None
     max_iter: int = 500
+    coarse_start: bool = True
 
     def __post_init__(self) -> None:
         if self.grid is not None and (not isinstance(self.grid, (int, np.integer)) or self.grid < 3):
@@ -224,6 +245,9 @@ class ConvexData:
         (:func:`_feasible_start`), or None if the construction found none.
     free : tuple of bool
         Is ``b̂_0`` / ``b̂_{N−1}`` a decision variable?
+    row_scale : ndarray, shape (rows,) or None
+        The largest coefficient of each equality row before scaling (``A`` and ``rhs``
+        are divided by it): a row's multiplier is this times the unscaled row's.
     """
 
     grid: np.ndarray
@@ -236,6 +260,7 @@ class ConvexData:
     box: TensionBox
     start: np.ndarray | None = None
     free: tuple[bool, bool] = (False, False)
+    row_scale: np.ndarray | None = None
 
     @property
     def N(self) -> int:
@@ -369,7 +394,7 @@ def build_data(problem: Problem, s: np.ndarray, g: PathDynamicsGrid, box: Tensio
     rmax = np.asarray(abs(A).max(axis=1).todense()).ravel()
     rmax[rmax == 0] = 1.0
     D = sp.diags(1.0 / rmax)
-    return ConvexData(s, ds, a_ref, b_ends, (D @ A).tocsc(), rhs / rmax, m, box, start, free_ends_)
+    return ConvexData(s, ds, a_ref, b_ends, (D @ A).tocsc(), rhs / rmax, m, box, start, free_ends_, rmax)
 
 
 #: Rest states whose tensions are closer than this to a limit (in |w|, the offset from the
@@ -477,7 +502,34 @@ def _time(data: ConvexData, x: np.ndarray) -> float:
     return float(np.sum(2.0 * data.ds / np.maximum(sq[:-1] + sq[1:], 1e-300)))
 
 
-def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
+@dataclass(frozen=True)
+class _Run:
+    """One solver run: the decision vector, the solver's stats, a failed or infeasible
+    status with its message (None, "" on success) and, from Ipopt, the multipliers of the
+    bounds and of the equality rows (for a warm start of a finer grid)."""
+
+    x: np.ndarray
+    stats: dict
+    bad: Status | None
+    message: str
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+
+
+#: Ipopt options of a solve started from a coarser grid's solution (:func:`_transfer`):
+#: its primal and dual point, a barrier parameter near where that solve ended and the
+#: monotone (Fiacco–McCormick) update, which does not first raise it again as the adaptive
+#: update's oracle does. Measured on helix-mcmp (ratio 4, the final grid's iterations):
+#: N = 1000, 2000, 4000 in 18, 16, 14 instead of 20, 21, 23 cold; mu_init 1e-5 to 1e-7
+#: and bound pushes 1e-9 or 1e-6 with the adaptive update took 12–25, unevenly.
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_strategy": "monotone", "mu_init": 1e-7,
+              "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6}
+
+
+def _solve_ipopt(data: ConvexData, opts: ConvexOptions,
+                 warm: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> _Run:
+    """Ipopt on the transcription, from the slow profile or, with ``warm = (x0, lam_x0,
+    lam_g0)`` (:func:`_transfer`), from that point with :data:`WARM_IPOPT`."""
     N, K, nb = data.N, data.K, data.nb
     x = ca.MX.sym("x", data.nx)
     # a free end's √b̂ is an expression, a fixed one a constant (√0 has no derivative)
@@ -485,11 +537,11 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
     T = ca.sum1(2.0 * data.ds / (sq[:-1] + sq[1:])) / np.sqrt(data.a_ref)
     A = sparse_dm(data.A)
     g = ca.mtimes(A, x)
-    x0 = data.start if data.start is not None else _initial_guess(data)
+    cold = data.start if data.start is not None else _initial_guess(data)
     n_bounds = nb + 2 * K * data.m
     ipopt = ipopt_options(opts.tol, opts.max_iter, linear=True, exact_bounds=True, expand=False)
     ipopt["ipopt"].update(
-        obj_scaling_factor=n_bounds / _time(data, x0),  # against the barrier's duality gap
+        obj_scaling_factor=n_bounds / _time(data, cold),  # against the barrier's duality gap
         mu_strategy="adaptive",  # convex: measured 25-30 % fewer iterations than "monotone"
         corrector_type="affine",  # Mehrotra-type corrector: helix-mcmp N = 1000 in 20 iterations, not 25
         # QAMD ordering (an earlier wall-time measurement favoured it; under valgrind the
@@ -502,6 +554,8 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
         # N = 500, 4000), the same iterates (T to 1e-15)
         mumps_permuting_scaling=1,
     )
+    if warm is not None:
+        ipopt["ipopt"].update(WARM_IPOPT)
     # the constraint Jacobian is the constant A: handing it over saves CasADi deriving its
     # sparsity through the product (measured 0.07 -> 0.03 s of solver construction on
     # helix-mcmp at N = 1000, 117 000 nonzeros)
@@ -512,19 +566,122 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dic
     ubx = np.concatenate([np.full(nb, np.inf), np.full(2, np.inf), np.ones(K * data.m)])
     fixed = nb + np.asarray(data.fixed_accelerations, int)  # act nowhere (u = 0 at a zero-inertia end)
     lbx[fixed] = ubx[fixed] = 0.0
-    res, out = run_ipopt(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
-    xs = np.array(res["x"]).ravel()
+    args = dict(x0=cold, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
+    if warm is not None:
+        args.update(x0=warm[0], lam_x0=warm[1], lam_g0=warm[2])
+    res, out = run_ipopt(solver, **args)
+    xs, lam_x, lam_g = (np.array(res[k]).ravel() for k in ("x", "lam_x", "lam_g"))
     stats = out.stats()
     if out.success:
-        return xs, stats, None, ""
+        return _Run(xs, stats, None, "", lam_x, lam_g)
     if out.infeasible:
-        return xs, stats, Status.INFEASIBLE, (
+        return _Run(xs, stats, Status.INFEASIBLE, (
             f"no admissible profile on the grid: Ipopt reports {out.return_status} after {out.iterations} "
-            "iterations (all constraints are linear, so its point of least violation certifies it)")
-    return xs, stats, Status.FAILED, f"Ipopt did not converge: {out.return_status} after {out.iterations} iterations"
+            "iterations (all constraints are linear, so its point of least violation certifies it)"))
+    return _Run(xs, stats, Status.FAILED,
+                f"Ipopt did not converge: {out.return_status} after {out.iterations} iterations")
 
 
-def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, dict, Status | None, str]:
+#: Grid sequence of ``coarse_start``: each grid has about this many times fewer intervals
+#: than the next, and the coarsest at least :data:`COARSE_MIN_POINTS` points.
+COARSE_RATIO = 4
+COARSE_MIN_POINTS = 200
+"""Fewest points of a coarse grid: below 4·200 points a grid is solved from the slow profile
+alone (the coarse solves' own set-up, ~10 ms each, is then most of what they would save)."""
+
+
+def coarse_grids(N: int) -> list[int]:
+    """The grids solved in turn for an N-point solve with ``coarse_start``, ending with N:
+    ``N_{i−1} − 1 = round((N_i − 1)/COARSE_RATIO)`` intervals while that leaves at least
+    :data:`COARSE_MIN_POINTS` points (``[N]`` for N < ~800)."""
+    grids = [int(N)]
+    while (grids[-1] - 1) / COARSE_RATIO + 1 >= COARSE_MIN_POINTS:
+        grids.append(int(round((grids[-1] - 1) / COARSE_RATIO)) + 1)
+    return grids[::-1]
+
+
+def _transfer(coarse: ConvexData, run: _Run, fine: ConvexData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A warm start of ``fine`` from the solution ``run`` of ``coarse``: ``(x0, lam_x0,
+    lam_g0)``.
+
+    The speeds² b (in physical units: the grids' ``a_ref`` differ) and the scaled tensions
+    w are interpolated linearly in s, b between grid points, w between check points (both
+    grids' check points include the ends); the end accelerations are carried over. The
+    multipliers of the interior check points' rows and tension bounds are interpolated too,
+    times ``Δs_fine/Δs_coarse``: T is a sum over intervals, so the multiplier of a midpoint's
+    constraint is a density times its interval's length. Row multipliers are unscaled with
+    the coarse ``row_scale`` and rescaled with the fine one; the ends' rows and bounds
+    (one state each, on both grids) keep theirs. The free end accelerations have no bounds
+    (multiplier 0).
+    """
+    Kc, Kf, m = coarse.K, fine.K, coarse.m
+    sc, sf = check_points(coarse.grid), check_points(fine.grid)
+    ratio = fine.ds[0] / coarse.ds[0]  # uniform grids
+    density = np.ones(Kf)
+    density[1:-1] = ratio
+
+    def at_fine(values: np.ndarray, weight: np.ndarray | None = None) -> np.ndarray:
+        """Check-point values (Kc, k) at the fine check points (Kf, k)."""
+        out = np.stack([np.interp(sf, sc, col) for col in values.T], axis=1)
+        return out if weight is None else out * weight[:, None]
+
+    nbc, nbf = coarse.nb, fine.nb
+    keep = np.ones(fine.N, bool)
+    keep[0], keep[-1] = fine.free
+    b = np.interp(fine.grid, coarse.grid, coarse.a_ref * coarse.full_b(run.x[:nbc])) / fine.a_ref
+    e = run.x[nbc:nbc + 2] * (coarse.a_ref / fine.a_ref)
+    w = at_fine(run.x[nbc + 2:].reshape(Kc, m))
+    x0 = np.concatenate([b[keep], e, w.ravel()])
+    # bound multipliers: of b̂ ≥ 0 (per unit of physical b, then of the fine b̂), and of |w| ≤ 1
+    zb = np.interp(fine.grid, coarse.grid, coarse.full_b(run.lam_x[:nbc]) / coarse.a_ref) * ratio * fine.a_ref
+    zw = at_fine(run.lam_x[nbc + 2:].reshape(Kc, m), density)
+    lam_x0 = np.concatenate([zb[keep], np.zeros(2), zw.ravel()])
+    p = coarse.rhs.size // Kc  # rows per check point
+    unscaled = (run.lam_g / coarse.row_scale).reshape(Kc, p)
+    lam_g0 = at_fine(unscaled, density).ravel() * fine.row_scale
+    return x0, lam_x0, lam_g0
+
+
+def _level(N: int, run: _Run, warm: bool) -> dict:
+    """One grid of a ``coarse_start`` sequence, for ``stats["levels"]``."""
+    return {"grid": N, "start": "coarser grid" if warm else "slow profile",
+            "iterations": run.stats.get("iterations"), "return_status": run.stats.get("return_status"),
+            "ipopt_wall_s": run.stats.get("ipopt_wall_s")}
+
+
+def _solve_sequence(problem: Problem, data: ConvexData, box: TensionBox,
+                    opts: ConvexOptions) -> tuple[_Run, list[dict]]:
+    """``data`` (the N-point grid) solved after the coarser grids of :func:`coarse_grids`,
+    each started from the one before; from the slow profile if any of them does not
+    succeed (or cannot be built). Returns the N-point run and the levels' records."""
+    levels: list[dict] = []
+    prev: tuple[ConvexData, _Run] | None = None
+    for Nc in coarse_grids(data.N)[:-1]:
+        grid = np.linspace(0.0, 1.0, Nc)
+        try:
+            coarse = build_data(problem, grid, path_dynamics(problem).evaluate(check_points(grid)), box)
+        except (np.linalg.LinAlgError, ValueError) as exc:  # a coarse check point where G loses rank
+            log.info("convex coarse grid %d not built (%s): solving the %d-point grid from the slow profile",
+                     Nc, exc, data.N)
+            prev = None
+            break
+        run = _solve_ipopt(coarse, opts, None if prev is None else _transfer(*prev, coarse))
+        levels.append(_level(Nc, run, prev is not None))
+        if run.bad is not None:
+            prev = None
+            break
+        prev = (coarse, run)
+    if prev is not None:
+        run = _solve_ipopt(data, opts, _transfer(*prev, data))
+        levels.append(_level(data.N, run, True))
+        if run.bad is None:
+            return run, levels
+    run = _solve_ipopt(data, opts)
+    levels.append(_level(data.N, run, False))
+    return run, levels
+
+
+def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> _Run:
     import cvxpy as cp
 
     N, K, m, nb = data.N, data.K, data.m, data.nb
@@ -549,18 +706,18 @@ def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> tuple[np.ndarray, 
         prob.solve(solver=cp.CLARABEL, max_iter=opts.max_iter, tol_gap_abs=opts.tol, tol_gap_rel=opts.tol,
                    tol_feas=opts.tol)
     except cp.error.SolverError as exc:
-        return np.zeros(data.nx), {"solver": "clarabel", "wall_clarabel_s": time.perf_counter() - t0}, \
-            Status.FAILED, f"Clarabel failed: {exc}"
+        return _Run(np.zeros(data.nx), {"solver": "clarabel", "wall_clarabel_s": time.perf_counter() - t0},
+                    Status.FAILED, f"Clarabel failed: {exc}")
     st = prob.solver_stats
     stats = {"solver": "clarabel", "return_status": str(prob.status),
              "iterations": int(st.num_iters) if st.num_iters is not None else -1,
              "clarabel_wall_s": float(st.solve_time) if st.solve_time is not None else float("nan"),
              "cvxpy_wall_s": time.perf_counter() - t0}
     if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        return np.zeros(data.nx), stats, Status.INFEASIBLE, f"no admissible profile: Clarabel reports {prob.status}"
+        return _Run(np.zeros(data.nx), stats, Status.INFEASIBLE, f"no admissible profile: Clarabel reports {prob.status}")
     if prob.status != cp.OPTIMAL or x.value is None:
-        return np.zeros(data.nx), stats, Status.FAILED, f"Clarabel did not converge: {prob.status}"
-    return np.asarray(x.value, float), stats, None, ""
+        return _Run(np.zeros(data.nx), stats, Status.FAILED, f"Clarabel did not converge: {prob.status}")
+    return _Run(np.asarray(x.value, float), stats, None, "")
 
 
 def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
@@ -609,9 +766,16 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     g = g_all.take(chk)
     data = build_data(problem, grid, g, box)
     stats["build_s"] = time.perf_counter() - t0
-    run = _solve_ipopt if opts.solver == "ipopt" else _solve_clarabel
-    xs, solver_stats, bad, msg = run(data, opts)
-    stats.update(solver_stats)
+    if opts.solver == "clarabel":
+        run = _solve_clarabel(data, opts)
+    elif opts.coarse_start and len(coarse_grids(N)) > 1:
+        run, levels = _solve_sequence(problem, data, box, opts)
+        run.stats.update(levels=levels, ipopt_wall_s=sum(lv["ipopt_wall_s"] for lv in levels),
+                         iterations_total=sum(lv["iterations"] for lv in levels))
+    else:
+        run = _solve_ipopt(data, opts)
+    xs, bad, msg = run.x, run.bad, run.message
+    stats.update(run.stats)
     if bad is not None:
         stats["wall_s"] = time.perf_counter() - t0
         log.info("convex (%s) on %s: %s", opts.solver, problem.name, msg)

@@ -279,6 +279,103 @@ def test_ipopt_failure_is_a_failed_solution():
     assert sol.stats["iterations"] == 3
 
 
+def test_coarse_grids():
+    """Each grid has ~4 times fewer intervals than the next, the coarsest >= 200 points."""
+    from tens_ocp.mintime.convex import COARSE_MIN_POINTS, coarse_grids
+
+    assert coarse_grids(100) == [100] and coarse_grids(796) == [796]
+    assert coarse_grids(1000) == [251, 1000]
+    assert coarse_grids(4000) == [251, 1001, 4000]
+    for N in (797, 1000, 3001, 12345):
+        grids = coarse_grids(N)
+        assert grids[-1] == N and min(grids) >= COARSE_MIN_POINTS
+        assert all(abs((b - 1) / (a - 1) - 4) < 0.02 for a, b in zip(grids, grids[1:]))
+
+
+def _kkt_data(name: str, N: int):
+    from tens_ocp.mintime import convex
+    from tens_ocp.mintime.common import path_dynamics
+    from tens_ocp.mintime.ocp_common import tension_box
+
+    prob = load_problem(name)
+    grid = np.linspace(0.0, 1.0, N)
+    return convex.build_data(prob, grid, path_dynamics(prob).evaluate(convex.check_points(grid)), tension_box(prob))
+
+
+@pytest.mark.parametrize("name", ["tensegrity-link", "two-link-arm"])
+def test_coarse_transfer_predicts_the_fine_solution(name):
+    """The warm start of a 1000-point grid from a 251-point solution, against the 1000-point
+    NLP's own optimum and KKT multipliers (an independent Ipopt solve from the slow profile).
+
+    Away from the switches (where the bang-bang tensions jump and an interpolation cannot
+    follow) the transferred point is the fine one to O(Δs²) (median 5e-13) and the
+    multipliers are close, once rescaled by Δs_fine/Δs_coarse and the rows' scales: the
+    median error of the row multipliers, relative to their median size, was measured at
+    1.1e-4 (tensegrity-link) and 3.6e-3 (two-link-arm, more switches), and that of the
+    tension bounds' at 9.1e-5 and 2.5e-3; carried over without the Δs factor (1/4 here)
+    the row multipliers are 0.75 off. Transferred onto its own grid, a solution is returned
+    unchanged (the rescalings cancel: to round-off)."""
+    from tens_ocp.mintime import convex
+
+    coarse, fine = _kkt_data(name, 251), _kkt_data(name, 1000)
+    opts = ConvexOptions()
+    rc, rf = convex._solve_ipopt(coarse, opts), convex._solve_ipopt(fine, opts)
+    assert rc.bad is None and rf.bad is None
+    x0, lam_x0, lam_g0 = convex._transfer(coarse, rc, fine)
+    scale = np.median(np.abs(rf.lam_g))
+
+    def median_err(lam_g):
+        return float(np.median(np.abs(lam_g - rf.lam_g))) / scale
+
+    assert median_err(lam_g0) < 1e-2
+    assert median_err(lam_g0 / 4) > 0.1  # the check would see a missing Δs factor
+    w = slice(fine.nb + 2, None)
+    assert np.median(np.abs(lam_x0[w] - rf.lam_x[w])) < 1e-2 * np.median(np.abs(rf.lam_x[w]))
+    assert np.median(np.abs(x0 - rf.x)) < 1e-6  # b̂ ~ 1 and |w| <= 1
+    same = convex._transfer(coarse, rc, coarse)
+    for got, want in zip(same, (rc.x, rc.lam_x, rc.lam_g)):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("name", ["tensegrity-link", "two-link-pulley-arm"])
+def test_coarse_start_gives_the_cold_optimum(name):
+    """The coarse start (default) and the slow-profile start solve the same convex NLP: T
+    agrees to the solver tolerance (Ipopt tol 1e-9 with the objective scaling puts T within
+    ~1e-10 of the optimum: measured 7e-11 apart on the named problems at N = 1000), and
+    the samples alike; the record lists the grids solved."""
+    prob = load_problem(name)
+    warm = solve(prob, method="convex", grid=1000)
+    cold = solve(prob, method="convex", grid=1000, coarse_start=False)
+    assert warm.ok and cold.ok
+    assert warm.T == pytest.approx(cold.T, rel=5e-10)
+    np.testing.assert_allclose(warm.sd, cold.sd, rtol=1e-6, atol=1e-9 * cold.sd.max())
+    levels = warm.stats["levels"]
+    assert [lv["grid"] for lv in levels] == [251, 1000]
+    assert [lv["start"] for lv in levels] == ["slow profile", "coarser grid"]
+    assert all(lv["return_status"] == "Solve_Succeeded" for lv in levels)
+    assert warm.stats["iterations"] == levels[-1]["iterations"]
+    assert warm.stats["iterations_total"] == sum(lv["iterations"] for lv in levels)
+    assert "levels" not in cold.stats
+
+
+def test_coarse_start_falls_back_to_the_cold_solve(tmp_path):
+    """A coarse grid that does not succeed leaves the verdict to the N-point grid solved from
+    the slow profile: the iteration limit hit on the 251-point grid, and an infeasible
+    maneuver (10 N tendons cannot hold the vertical pulley link)."""
+    sol = solve(load_problem("tensegrity-link"), method="convex", grid=1000, max_iter=3)
+    assert sol.status is Status.FAILED and "Maximum_Iterations_Exceeded" in sol.message
+    assert [(lv["grid"], lv["start"]) for lv in sol.stats["levels"]] == [(251, "slow profile"), (1000, "slow profile")]
+    assert sol.stats["iterations"] == 3
+    from tens_ocp.mintime import convex
+
+    src = open(load_problem("pulley-link-vertical").source).read()
+    f = tmp_path / "weak.toml"
+    f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
+    sol = convex.solve(load_problem(str(f)), ConvexOptions(grid=1000))
+    assert sol.status is Status.INFEASIBLE and "no admissible profile" in sol.message
+    assert [lv["start"] for lv in sol.stats["levels"]] == ["slow profile", "slow profile"]
+
+
 def test_rank_loss_is_infeasible_at_its_path_point(tmp_path):
     """tensegrity-link through θ = 0: G = 0 there (both tendons along the bar)."""
     src = open(load_problem("tensegrity-link").source).read().replace("start_deg = [30.0]", "start_deg = [-30.0]")
