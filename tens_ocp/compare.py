@@ -69,20 +69,21 @@ class CompareResult:
 
     def table(self) -> str:
         """A fixed-width table for people."""
-        head = (f"{'method':<13}{'status':<11}{'T (s)':>13}{'vs pp (%)':>11}{'wall (s)':>10}{'iter':>6}"
+        head = (f"{'method':<13}{'status':<11}{'T (s)':>13}{'vs pp (%)':>11}{'wall (s)':>10}{'iter':>10}"
                 f"{'viol (N)':>10}{'resim end err':>15}")
         lines = [head, "-" * len(head)]
         for e in self.entries:
             s = e.solution
             T = f"{s.T:.9g}" if s.ok else "-"
             dp = f"{e.diff_pct:+.4f}" if e.diff_pct is not None else "-"
-            it = s.stats.get("iterations")
+            levels = s.stats.get("levels")  # convex's coarse start: each grid's iterations, coarsest first
+            it = "+".join(str(lv["iterations"]) for lv in levels) if levels else s.stats.get("iterations")
             viol = f"{s.max_violation:.1e}" if np.isfinite(s.max_violation) else "-"
             rs = "-"
             if e.resim:
                 rs = f"{max(e.resim['end_position_error'], e.resim['end_velocity_error']):.1e}"
             lines.append(f"{s.method:<13}{s.status.value:<11}{T:>13}{dp:>11}{s.stats.get('wall_s', float('nan')):>10.3f}"
-                         f"{(str(it) if it is not None else '-'):>6}{viol:>10}{rs:>15}")
+                         f"{(str(it) if it is not None else '-'):>10}{viol:>10}{rs:>15}")
         return "\n".join(lines)
 
 
