@@ -69,9 +69,10 @@ is therefore solved after coarser ones with 4 times fewer intervals, each starte
 the one before (:func:`_transfer`: the solution and its multipliers interpolated, with the
 barrier parameter small): the finer the grid, the closer the coarser solution, and the
 fewer iterations it needs (18 + 18 at N = 1000, 18 + 18 + 14 at 4000 on helix-mcmp; the
-coarse solves cost a quarter, a sixteenth, … of an iteration each). Measured there in one
-run (``benchmarks/bench_ocp.py``): 0.97, 0.84, 0.72 times the slow-profile start's wall
-time at N = 1000, 2000, 4000, growth N^0.87 from 1000 to 4000 against N^1.09. The
+coarse solves cost a quarter, a sixteenth, … of an iteration each). Measured there
+(``benchmarks/bench_ocp.py``, two runs): 0.91–0.97, 0.83–0.84, 0.72–0.76 times the
+slow-profile start's wall time at N = 1000, 2000, 4000; growth N^0.95 over N = 500…4000
+against N^1.09. The
 monotone barrier update of the warm solves ends ~5e-11 from the optimum in T, the
 adaptive one of the cold solve ~5e-12 (both inside the tolerance).
 
@@ -520,8 +521,8 @@ class _Run:
 #: its primal and dual point, a barrier parameter near where that solve ended and the
 #: monotone (Fiacco–McCormick) update, which does not first raise it again as the adaptive
 #: update's oracle does. Measured on helix-mcmp (ratio 4, the final grid's iterations):
-#: N = 1000, 2000, 4000 in 18, 16, 14 instead of 20, 21, 23 cold; mu_init 1e-5 to 1e-7
-#: and bound pushes 1e-9 or 1e-6 with the adaptive update took 12–25, unevenly.
+#: N = 1000, 2000, 4000 in 18, 16, 14 instead of 20, 21, 23 cold; with the adaptive update
+#: (mu_init 1e-4 to 1e-7, bound pushes 1e-9 or 1e-6) they took 9 to 25, unevenly.
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_strategy": "monotone", "mu_init": 1e-7,
               "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6}
 
