@@ -572,6 +572,54 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
     return float(excess.max()), None
 
 
+UNSATURATED_MAX_SPAN = 0.05
+"""Longest stretch, as a fraction of T (or 4/N of it on grids of N < 80 intervals), over
+which a solution may have no tendon at a limit at its collocation points (see
+:func:`_unsaturated_stretch`)."""
+
+SATURATION_SLACK = 1e-3
+"""A tension more than this fraction of its range inside both limits is not at a limit
+(Ipopt's interior-point iterates end ~1e-8 of the range from an active bound)."""
+
+
+def _unsaturated_stretch(tensions: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray, T: float,
+                         N: int) -> tuple[int, int] | None:
+    """A stretch of the solution too long to be a minimum-time profile: no tendon at a limit.
+
+    On a minimum-time profile some tendon is at a limit at every instant but the switches
+    (seed Theorem 2: s̈ is the largest or least admissible value, or ṡ rides the MVC, and
+    each of these puts the path torque on the boundary of the admissible set ``G·box``,
+    which only tensions on the box's boundary reach since G has full row rank). A
+    stretch without one could be run faster. A converged collocation NLP can still end
+    there: on a stress path (a two-link pulley arm swung through 416° along a spline) the
+    slow-profile start ended at a local optimum 36 % slow with no tendon at a limit over
+    85 % of the time; on another, whose minimum time is a crawl, 0.43 % *below* the
+    minimum (tensions beyond the limits between the points) with 48 %. Of 317 "ok"
+    solutions on stress paths at N = 100 (the stress rounds' files, 343 with a maneuver),
+    the 311 within 0.3 % of the phase plane had no such stretch longer than 1 % of T (one
+    collocation point at a switch); longer ones came with 4 solutions 0.43 % below to 36 %
+    above the minimum (7 % on a third path), and 5 % lies between. Returns the first and last
+    unsaturated decision points (indices into ``tensions``, rows in time order at the
+    times ``t``) of the first stretch longer than :data:`UNSATURATED_MAX_SPAN` of T
+    (measured from the saturated point before it to the one after), or None.
+    """
+    slack = np.min(np.minimum(tensions - lo, hi - tensions) / (hi - lo), axis=1)
+    free = slack > SATURATION_SLACK
+    limit = max(UNSATURATED_MAX_SPAN, 4.0 / N) * T
+    k = 0
+    while k < free.size:
+        if not free[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < free.size and free[j + 1]:
+            j += 1
+        if t[min(j + 1, free.size - 1)] - t[max(k - 1, 0)] > limit:
+            return k, j
+        k = j + 1
+    return None
+
+
 def solve(problem: Problem, options: CollocationOptions | None = None) -> Solution:
     """Minimum time of ``problem`` by direct collocation (see the module docstring).
 
@@ -797,6 +845,16 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     if spurious is not None:
         return unsolved(Status.FAILED, f"Ipopt converged ({out.iterations} iterations, T = {T:.6g} s), but {spurious}; "
                                        f"initial guess {note}")
+    slack = _unsaturated_stretch(tens, t_out[idx], box.lower, box.upper, T, N)
+    if slack is not None:
+        a, b = (int(idx[k]) for k in slack)
+        return unsolved(Status.FAILED, (
+            f"Ipopt converged ({out.iterations} iterations, T = {T:.6g} s), but no tendon is at a limit from "
+            f"t = {t_out[a]:.6g} s to {t_out[b]:.6g} s (s = {s_out[a]:.6g} to {s_out[b]:.6g}, "
+            f"{(t_out[b] - t_out[a]) / T:.0%} of T): a minimum-time profile saturates a tendon at every "
+            "instant (seed Theorem 2), so this is not the minimum time (a local optimum of the NLP, or a "
+            "solution its collocation points do not resolve); "
+            f"initial guess {note}"))
     stats["wall_s"] = time.perf_counter() - t_start
     return finish_solution(problem, "collocation", s_out, g_out, t_out, np.maximum(sd_out, 0.0), sdd_out, T,
                            np.full(s_out.size, np.nan), [], stats, bare_region(problem, box), checked=checked)

@@ -380,6 +380,41 @@ def test_a_solution_far_beyond_the_limits_between_its_points_is_refused():
     assert f"the phase-plane method finds T = {ref.T:.6g} s" in sol.message
 
 
+def test_a_local_optimum_without_a_saturated_tendon_is_refused():
+    """A two-link pulley arm swung through 416° along a spline (a stress case,
+    ``data/arm-spline-local-optimum.toml``). From the slow start Ipopt converged at 100
+    intervals to T 36 % above the phase plane's minimum time (the reference; convex agrees
+    to 1e-4), reported ok: a local optimum with no tendon at a limit over 85 % of the
+    time, which a minimum-time profile cannot have (seed Theorem 2: a tendon is at a limit
+    at every instant but the switches). Refused now, with the stretch named; the accurate
+    solutions of the named problems have no such stretch longer than one collocation point
+    at a switch (checked here on the same module at the same grid). From the phase-plane
+    profile collocation finds the minimum (-1.7e-4)."""
+    from tens_ocp.mintime.collocation import UNSATURATED_MAX_SPAN, _unsaturated_stretch
+    from tens_ocp.mintime.collocation import solve as collocation
+
+    prob = load_problem(str(DATA / "arm-spline-local-optimum.toml"))
+    raw = collocation(prob, CollocationOptions(grid=100))
+    assert raw.status is Status.FAILED and math.isnan(raw.T)
+    assert "no tendon is at a limit from t = " in raw.message and "local optimum" in raw.message
+    ref = solve(prob, method="phase-plane")
+    sol = solve(prob, method="collocation", grid=100)
+    assert ref.ok and sol.status is Status.FAILED
+    assert f"the phase-plane method finds T = {ref.T:.6g} s" in sol.message
+    warm = collocation(prob, CollocationOptions(grid=100, warm_start="phase-plane"))
+    assert warm.ok and warm.T == pytest.approx(ref.T, rel=5e-3)
+    for name in ("tensegrity-link", "two-link-arm", "two-link-pulley-arm"):
+        good = collocation(load_problem(name), CollocationOptions(grid=100))
+        assert good.ok
+        lo, hi = good.tension_lower, good.tension_upper
+        idx = good.stats["decision_index"]
+        tens, t = good.stats["decision_tensions"], good.t[idx]
+        assert _unsaturated_stretch(tens, t, lo, hi, good.T, 100) is None
+        # with margin: no stretch even over 2 % of T (T scaled down by 2.5 scales the
+        # allowed span with it); measured at most 0.8 % (a switch point)
+        assert _unsaturated_stretch(tens, t, lo, hi, good.T * 0.02 / UNSATURATED_MAX_SPAN, 100) is None
+
+
 def test_no_admissible_slow_profile_starts_from_the_phase_plane():
     """A bar whose raised lower tension limit (min_tension_n = 25, δ = 0.6) no slow motion
     meets: collocation started from the phase-plane solution and finds its time within
