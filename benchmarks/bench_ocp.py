@@ -67,7 +67,8 @@ def row(name: str, method: str, N: int, run, ref: float, toppra_run) -> str:
     sol, wall, cpu = run
     tp, t_tp, _ = toppra_run
     it = iterations(sol)
-    solver_s = sol.stats.get("ipopt_wall_s", sol.stats.get("clarabel_wall_s", float("nan")))
+    solver_s = sol.stats.get("ipopt_wall_total_s",  # the coarse start's grids together
+                             sol.stats.get("ipopt_wall_s", sol.stats.get("clarabel_wall_s", float("nan"))))
     err = f"{(sol.T - ref) / ref:+.2e}" if sol.ok else sol.status.value
     tp_err = f"{(tp.T - ref) / ref:+.2e}" if tp.ok else tp.status.value
     per_point = f"{1e6 * cpu / N:.0f}" if method.startswith("convex") else ""

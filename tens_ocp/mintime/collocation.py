@@ -573,7 +573,7 @@ def _between_check(problem: Problem, dyn: PathDynamics, between: tuple[np.ndarra
 
 
 UNSATURATED_MAX_SPAN = 0.05
-"""Longest stretch, as a fraction of T (or 4/N of it on grids of N < 80 intervals), over
+"""Longest stretch, as a fraction of T (or 8/N of it on grids of N < 160 intervals), over
 which a solution may have no tendon at a limit at its collocation points (see
 :func:`_unsaturated_stretch`)."""
 
@@ -598,14 +598,19 @@ def _unsaturated_stretch(tensions: np.ndarray, t: np.ndarray, lo: np.ndarray, hi
     solutions on stress paths at N = 100 (the stress rounds' files, 343 with a maneuver),
     the 311 within 0.3 % of the phase plane had no such stretch longer than 1 % of T (one
     collocation point at a switch); longer ones came with 4 solutions 0.43 % below to 36 %
-    above the minimum (7 % on a third path), and 5 % lies between. Returns the first and last
-    unsaturated decision points (indices into ``tensions``, rows in time order at the
-    times ``t``) of the first stretch longer than :data:`UNSATURATED_MAX_SPAN` of T
-    (measured from the saturated point before it to the one after), or None.
+    above the minimum (7 % on a third path), and 5 % lies between. A switch spans one or
+    two intervals, up to 4.3/N of T measured at degrees 1–3 and N = 10…100 on the named
+    problems (0.43 at N = 10), hence 8/N on coarse grids. Degree 1 (first order) can leave
+    long stretches unsaturated by its discretization alone: 58 % at N = 60 on a two-link
+    arm whose MVC has a corner, T +0.38 % off, refused (the one such case measured).
+
+    Returns the saturated decision points just before and after (indices into
+    ``tensions``, rows in time order at the times ``t``) the first stretch of unsaturated
+    ones that they bound over more than :data:`UNSATURATED_MAX_SPAN` of T, or None.
     """
     slack = np.min(np.minimum(tensions - lo, hi - tensions) / (hi - lo), axis=1)
     free = slack > SATURATION_SLACK
-    limit = max(UNSATURATED_MAX_SPAN, 4.0 / N) * T
+    limit = max(UNSATURATED_MAX_SPAN, 8.0 / N) * T
     k = 0
     while k < free.size:
         if not free[k]:
@@ -614,8 +619,9 @@ def _unsaturated_stretch(tensions: np.ndarray, t: np.ndarray, lo: np.ndarray, hi
         j = k
         while j + 1 < free.size and free[j + 1]:
             j += 1
-        if t[min(j + 1, free.size - 1)] - t[max(k - 1, 0)] > limit:
-            return k, j
+        a, b = max(k - 1, 0), min(j + 1, free.size - 1)
+        if t[b] - t[a] > limit:
+            return a, b
         k = j + 1
     return None
 
@@ -849,8 +855,8 @@ def solve(problem: Problem, options: CollocationOptions | None = None) -> Soluti
     if slack is not None:
         a, b = (int(idx[k]) for k in slack)
         return unsolved(Status.FAILED, (
-            f"Ipopt converged ({out.iterations} iterations, T = {T:.6g} s), but no tendon is at a limit from "
-            f"t = {t_out[a]:.6g} s to {t_out[b]:.6g} s (s = {s_out[a]:.6g} to {s_out[b]:.6g}, "
+            f"Ipopt converged ({out.iterations} iterations, T = {T:.6g} s), but no tendon is at a limit between "
+            f"t = {t_out[a]:.6g} s and {t_out[b]:.6g} s (s = {s_out[a]:.6g} to {s_out[b]:.6g}, "
             f"{(t_out[b] - t_out[a]) / T:.0%} of T): a minimum-time profile saturates a tendon at every "
             "instant (seed Theorem 2), so this is not the minimum time (a local optimum of the NLP, or a "
             "solution its collocation points do not resolve); "

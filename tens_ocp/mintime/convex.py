@@ -69,12 +69,19 @@ is therefore solved after coarser ones with 4 times fewer intervals, each starte
 the one before (:func:`_transfer`: the solution and its multipliers interpolated, with the
 barrier parameter small): the finer the grid, the closer the coarser solution, and the
 fewer iterations it needs (18 + 18 at N = 1000, 18 + 18 + 14 at 4000 on helix-mcmp; the
-coarse solves cost a quarter, a sixteenth, … of an iteration each). Measured there
+coarse solves cost a quarter, a sixteenth, … of an iteration each). Not everywhere:
+an infeasible maneuver costs a coarse infeasibility proof more, and a few paths take
+more iterations warm than cold (a spline with a short uncontrollable stretch: 20 + 35
+against 33). Measured there
 (``benchmarks/bench_ocp.py``, two runs): 0.91–0.97, 0.83–0.84, 0.72–0.76 times the
 slow-profile start's wall time at N = 1000, 2000, 4000; growth N^0.95 over N = 500…4000
 against N^1.09. The
-monotone barrier update of the warm solves ends ~5e-11 from the optimum in T, the
-adaptive one of the cold solve ~5e-12 (both inside the tolerance).
+monotone barrier update of the warm solves ends ~5e-11 from the optimum in T on the
+named problems, the adaptive one of the cold solve ~5e-12; the worst measured is 1.2e-8
+either way (the warm start on that spline, where Ipopt's scaled error met ``tol`` with the
+barrier parameter still at 1e-7; the cold start on a stress path), far inside the
+discretization error (~1e-5 at N = 1000). A larger ``s_max`` for the warm solves fixed
+the first (1.3e-12) for 14 more iterations there and 2 more on helix-mcmp at N = 4000.
 
 **SOCP cross-check** (``solver="clarabel"``). With auxiliary variables
 ``c_k ≤ √b_k`` and ``d_k ≥ 1/(c_k + c_{k+1})`` (epigraph form) the problem is the
@@ -154,10 +161,13 @@ class ConvexOptions:
     coarse_start : bool
         Ipopt only: first solve on coarser grids (:func:`coarse_grids`) and start each
         finer solve from the one before, primal and dual (:func:`_transfer`), instead of
-        from the slow profile. The result is the same NLP's optimum on the N-point grid;
-        where a coarse or warm-started solve does not succeed, the N-point grid is solved
-        from the slow profile, as without this option, so every verdict is the cold
-        solve's.
+        from the slow profile. An ok result is the same NLP's optimum on the N-point grid
+        (T as close to it as the cold solve's: ~1e-10, up to 1.2e-8 measured with either
+        start, on different problems). Where a coarse or warm-started solve does not
+        succeed, the N-point grid is solved from the slow profile, so an infeasible or
+        failed verdict is always that solve's; a warm start can still succeed where the
+        slow profile would have failed (e.g. run out of ``max_iter``, which limits each
+        Ipopt run).
     """
 
     grid: int | None = None
@@ -611,9 +621,11 @@ def _transfer(coarse: ConvexData, run: _Run, fine: ConvexData) -> tuple[np.ndarr
     multipliers of the interior check points' rows and tension bounds are interpolated too,
     times ``Δs_fine/Δs_coarse``: T is a sum over intervals, so the multiplier of a midpoint's
     constraint is a density times its interval's length. Row multipliers are unscaled with
-    the coarse ``row_scale`` and rescaled with the fine one; the ends' rows and bounds
-    (one state each, on both grids) keep theirs. The free end accelerations have no bounds
-    (multiplier 0).
+    the coarse ``row_scale`` and rescaled with the fine one. The ends' rows and bounds keep
+    theirs (one state each on both grids; at a zero-inertia end, whose multipliers shrink
+    with the grid, this start is ~Δs_coarse/Δs_fine too large there: rescaling it changed
+    no iteration count). The end accelerations have no bounds and a fixed end speed is no
+    variable (multipliers 0).
     """
     Kc, Kf, m = coarse.K, fine.K, coarse.m
     sc, sf = check_points(coarse.grid), check_points(fine.grid)
@@ -634,7 +646,9 @@ def _transfer(coarse: ConvexData, run: _Run, fine: ConvexData) -> tuple[np.ndarr
     w = at_fine(run.x[nbc + 2:].reshape(Kc, m))
     x0 = np.concatenate([b[keep], e, w.ravel()])
     # bound multipliers: of b̂ ≥ 0 (per unit of physical b, then of the fine b̂), and of |w| ≤ 1
-    zb = np.interp(fine.grid, coarse.grid, coarse.full_b(run.lam_x[:nbc]) / coarse.a_ref) * ratio * fine.a_ref
+    zb_coarse = coarse.with_ends(run.lam_x[:nbc], ([0.0], [0.0]),  # a fixed end: no bound, no multiplier
+                                 lambda parts: np.concatenate([np.asarray(p, float) for p in parts]))
+    zb = np.interp(fine.grid, coarse.grid, zb_coarse / coarse.a_ref) * ratio * fine.a_ref
     zw = at_fine(run.lam_x[nbc + 2:].reshape(Kc, m), density)
     lam_x0 = np.concatenate([zb[keep], np.zeros(2), zw.ravel()])
     p = coarse.rhs.size // Kc  # rows per check point
@@ -741,7 +755,10 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
         zero-inertia end, where the tensions do not depend on it);
         ``tensions`` are the project's allocation along the profile, checked by
         :func:`.common.finish_solution`. ``stats``: ``solver``, ``iterations``,
-        ``return_status``, the solver's wall time, ``build_s``; the profile at the grid
+        ``return_status``, the solver's wall time, ``build_s``; with the coarse start also
+        ``levels`` (each grid's ``grid``, ``start``, ``iterations``, ``return_status``,
+        ``ipopt_wall_s``), ``iterations_total`` and ``ipopt_wall_total_s`` (all grids; the
+        other solver fields are the N-point grid's run); the profile at the grid
         points ``node_s``, ``node_t``, ``node_sd`` (N); the NLP's own tensions
         ``decision_tensions`` (N + 1, m) and accelerations ``decision_sdd`` with
         ``decision_index`` (their rows of ``s``), their largest limit violation
@@ -771,7 +788,7 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
         run = _solve_clarabel(data, opts)
     elif opts.coarse_start and len(coarse_grids(N)) > 1:
         run, levels = _solve_sequence(problem, data, box, opts)
-        run.stats.update(levels=levels, ipopt_wall_s=sum(lv["ipopt_wall_s"] for lv in levels),
+        run.stats.update(levels=levels, ipopt_wall_total_s=sum(lv["ipopt_wall_s"] for lv in levels),
                          iterations_total=sum(lv["iterations"] for lv in levels))
     else:
         run = _solve_ipopt(data, opts)

@@ -396,7 +396,7 @@ def test_a_local_optimum_without_a_saturated_tendon_is_refused():
     prob = load_problem(str(DATA / "arm-spline-local-optimum.toml"))
     raw = collocation(prob, CollocationOptions(grid=100))
     assert raw.status is Status.FAILED and math.isnan(raw.T)
-    assert "no tendon is at a limit from t = " in raw.message and "local optimum" in raw.message
+    assert "no tendon is at a limit between t = " in raw.message and "local optimum" in raw.message
     ref = solve(prob, method="phase-plane")
     sol = solve(prob, method="collocation", grid=100)
     assert ref.ok and sol.status is Status.FAILED
@@ -410,9 +410,9 @@ def test_a_local_optimum_without_a_saturated_tendon_is_refused():
         idx = good.stats["decision_index"]
         tens, t = good.stats["decision_tensions"], good.t[idx]
         assert _unsaturated_stretch(tens, t, lo, hi, good.T, 100) is None
-        # with margin: no stretch even over 2 % of T (T scaled down by 2.5 scales the
-        # allowed span with it); measured at most 0.8 % (a switch point)
-        assert _unsaturated_stretch(tens, t, lo, hi, good.T * 0.02 / UNSATURATED_MAX_SPAN, 100) is None
+        # with margin: no stretch even over 2 % of T (N = 400 allows max(5 %, 8/400) = 5 %
+        # of T; T scaled down by 2.5 scales that to 2 %); measured at most 1 % (a switch)
+        assert _unsaturated_stretch(tens, t, lo, hi, good.T * 0.02 / UNSATURATED_MAX_SPAN, 400) is None
 
 
 def test_no_admissible_slow_profile_starts_from_the_phase_plane():

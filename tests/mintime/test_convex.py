@@ -355,6 +355,8 @@ def test_coarse_start_gives_the_cold_optimum(name):
     assert all(lv["return_status"] == "Solve_Succeeded" for lv in levels)
     assert warm.stats["iterations"] == levels[-1]["iterations"]
     assert warm.stats["iterations_total"] == sum(lv["iterations"] for lv in levels)
+    assert warm.stats["ipopt_wall_s"] == levels[-1]["ipopt_wall_s"]
+    assert warm.stats["ipopt_wall_total_s"] == pytest.approx(sum(lv["ipopt_wall_s"] for lv in levels))
     assert "levels" not in cold.stats
 
 
