@@ -969,9 +969,16 @@ class AdmissibleRegion:
         from .allocation import allocate_batch
 
         Gs, which, taus, owner, index = [], {}, [], [], []
+        unbounded = np.zeros(len(queries), bool)
         for q, ((u, v2, v0, G), P) in enumerate(queries):
             P = np.atleast_2d(P)
             if P.size == 0:
+                continue
+            if not np.isfinite(P).all():
+                # a point at an unbounded s̈ (the top of a zero-inertia point's polygon, whose
+                # rows are all velocity limits): nothing to certify there, the exact polygon
+                # answers (a clamped spline's end with n ≥ 3 had raised on τ = NaN)
+                unbounded[q] = True
                 continue
             tau = np.outer(P[:, 0], u) + np.outer(P[:, 1], v2) + v0
             j = which.setdefault(id(G), len(Gs))  # one null space per path point (queries repeat them)
@@ -980,13 +987,13 @@ class AdmissibleRegion:
             taus.append(tau - G @ self.lower)
             owner += [q] * P.shape[0]
             index += [j] * P.shape[0]
-        ok = np.ones(len(queries), bool)
+        ok = ~unbounded
         if not taus:
             return ok
         T, owner = np.concatenate(taus), np.array(owner)
         G_stack, index = np.stack(Gs), np.array(index)
         warm = None
-        asked = [q for q, (_, P) in enumerate(queries) if np.size(P)]
+        asked = [q for q, (_, P) in enumerate(queries) if np.size(P) and not unbounded[q]]
         if normals is not None and all(normals[q] is not None for q in asked):
             shift = self.lower - self.centre_tension  # τ − G t_c = (τ − G lower) + G (lower − t_c)
             warm = np.concatenate(self._facet_bases(

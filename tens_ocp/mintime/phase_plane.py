@@ -1288,7 +1288,11 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
         prof_hi = np.max(prof) + 8.0 * np.max(np.abs(np.diff(prof))) * 0.5
         if prof_hi < mvc_lo:
             continue
-        found = minimize_scalar(oracle.mvc, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        # capped: the MVC may be unbounded next to the minimum (a strip), and Brent's
+        # parabolic steps on inf values give NaN (a free bar on a clamped spline)
+        cap = 2.0 * float(np.max(m[fin])) + 1.0
+        found = minimize_scalar(lambda x: min(oracle.mvc(x), cap), bounds=(lo, hi), method="bounded",
+                                options={"xatol": 1e-10})
         s = float(found.x)
         if found.fun == -np.inf:  # an empty polygon (compiled tops): a stretch without tensions
             oracle.hp(s)  # raises _NoTensions there

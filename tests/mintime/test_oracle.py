@@ -162,3 +162,24 @@ def test_strip_polygons_are_certified_not_rebuilt_by_lps():
     np.testing.assert_array_equal(sol.mvc, np.full(41, np.inf))
     assert sol.stats["lp_count"] <= 10  # the first polygons' LPs only (it was 2 per grid point)
     assert sol.T == pytest.approx(solve(prob, method="convex", grid=2000).T, rel=3e-6)
+
+
+def test_zero_inertia_ends_of_a_three_coordinate_model():
+    """The free bar on a clamped spline (``data/free-bar-clamped.toml``): q′ = 0 at both
+    ends, where every row of the polygon bounds ṡ² alone and its top has no bound on s̈.
+    The certified tops there had been certified at s̈ = ±inf (τ = NaN: a ValueError from
+    the allocation); such a point is now left to the exact polygon. T against the convex
+    method (independent, Ipopt on the path-domain NLP) at N = 1000 and 4000: measured
+    1.8e-7 and 1.6e-8 apart (order 1.7), so 2e-6 at N = 1000 is a factor 10 over it. No
+    warning either (the MVC is unbounded next to an interior minimum there, which the
+    minima check's Brent search had met as inf)."""
+    import warnings
+
+    from tens_ocp.mintime import solve
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "free-bar-clamped.toml"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sol = solve(prob, grid=200)
+    assert sol.ok, sol.message
+    assert sol.T == pytest.approx(solve(prob, method="convex", grid=1000).T, rel=2e-6)
