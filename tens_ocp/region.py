@@ -595,7 +595,8 @@ def _may_bind(rows: tuple, b: np.ndarray) -> np.ndarray | None:
     slack = np.where(up[:, :, None], bound - hi[:, None, :], np.where(dn[:, :, None], lo[:, None, :] - bound, np.inf))
     per_facet = np.minimum(slack[:, :F], slack[:, F:])  # (2, F, B)
     least = per_facet.min(axis=(0, 2))
-    change = np.abs(per_facet[0] - per_facet[1])
+    with np.errstate(invalid="ignore"):  # inf − inf: a facet whose rows bound nothing on a side
+        change = np.abs(per_facet[0] - per_facet[1])
     change = np.where(np.isfinite(change), change, np.inf).max(axis=1)
     size = float(np.max(np.abs(np.concatenate([hi, lo]))))
     keep = least <= _BIND_REACH * change + _BIND_FLOOR * size

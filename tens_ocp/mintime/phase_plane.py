@@ -682,7 +682,11 @@ class _Infeasible(Exception):
         self.message = message
 
 
-class _Crossed(_Infeasible):
+class _Failed(_Infeasible):
+    """A failed solve at a path point, not a proof of infeasibility."""
+
+
+class _Crossed(_Failed):
     """The profile passes above the MVC (:func:`_check_mvc_minima`): a failed solve, not a
     proof of infeasibility."""
 
@@ -1248,7 +1252,9 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
                               "curve leaves the admissible region there below its least admissible speed (no "
                               "tensions hold the structure that slowly)")
     else:
-        raise _Infeasible(s_cur, f"more than {opts.max_arcs} switching curves; the MVC is too irregular")
+        raise _Failed(s_cur, f"more than {opts.max_arcs} switching curves, the last at s = {s_cur:.6g}: the "
+                      "switching-point search creeps along an irregular MVC; no profile was computed (this is "
+                      "no proof of infeasibility)")
     return sorted(pieces, key=lambda p: p.s0)
 
 
@@ -1372,6 +1378,7 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
     if b_start > Bfun(s_start) * (1 + 1e-9) + 1e-14:
         raise _Infeasible(s_start, f"the start speed² {b_start:.6g} exceeds the largest one from which the "
                           f"end can still be reached ({Bfun(s_start):.6g})")
+    creep = 0  # acceleration curves in a row that met B again at once
     for _ in range(opts.max_arcs):
         def meet(s, y):
             # not within 1e-12 of the start: an arc that leaves the MVC at a kink starts
@@ -1417,11 +1424,27 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
                 switches.append(SwitchingPoint(s_follow, Bfun(s_follow), _classify(oracle, s_follow)))
         if s_follow >= s_stop:
             break
+        # an acceleration curve that met B within 1e-9 of its start, again and again: B
+        # rides the MVC over a sliver where the MVC is not a trajectory (a switching point
+        # of the backward pass a few 1e-9 left of a corner of the MVC, where certified
+        # tops differ by ~1e-8 relative: a three-link arm's curves crept on by 1e-12 each
+        # until max_arcs). After two, the profile follows B on over 1e-9, then 10 and 100
+        # times that (T changes by about that span over ṡ, far below the tolerance)
+        creep = creep + 1 if s_m - s_cur < 1e-9 else 0
+        if creep >= 2:
+            s_jump = min(s_follow + 1e-9 * 10.0 ** min(creep - 2, 2), s_stop)
+            p = _piece_at(B, s_follow)
+            pieces.append(_Piece(s_follow, s_jump, p.kind, p.fn, p.breaks))
+            s_follow = s_jump
+            if s_follow >= s_stop:
+                break
         s_cur = s_follow
         b_cur = Bfun(s_cur) * (1 - 1e-12)
         switches.append(SwitchingPoint(s_cur, b_cur, _classify(oracle, s_cur)))
     else:
-        raise _Infeasible(s_cur, f"more than {opts.max_arcs} switching curves")
+        raise _Failed(s_cur, f"more than {opts.max_arcs} switching curves, the last at s = {s_cur:.6g}: the "
+                      "switching-point search creeps along an irregular MVC; no profile was computed (this is "
+                      "no proof of infeasibility)")
     # once each: an arc that leaves B at a kink may meet it again within 1e-12
     kept = switches[:1]
     for sw in switches[1:]:
@@ -1630,7 +1653,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         t_grid[-1] = T
         a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
     except _Infeasible as exc:  # and _Crossed, a failure
-        return verdict(Status.FAILED if isinstance(exc, _Crossed) else Status.INFEASIBLE, exc.s, exc.message,
+        return verdict(Status.FAILED if isinstance(exc, _Failed) else Status.INFEASIBLE, exc.s, exc.message,
                        region_evaluations=oracle.evaluations)
     except _NoTensions as exc:
         # a stretch without tensions between two grid points (where the grid's polygons

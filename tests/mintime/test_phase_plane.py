@@ -412,3 +412,30 @@ def test_a_structure_that_cannot_leave_rest_is_infeasible(grid):
     assert "stays at rest from s = 0" in sol.message
     conv = solve(prob, method="convex", grid=200)
     assert conv.status is Status.INFEASIBLE and conv.infeasible_at == 0.0
+
+
+def test_forward_curves_do_not_creep_over_a_sliver_of_mvc():
+    """A three-link arm on six cables (``data/arm3-cables-mvc-sliver.toml``, a stress case,
+    certified queries: n = 3). The backward pass's switching point lies a few 1e-9 left of
+    a corner of the MVC, where the certified tops differ by ~1e-8 relative, so B rides the
+    MVC over a sliver where it is no trajectory; each acceleration curve from it met B
+    again within 1e-12, and the solve ended "more than 200 switching curves" (as
+    infeasible) after 136 s at grid 1000. Now B is followed over the sliver after two
+    such curves. Checked against the convex method at N = 4000 (independent; its own
+    error there measured 2.9e-6, order ~1.4 from N = 1000's 2.0e-5): 1e-5. ``max_arcs =
+    30`` keeps the failing case quick (the solve needs 9 curves)."""
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm3-cables-mvc-sliver.toml"))
+    sol = solve(prob, grid=500, max_arcs=30)
+    assert sol.ok, sol.message
+    assert sol.stats["arcs"] <= 30
+    assert sol.T == pytest.approx(solve(prob, method="convex", grid=4000).T, rel=1e-5)
+
+
+def test_too_many_switching_curves_is_a_failure_not_infeasible():
+    """The cap on switching curves is a limit of the search, no proof: failed, with the
+    point where it stopped (the pulley arm's backward pass needs 3 curves, with 2 it stops
+    at the second switching point)."""
+    sol = solve(load_problem("two-link-pulley-arm"), grid=100, max_arcs=2)
+    assert sol.status is Status.FAILED
+    assert "more than 2 switching curves" in sol.message and "no proof of infeasibility" in sol.message
+    assert 0.0 <= sol.infeasible_at <= 1.0
