@@ -7,6 +7,8 @@ box (allocation "2")? It is checked at random points near the polygon boundary.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.optimize import linprog
@@ -316,3 +318,39 @@ def test_strip_polygons_from_certified_facets_equal_the_lp_ones():
         ref = region._halfplanes_lp(g.u[k], g.v2[k], g.v0[k], g.G[k], 1.0)
         for b in (0.0, 1.0, 100.0):
             assert hp.accel_bounds(b) == pytest.approx(ref.accel_bounds(b), rel=1e-9, abs=1e-9)
+
+
+def test_tied_support_lps_still_give_the_polygon():
+    """A three-link arm at rest (``mintime/data/arm3-pulleys-tied-supports.toml``, s = 0):
+    the LPs along ±a and ±b return only two points, the edge b = 0's right end and the top
+    vertex, left of the edge's left end. The polygon had been taken for a degenerate one
+    (a strip: b unbounded, s̈ ≤ 0.4884) and the profile started 1.6 % faster than
+    admissible. Checked against LPs solved here with scipy (independent of the module): the
+    largest b, and the s̈ range at b = 0, of {(a, b): u a + v₂ b + v₀ = G t, t in the box};
+    then the phase-plane T against the convex method at N = 4000 (measured 8e-7 apart,
+    convex's own error there; 1e-5)."""
+    from tens_ocp.mintime import solve
+    from tens_ocp.mintime.common import region_of
+
+    prob = load_problem(str(Path(__file__).parent / "mintime" / "data" / "arm3-pulleys-tied-supports.toml"))
+    region = region_of(prob)
+    u, v2, v0, G = region.dynamics.at(0.0)
+    hp = region.halfplanes_from(u, v2, v0, G)  # the first polygon of a fresh region: by LPs
+    lo_t, hi_t = prob.tension_bounds()
+    m = G.shape[1]
+    A_eq = np.hstack([-u[:, None], -v2[:, None], G])  # G t − u a − v₂ b = v₀
+
+    def lp(c, b_fixed=None):
+        bounds = [(None, None), (0.0, None) if b_fixed is None else (b_fixed, b_fixed)] + list(zip(lo_t, hi_t))
+        res = linprog(c, A_eq=A_eq, b_eq=v0, bounds=bounds, method="highs")
+        assert res.status == 0
+        return res.x
+
+    b_top = lp(np.r_[0.0, -1.0, np.zeros(m)])[1]
+    a_hi = lp(np.r_[-1.0, 0.0, np.zeros(m)], 0.0)[0]
+    a_lo = lp(np.r_[1.0, 0.0, np.zeros(m)], 0.0)[0]
+    assert top_of(hp).b_max == pytest.approx(b_top, rel=1e-9)
+    np.testing.assert_allclose(hp.accel_bounds(0.0), (a_lo, a_hi), rtol=1e-9)
+    sol = solve(prob, grid=1000)
+    assert sol.ok, sol.message
+    assert sol.T == pytest.approx(solve(prob, method="convex", grid=4000).T, rel=1e-5)
