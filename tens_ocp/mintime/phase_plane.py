@@ -1227,6 +1227,26 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
                             and not oracle.mvc(s_stop) <= 1e-9 * (1.0 + b_cur)):
             raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even "
                               "maximum deceleration brings the speed to zero there")
+        if arc.fired[0] and s_stop > _EPS_END:
+            # the margin closes at the MVC or at a least admissible speed below it (each
+            # polygon's speeds² are an interval); through the latter, no state left of it
+            # reaches the end (a free bar with a minimum tension in gravity: B had ridden the
+            # MVC from there, the profile jumped from ṡ² = 31.7 down to 0.06 at s = 0.5258,
+            # "ok"; convex and toppra: infeasible). It is the latter where speeds² just above
+            # are admissible (at the MVC they are not). Not within _EPS_END of the start, where
+            # at a zero-inertia end u = O(s) and the margin closes at speeds² ~1e15 whose
+            # polygons are all but open (a clamped two-link arm: s = 1e-8, MVC 1.5e17)
+            b_stop, top = float(arc.dense(s_stop)[0]), oracle.mvc(s_stop)
+            up = b_stop + 1e-6 * (1.0 + abs(b_stop))
+            # well below the MVC and admissible just above (both: near a zero-inertia point
+            # the polygons are ill-conditioned, a free bar's at s = 1e-6 admitted speeds²
+            # above the MVC by 4e-6 relative)
+            lo_up, hi_up = oracle.bounds(s_stop, up) if up < top * (1.0 - 1e-6) else (np.inf, -np.inf)
+            if lo_up <= hi_up:
+                raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: the maximum-"
+                                  f"deceleration curve from it leaves the admissible region there at ṡ² = "
+                                  f"{b_stop:.6g}, the least admissible speed² (the MVC is {top:.6g}): no tensions "
+                                  "hold the structure slower, and none bring it there faster")
         pieces.append(_Piece(s_stop, s_cur, "decel", lambda s, d=arc.dense: d(s)[0], arc.dense.breaks()))
         if s_stop <= 0.0 or not arc.fired[0]:
             break
@@ -1312,6 +1332,19 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
             raise _Crossed(s, f"the profile passes above the MVC at s = {s:.9g} (ṡ² = {b:.6g} against the MVC's "
                            f"{found.fun:.6g}): the MVC dips there over less than the integrator's steps, "
                            "which step over it; no admissible profile was computed." + hint)
+
+
+def _check_continuous(pieces: list[_Piece]) -> None:
+    """Raise :class:`_Failed` where consecutive pieces of the profile do not meet (to 1e-6
+    relative): a profile that jumps in ṡ² is no motion, whatever its tensions at the grid
+    points (a safety net: the one such profile found, a curve that had left the region
+    through its least speed taken for one that met the MVC, is now infeasible)."""
+    for p, q in zip(pieces, pieces[1:]):
+        left, right = p.b(p.s1), q.b(q.s0)
+        if abs(left - right) > 1e-6 * (1.0 + max(abs(left), abs(right))) or abs(p.s1 - q.s0) > 1e-12:
+            raise _Failed(q.s0, f"the computed profile jumps from ṡ² = {left:.6g} to {right:.6g} at s = "
+                          f"{q.s0:.9g}: no admissible profile was computed (an internal inconsistency of "
+                          "the switching-point search)")
 
 
 #: Speed², relative to the profile's largest, at or below which it counts as at rest.
@@ -1631,6 +1664,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             pieces.insert(0, _constant_piece(0.0, s_start, "accel", b0))
         if free1 and pieces[-1].s1 < 1.0:
             pieces.append(B[-1])
+        _check_continuous(pieces)
         _check_mvc_minima(oracle, pieces, grid, mvc_grid, opts)
         _check_not_at_rest(oracle, pieces)
         b_arrive = pieces[-1].b(1.0)

@@ -439,3 +439,49 @@ def test_too_many_switching_curves_is_a_failure_not_infeasible():
     assert sol.status is Status.FAILED
     assert "more than 2 switching curves" in sol.message and "no proof of infeasibility" in sol.message
     assert 0.0 <= sol.infeasible_at <= 1.0
+
+
+def test_a_curve_leaving_through_a_least_speed_is_infeasible():
+    """A free bar with a minimum tension in gravity (``data/free-bar-least-speed.toml``).
+    The maximum-deceleration curve from the end leaves the admissible region at s = 0.5258
+    through its least admissible speed, not the MVC; taken for an MVC meeting, the solve
+    had reported T = 0.6037 s "ok" with ṡ² jumping from 31.7 to 0.06 there. Checked against
+    LPs solved here with scipy (the least ṡ² with tensions in the box at that s, and the
+    least just left of it, which the curve falls below) and against the convex method, which
+    proves infeasibility on its grid (its constraints are linear)."""
+    from scipy.optimize import linprog
+
+    from tens_ocp.mintime.common import region_of
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "free-bar-least-speed.toml"))
+    sol = solve(prob, grid=200)
+    assert sol.status is Status.INFEASIBLE
+    assert "least admissible speed" in sol.message
+    s_stop = sol.infeasible_at
+    assert s_stop == pytest.approx(0.525793, abs=1e-5)
+    region = region_of(prob)
+    lo_t, hi_t = prob.tension_bounds()
+
+    def least_speed2(s):
+        u, v2, v0, G = region.dynamics.at(s)
+        bounds = [(None, None), (0.0, None)] + list(zip(lo_t, hi_t))
+        res = linprog(np.r_[0.0, 1.0, np.zeros(G.shape[1])], A_eq=np.hstack([-u[:, None], -v2[:, None], G]),
+                      b_eq=v0, bounds=bounds, method="highs")
+        assert res.status == 0
+        return res.x[1]
+
+    b_msg = float(sol.message.split("at ṡ² = ")[1].split(",")[0])
+    assert b_msg == pytest.approx(least_speed2(s_stop), rel=1e-4)  # the message's 6 digits
+    assert least_speed2(s_stop - 0.005) > b_msg  # the least speed rises leftwards, the curve falls
+    assert solve(prob, method="convex", grid=1000).status is Status.INFEASIBLE
+
+
+def test_a_discontinuous_profile_is_a_failure():
+    """The safety net: pieces that do not meet are no motion (failed, at the jump)."""
+    from tens_ocp.mintime.phase_plane import _check_continuous, _Failed, _Piece
+
+    a = _Piece(0.0, 0.5, "accel", lambda s: np.asarray(s) * 2.0)
+    b = _Piece(0.5, 1.0, "decel", lambda s: 1.0 - np.asarray(s))  # 0.5 at s = 0.5, where a ends at 1
+    with pytest.raises(_Failed, match="jumps from ṡ² = 1 to 0.5 at s = 0.5"):
+        _check_continuous([a, b])
+    _check_continuous([a, _Piece(0.5, 1.0, "decel", lambda s: 1.0 - 2.0 * (np.asarray(s) - 0.5))])
