@@ -727,6 +727,7 @@ class _PredictingDOP853(DOP853):
     def __init__(self, fun, t0, y0, t_bound, oracle: "_Oracle", which: str, breaks: np.ndarray | None = None,
                  **options) -> None:
         self.oracle, self.which = oracle, which  # before the first right-hand side call
+        self._arc_kinks = 0  # kink retries in this curve (_KINK_ARC_RETRIES)
         self._breaks = np.zeros(0) if breaks is None else np.asarray(breaks, float)
         super().__init__(fun, t0, y0, t_bound, **options)
         inner, self._calls = self.fun, -1  # right-hand side calls in the current step (-1: none)
@@ -846,13 +847,14 @@ class _PredictingDOP853(DOP853):
             K, y_new, err, margin, width, used, F = got
             scale = self.atol + max(abs(float(y[0])), abs(y_new)) * self.rtol
             found = _row_switches(t + ROW_C * h, width, used, self.which)
-            to_kink = self._to_kink(found, t, err, h_abs, min_step, scale, retries)
+            to_kink = self._to_kink(found, t, err, h_abs, min_step, scale, retries, self._arc_kinks)
             if err < 1 and to_kink is None:
                 h_abs *= self._grow(err, rejected)
                 break
             if to_kink is not None:
                 h_abs = to_kink
                 retries += 1
+                self._arc_kinks += 1
                 self.oracle.kink_retries += 1
             else:
                 h_abs *= self._shrink(err)
@@ -866,7 +868,7 @@ class _PredictingDOP853(DOP853):
 
     @staticmethod
     def _to_kink(found: list[tuple[float, float]], t: float, err: float, h_abs: float, min_step: float,
-                 scale: float, retries: int) -> float | None:
+                 scale: float, retries: int, arc_retries: int = 0) -> float | None:
         """The length of the retry up to the first kink of a try from ``t`` (``found``:
         (s, jump of the bound's slope) of its kinks, from the start), or None (no retry
         for a kink).
@@ -878,7 +880,7 @@ class _PredictingDOP853(DOP853):
         J of the bound's slope costs about J δ² in ṡ² at δ from the nearer end. After
         ``_KINK_RETRIES`` retries in one step (``retries``) only the error estimate steers
         it (a guard against hints that keep missing)."""
-        if retries >= _KINK_RETRIES:
+        if retries >= _KINK_RETRIES or arc_retries >= _KINK_ARC_RETRIES:
             return None
         found = [(abs(sk - t), jump) for sk, jump in found]
         found = [(d, jump) for d, jump in found if max(_KINK_MIN * h_abs, min_step) < d < h_abs]
@@ -913,13 +915,14 @@ class _PredictingDOP853(DOP853):
             scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
             err = self._estimate_error_norm(self.K, h, scale)
             to_kink = self._to_kink(oracle.kinks(start, float(y[0]), self.which), t, err, h_abs, min_step,
-                                    float(scale[0]), retries)
+                                    float(scale[0]), retries, self._arc_kinks)
             if err < 1 and to_kink is None:
                 h_abs *= self._grow(err, rejected)
                 break
             if to_kink is not None:
                 h_abs = to_kink
                 retries += 1
+                self._arc_kinks += 1
                 oracle.kink_retries += 1
             else:
                 h_abs *= self._shrink(err)
@@ -951,6 +954,12 @@ _FLAGGED_SHRINK = 0.25
 # 32 / 30 / 57, pulley arm 98 / 101 / 105, helix (3, 4, 5 cells) 154, 348, 265 /
 # 126, 352, 236 / 202, 354, 234.
 _KINK_RETRIES = 4
+# At most this many kink retries in one switching curve; beyond, the error estimate alone
+# steers its steps. A three-link arm's deceleration curve found a kink ~1e-11 ahead at every
+# step (the binding row alternating along the line where two facets meet) and ran for hours
+# at ~1e-11 per step; the named problems and the tests' files take at most 36 in a curve
+# (helix-mcmp 29, grids 200 and 1000).
+_KINK_ARC_RETRIES = 200
 # An accepted try with a kink inside is retried up to it unless the kink's error (the jump
 # of the bound's slope times the squared distance to the nearer end) is within this
 # fraction of the step's error scale (atol + rtol |ṡ²|).
@@ -1219,7 +1228,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
         stall.terminal, stall.direction = True, -1
         arc = _arc(oracle, s_cur, b_cur, 0.0, "min", [hit_mvc, stall], opts)
         if arc.status < 0:
-            raise _Infeasible(s_cur, f"deceleration curve integration failed: {arc.message}")
+            raise _Failed(s_cur, f"deceleration curve integration failed: {arc.message}")
         s_stop = arc.t_end
         # a stall: its event, or the margin's velocity row b ≥ 0 firing with it in the same
         # step at b = 0 (with the MVC well above: not a curve that met an MVC at zero speed)
@@ -1426,7 +1435,7 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
         stall.terminal, stall.direction = True, -1
         arc = _arc(oracle, s_cur, b_cur, s_stop, "max", [meet, stall], opts)
         if arc.status < 0:
-            raise _Infeasible(s_cur, f"acceleration curve integration failed: {arc.message}")
+            raise _Failed(s_cur, f"acceleration curve integration failed: {arc.message}")
         s_m = arc.t_end
         if arc.fired[1]:
             raise _Infeasible(s_m, f"the structure cannot keep moving at s = {s_m:.6g}: even maximum "

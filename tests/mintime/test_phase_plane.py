@@ -485,3 +485,19 @@ def test_a_discontinuous_profile_is_a_failure():
     with pytest.raises(_Failed, match="jumps from ṡ² = 1 to 0.5 at s = 0.5"):
         _check_continuous([a, b])
     _check_continuous([a, _Piece(0.5, 1.0, "decel", lambda s: 1.0 - 2.0 * (np.asarray(s) - 0.5))])
+
+
+def test_kink_retries_are_capped_per_curve():
+    """A three-link arm on pulleys and cables (``data/arm3-mixed-kink-chatter.toml``): a
+    deceleration curve found a kink ~1e-11 ahead at every step and crept for hours. After
+    _KINK_ARC_RETRIES kink retries in one curve the error estimate alone steers it: the
+    solve takes ~9 s. T against the convex method at N = 4000 (independent; its T rises
+    4.7e-5 then 2.0e-5 relative over N = 1000, 2000, 4000, so it is ~2e-5 low there: measured
+    3.1e-5 apart) to 1e-4; grids 200 and 1000 agree to 1.8e-10."""
+    from tens_ocp.mintime.phase_plane import _KINK_ARC_RETRIES
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm3-mixed-kink-chatter.toml"))
+    sol = solve(prob, grid=200)
+    assert sol.ok, sol.message
+    assert sol.stats["kink_retries"] < 10 * _KINK_ARC_RETRIES
+    assert sol.T == pytest.approx(solve(prob, method="convex", grid=4000).T, rel=1e-4)
