@@ -1138,23 +1138,14 @@ class AdmissibleRegion:
                 raise RuntimeError(f"support LP {st} for a bounded polygon")
             verts.append(x)
         V = _hull(np.array(verts))
-        if V.shape[0] < 3:
-            # the four supports can tie at two vertices of a true polygon (an edge b = 0 and
-            # a top vertex left of the edge's ends: a three-link arm at rest, whose polygon
-            # was taken for a strip, b unbounded, and the profile's start for 1.6 % faster
-            # than admissible): look across the segment, and along the diagonals
-            e = V[-1] - V[0]
-            across = [np.array([e[1], -e[0]]) / np.linalg.norm(e)] if np.linalg.norm(e) > 0 else []
-            for d in across + [np.array(x, float) / np.sqrt(2.0) for x in ((1, 1), (-1, 1), (-1, -1), (1, -1))]:
-                for sgn in ((1.0, -1.0) if across and d is across[0] else (1.0,)):
-                    st, x = self._support(sgn * d, u, v2, v0, G)
-                    if st == "ok":
-                        verts.append(x)
-            V = _hull(np.array(verts))
         confirmed: set[tuple[int, int]] = set()
         for _ in range(200):
             k = V.shape[0]
-            if k < 3:
+            # two vertices are refined too (their two edges look across the segment): the
+            # four supports can tie at two vertices of a true polygon (an edge b = 0 and a top
+            # vertex left of the edge's ends: a three-link arm at rest, whose polygon had been
+            # taken for a strip, b unbounded, and the profile's start for 1.6 % too fast)
+            if k < 2:
                 break
             new = None
             for i in range(k):

@@ -303,10 +303,11 @@ class ConvexData:
         return join([free_values[:1] if f0 else fixed[0], free_values[int(f0): nb - int(f1)],
                      free_values[nb - 1:] if f1 else fixed[1]])
 
-    def full_b(self, bfree: np.ndarray) -> np.ndarray:
-        """All N scaled speeds² from the free ones (fixed ends filled in)."""
-        return self.with_ends(bfree, ([self.b_ends[0]], [self.b_ends[1]]),
-                              lambda parts: np.concatenate([np.asarray(p, float) for p in parts]))
+    def full_b(self, bfree: np.ndarray, fixed: tuple[float, float] | None = None) -> np.ndarray:
+        """All N values from the ``nb`` free ones: the scaled speeds² with the fixed ends'
+        boundary values filled in, or ``fixed`` there (e.g. the bound multipliers, 0)."""
+        f0, f1 = self.b_ends if fixed is None else fixed
+        return self.with_ends(bfree, ([f0], [f1]), lambda parts: np.concatenate([np.asarray(p, float) for p in parts]))
 
     def unpack(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(b, a, t)`` in physical units from a decision vector: b at the N grid points,
@@ -633,12 +634,17 @@ def _transfer(coarse: ConvexData, run: _Run, fine: ConvexData) -> tuple[np.ndarr
     density = np.ones(Kf)
     density[1:-1] = ratio
 
+    # linear interpolation weights from the coarse check points to the fine ones (both
+    # increasing from 0 to 1), shared by every column
+    j = np.clip(np.searchsorted(sc, sf, side="right") - 1, 0, Kc - 2)
+    frac = ((sf - sc[j]) / (sc[j + 1] - sc[j]))[:, None]
+
     def at_fine(values: np.ndarray, weight: np.ndarray | None = None) -> np.ndarray:
         """Check-point values (Kc, k) at the fine check points (Kf, k)."""
-        out = np.stack([np.interp(sf, sc, col) for col in values.T], axis=1)
+        out = (1.0 - frac) * values[j] + frac * values[j + 1]
         return out if weight is None else out * weight[:, None]
 
-    nbc, nbf = coarse.nb, fine.nb
+    nbc = coarse.nb
     keep = np.ones(fine.N, bool)
     keep[0], keep[-1] = fine.free
     b = np.interp(fine.grid, coarse.grid, coarse.a_ref * coarse.full_b(run.x[:nbc])) / fine.a_ref
@@ -646,8 +652,7 @@ def _transfer(coarse: ConvexData, run: _Run, fine: ConvexData) -> tuple[np.ndarr
     w = at_fine(run.x[nbc + 2:].reshape(Kc, m))
     x0 = np.concatenate([b[keep], e, w.ravel()])
     # bound multipliers: of b̂ ≥ 0 (per unit of physical b, then of the fine b̂), and of |w| ≤ 1
-    zb_coarse = coarse.with_ends(run.lam_x[:nbc], ([0.0], [0.0]),  # a fixed end: no bound, no multiplier
-                                 lambda parts: np.concatenate([np.asarray(p, float) for p in parts]))
+    zb_coarse = coarse.full_b(run.lam_x[:nbc], fixed=(0.0, 0.0))  # a fixed end: no bound, no multiplier
     zb = np.interp(fine.grid, coarse.grid, zb_coarse / coarse.a_ref) * ratio * fine.a_ref
     zw = at_fine(run.lam_x[nbc + 2:].reshape(Kc, m), density)
     lam_x0 = np.concatenate([zb[keep], np.zeros(2), zw.ravel()])
@@ -665,10 +670,11 @@ def _level(N: int, run: _Run, warm: bool) -> dict:
 
 
 def _solve_sequence(problem: Problem, data: ConvexData, box: TensionBox,
-                    opts: ConvexOptions) -> tuple[_Run, list[dict]]:
+                    opts: ConvexOptions) -> _Run:
     """``data`` (the N-point grid) solved after the coarser grids of :func:`coarse_grids`,
     each started from the one before; from the slow profile if any of them does not
-    succeed (or cannot be built). Returns the N-point run and the levels' records."""
+    succeed (or cannot be built). Returns the N-point run, its stats with the levels'
+    records and totals (``levels``, ``iterations_total``, ``ipopt_wall_total_s``)."""
     levels: list[dict] = []
     prev: tuple[ConvexData, _Run] | None = None
     for Nc in coarse_grids(data.N)[:-1]:
@@ -686,14 +692,16 @@ def _solve_sequence(problem: Problem, data: ConvexData, box: TensionBox,
             prev = None
             break
         prev = (coarse, run)
+    run = None
     if prev is not None:
         run = _solve_ipopt(data, opts, _transfer(*prev, data))
         levels.append(_level(data.N, run, True))
-        if run.bad is None:
-            return run, levels
-    run = _solve_ipopt(data, opts)
-    levels.append(_level(data.N, run, False))
-    return run, levels
+    if run is None or run.bad is not None:
+        run = _solve_ipopt(data, opts)
+        levels.append(_level(data.N, run, False))
+    run.stats.update(levels=levels, iterations_total=sum(lv["iterations"] for lv in levels),
+                     ipopt_wall_total_s=sum(lv["ipopt_wall_s"] for lv in levels))
+    return run
 
 
 def _solve_clarabel(data: ConvexData, opts: ConvexOptions) -> _Run:
@@ -787,9 +795,7 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
     if opts.solver == "clarabel":
         run = _solve_clarabel(data, opts)
     elif opts.coarse_start and len(coarse_grids(N)) > 1:
-        run, levels = _solve_sequence(problem, data, box, opts)
-        run.stats.update(levels=levels, ipopt_wall_total_s=sum(lv["ipopt_wall_s"] for lv in levels),
-                         iterations_total=sum(lv["iterations"] for lv in levels))
+        run = _solve_sequence(problem, data, box, opts)
     else:
         run = _solve_ipopt(data, opts)
     xs, bad, msg = run.x, run.bad, run.message

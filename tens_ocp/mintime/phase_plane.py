@@ -686,6 +686,13 @@ class _Failed(_Infeasible):
     """A failed solve at a path point, not a proof of infeasibility."""
 
 
+def _too_many_curves(max_arcs: int, s: float) -> _Failed:
+    """The switching-point search's cap (``max_arcs``), reached at ``s``: a failure."""
+    return _Failed(s, f"more than {max_arcs} switching curves, the last at s = {s:.6g}: the switching-point "
+                   "search creeps along an irregular MVC; no profile was computed (this is no proof of "
+                   "infeasibility)")
+
+
 class _Crossed(_Failed):
     """The profile passes above the MVC (:func:`_check_mvc_minima`): a failed solve, not a
     proof of infeasibility."""
@@ -753,6 +760,12 @@ class _PredictingDOP853(DOP853):
         if not (np.isfinite(b0) and np.isfinite(db)):
             return None
         return np.maximum(np.linspace(min(b0, b0 + db) - 0.5 * abs(db), max(b0, b0 + db) + 0.5 * abs(db), 3), 0.0)
+
+    def _count_kink_retry(self) -> None:
+        """A try retried up to a kink: counted for the curve (:data:`_KINK_ARC_RETRIES`) and
+        the solve (``stats["kink_retries"]``)."""
+        self._arc_kinks += 1
+        self.oracle.kink_retries += 1
 
     def _first_try(self) -> float:
         """The step the next :meth:`_step_impl` tries first (its step-size clipping)."""
@@ -854,8 +867,7 @@ class _PredictingDOP853(DOP853):
             if to_kink is not None:
                 h_abs = to_kink
                 retries += 1
-                self._arc_kinks += 1
-                self.oracle.kink_retries += 1
+                self._count_kink_retry()
             else:
                 h_abs *= self._shrink(err)
             rejected = True
@@ -922,8 +934,7 @@ class _PredictingDOP853(DOP853):
             if to_kink is not None:
                 h_abs = to_kink
                 retries += 1
-                self._arc_kinks += 1
-                oracle.kink_retries += 1
+                self._count_kink_retry()
             else:
                 h_abs *= self._shrink(err)
             rejected = True
@@ -1238,18 +1249,17 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
                               "maximum deceleration brings the speed to zero there")
         if arc.fired[0] and s_stop > _EPS_END:
             # the margin closes at the MVC or at a least admissible speed below it (each
-            # polygon's speeds² are an interval); through the latter, no state left of it
-            # reaches the end (a free bar with a minimum tension in gravity: B had ridden the
-            # MVC from there, the profile jumped from ṡ² = 31.7 down to 0.06 at s = 0.5258,
-            # "ok"; convex and toppra: infeasible). It is the latter where speeds² just above
-            # are admissible (at the MVC they are not). Not within _EPS_END of the start, where
-            # at a zero-inertia end u = O(s) and the margin closes at speeds² ~1e15 whose
-            # polygons are all but open (a clamped two-link arm: s = 1e-8, MVC 1.5e17)
+            # polygon's speeds² are an interval; the stall above is the least speed 0);
+            # through the latter, no state left of it reaches the end (a free bar with a
+            # minimum tension in gravity: B had ridden the MVC from there, the profile jumped
+            # from ṡ² = 31.7 down to 0.06 at s = 0.5258, "ok"; convex and toppra said
+            # infeasible). It is the latter where b_stop lies well below the MVC and speeds²
+            # just above it are admissible. Both tests, and not within _EPS_END of the start:
+            # next to a zero-inertia end the polygons are ill-conditioned (a clamped two-link
+            # arm's margin closed at s = 1e-8 with the MVC at 1.5e17; a free bar's polygon at
+            # s = 1e-6 admitted speeds² 4e-6 relative above its MVC)
             b_stop, top = float(arc.dense(s_stop)[0]), oracle.mvc(s_stop)
             up = b_stop + 1e-6 * (1.0 + abs(b_stop))
-            # well below the MVC and admissible just above (both: near a zero-inertia point
-            # the polygons are ill-conditioned, a free bar's at s = 1e-6 admitted speeds²
-            # above the MVC by 4e-6 relative)
             lo_up, hi_up = oracle.bounds(s_stop, up) if up < top * (1.0 - 1e-6) else (np.inf, -np.inf)
             if lo_up <= hi_up:
                 raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: the maximum-"
@@ -1281,9 +1291,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
                               "curve leaves the admissible region there below its least admissible speed (no "
                               "tensions hold the structure that slowly)")
     else:
-        raise _Failed(s_cur, f"more than {opts.max_arcs} switching curves, the last at s = {s_cur:.6g}: the "
-                      "switching-point search creeps along an irregular MVC; no profile was computed (this is "
-                      "no proof of infeasibility)")
+        raise _too_many_curves(opts.max_arcs, s_cur)
     return sorted(pieces, key=lambda p: p.s0)
 
 
@@ -1371,8 +1379,9 @@ def _check_not_at_rest(oracle: _Oracle, pieces: list[_Piece]) -> None:
     shorter than the output grid's spacing is seen too (at rest: ṡ² ≤ 1e-14 of the
     profile's largest, so that a 1e100 kg bar's slow profile is none); a rest point
     counts only where a_hi(s, 0) ≤ 1e-9 |a_lo(s, 0)| there (a profile may pass ṡ² = 0
-    where the MVC touches zero and then accelerate, in finite time). The verdict is reported from where the rest begins
-    among those samples (the start, for a start at rest).
+    where the MVC touches zero and then accelerate, in finite time). The verdict is
+    reported from where the rest begins among those samples (the start, for a start at
+    rest).
     """
     s_all, b_all = [], []
     for p in pieces:
@@ -1484,9 +1493,7 @@ def _forward(oracle: _Oracle, b_start: float, B: list[_Piece], grid: np.ndarray,
         b_cur = Bfun(s_cur) * (1 - 1e-12)
         switches.append(SwitchingPoint(s_cur, b_cur, _classify(oracle, s_cur)))
     else:
-        raise _Failed(s_cur, f"more than {opts.max_arcs} switching curves, the last at s = {s_cur:.6g}: the "
-                      "switching-point search creeps along an irregular MVC; no profile was computed (this is "
-                      "no proof of infeasibility)")
+        raise _too_many_curves(opts.max_arcs, s_cur)
     # once each: an arc that leaves B at a kink may meet it again within 1e-12
     kept = switches[:1]
     for sw in switches[1:]:
@@ -1695,7 +1702,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
             T += float(times[-1])
         t_grid[-1] = T
         a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
-    except _Infeasible as exc:  # and _Crossed, a failure
+    except _Infeasible as exc:  # and _Failed (_Crossed, ...), a failure
         return verdict(Status.FAILED if isinstance(exc, _Failed) else Status.INFEASIBLE, exc.s, exc.message,
                        region_evaluations=oracle.evaluations)
     except _NoTensions as exc:

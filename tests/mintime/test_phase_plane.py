@@ -423,11 +423,11 @@ def test_forward_curves_do_not_creep_over_a_sliver_of_mvc():
     infeasible) after 136 s at grid 1000. Now B is followed over the sliver after two
     such curves. Checked against the convex method at N = 4000 (independent; its own
     error there measured 2.9e-6, order ~1.4 from N = 1000's 2.0e-5): 1e-5. ``max_arcs =
-    30`` keeps the failing case quick (the solve needs 9 curves)."""
+    30`` keeps the failing case quick (the solve needs 9 curves; without the fix it ends
+    failed, as "more than 30 switching curves")."""
     prob = load_problem(str(Path(__file__).parent / "data" / "arm3-cables-mvc-sliver.toml"))
     sol = solve(prob, grid=500, max_arcs=30)
     assert sol.ok, sol.message
-    assert sol.stats["arcs"] <= 30
     assert sol.T == pytest.approx(solve(prob, method="convex", grid=4000).T, rel=1e-5)
 
 
