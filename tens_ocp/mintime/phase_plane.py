@@ -49,7 +49,7 @@ from ..solution import Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
 from .compiled_bounds import ROW_C, CompiledBounds
 from .common import (boundary_diagnosis, end_speed_band, finish_solution, first_inadmissible, free_ends,
-                     make_region_stack, region_on_grid)
+                     region_on_grid)
 
 __all__ = ["PhasePlaneOptions", "solve"]
 
@@ -1608,10 +1608,15 @@ def _grid_region(problem: Problem, grid: np.ndarray, compiled: bool = True):
             return np.array([r[0] for r in res]), np.array([r[1] for r in res])
 
         return oracle, g, mvc, reasons, grid_bounds
-    region, g, polys, stack = make_region_stack(problem, grid)
-    mvc = np.array([top_of(hp).b_max for hp in polys])
-    reasons = {k: hp.reason for k, hp in enumerate(polys) if not hp.feasible}
-    return _Oracle(region, compiled), g, mvc, reasons, stack.accel_bounds
+    # the stack's rows and tops only: one HalfPlanes object per grid point cost ~5 ms at
+    # N = 1000 (pulley arm), more than the rest of the grid's region
+    region, g, lost = region_on_grid(problem, grid)
+    stack = region.polygons_from(g.u, g.v2, g.v0, g.G)
+    mvc = stack.b_max.copy()
+    reasons = {int(k): stack.reasons[k] for k in np.nonzero(~stack.feasible)[0]}
+    for k, hp in lost.items():
+        mvc[k], reasons[k] = top_of(hp).b_max, hp.reason
+    return _Oracle(region, compiled), g, mvc, dict(sorted(reasons.items())), stack.accel_bounds
 
 
 def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solution:
