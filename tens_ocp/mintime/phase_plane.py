@@ -1320,8 +1320,15 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
     skipped so; a refinement costs ~30 MVC evaluations (~1.5 ms compiled, ~0.2 s
     certified on helix-mcmp). A dip narrower than the grid spacing that the grid's MVC
     does not show is not found.
+
+    Grid values above ``_MVC_UNBOUNDED`` times the profile's largest speed² at its pieces'
+    ends count as unbounded, as infinite ones do: they are a strip's MVC (u ∥ v₂ to
+    round-off, the value ~1/ε of the data and its wiggles round-off), whose minima are
+    not dips. A free bar along a clamped spline had 24 such minima at ~1e15–1e17 refined,
+    3.3 s of its 5.7 s solve, each refined value still ~1e14 times the profile's.
     """
-    fin = np.isfinite(mvc_grid)
+    b_top = max((max(p.b(p.s0), p.b(p.s1)) for p in pieces), default=0.0)
+    fin = np.isfinite(mvc_grid) & (mvc_grid <= _MVC_UNBOUNDED * max(b_top, 1e-300))
     m = np.where(fin, mvc_grid, np.inf)
     for k in np.nonzero(fin[1:-1] & (m[1:-1] < m[:-2]) & (m[1:-1] <= m[2:]))[0] + 1:
         lo, hi = float(grid[k - 1]), float(grid[k + 1])
@@ -1349,6 +1356,11 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
             raise _Crossed(s, f"the profile passes above the MVC at s = {s:.9g} (ṡ² = {b:.6g} against the MVC's "
                            f"{found.fun:.6g}): the MVC dips there over less than the integrator's steps, "
                            "which step over it; no admissible profile was computed." + hint)
+
+
+#: MVC values above this times the profile's largest speed² are a strip's, unbounded to
+#: round-off (:func:`_check_mvc_minima`): 1/RANK1_RTOL, the region module's test of u ∥ v₂.
+_MVC_UNBOUNDED = 1e10
 
 
 def _check_continuous(pieces: list[_Piece]) -> None:

@@ -304,6 +304,33 @@ def test_a_stretch_of_mvc_shorter_than_the_grid_spacing_is_not_ridden():
         assert np.any(np.abs(coarse - end) < 1e-6), coarse
 
 
+def test_mvc_minima_at_a_strips_round_off_are_not_refined():
+    """The MVC-minimum guard skips grid values above 1e10 times the profile's speed² (a
+    strip's MVC, u ∥ v₂ to round-off: a free bar along a clamped spline had 24 minima at
+    ~1e15–1e17 refined for 3.3 s, each refined value still ~1e14 times the profile's) and
+    still refines, and reports, a dip among moderate values. Checked with a stub oracle
+    that counts the MVC evaluations and answers a dip below the profile."""
+    from tens_ocp.mintime.phase_plane import PhasePlaneOptions, _check_mvc_minima, _Crossed, _Piece
+
+    class DipOracle:
+        calls = 0
+
+        def mvc(self, s):
+            self.calls += 1
+            return 10.0  # below the profile's 25: a crossing wherever it is asked
+
+    grid = np.linspace(0.0, 1.0, 101)
+    wiggles = 1.0 + 0.5 * np.random.default_rng(0).random(grid.size)  # ~50 local minima
+    pieces = [_Piece(0.0, 1.0, "accel", lambda s: np.full(np.shape(s), 25.0))]
+    oracle = DipOracle()
+    _check_mvc_minima(oracle, pieces, grid, 1e16 * wiggles, PhasePlaneOptions())
+    assert oracle.calls == 0
+    # 4e7 times the profile (below the 1e10): refined, and the stub's dip is reported
+    with pytest.raises(_Crossed, match="passes above the MVC"):
+        _check_mvc_minima(oracle, pieces, grid, 1e9 * wiggles, PhasePlaneOptions())
+    assert oracle.calls > 0
+
+
 def test_a_dip_of_the_mvc_narrower_than_the_steps_fails_loudly():
     """The same arm: its MVC falls to ṡ² ~ 1e-9 at s = 0.1045871 (a tendon's tension at
     rest reaches its limit there) from ~1e-7 within 3e-8, and the deceleration curves
