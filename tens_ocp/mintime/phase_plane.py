@@ -403,11 +403,17 @@ class _Oracle:
         teach their separating facets and are tried again. Points left over (and those in
         ``exact``) are answered on the exact polygon, which is then kept in ``exact``.
         """
-        N = len(queries)
-        data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(N)]
+        data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(len(queries))]
         if self._grid_cands[0] is not g:  # candidates of an earlier call on this grid: their normals are reused
             self._grid_cands = (g, {})
-        cands = self._grid_cands[1]
+        return self._certified_batch(data, queries, exact, self._grid_cands[1])
+
+    def _certified_batch(self, data: list[tuple], queries: list[Callable], exact: dict[int, HalfPlanes],
+                         cands: dict[int, HalfPlanes | None]) -> list:
+        """:meth:`certified_on_grid` for points given by their path dynamics ``data[k] =
+        (u, v2, v0, G)``; ``cands`` holds (and receives) their candidate polygons, whose
+        facet normals a later call reuses."""
+        N = len(queries)
         answers: list = [None] * N
         todo = [k for k in range(N) if k not in exact]
         if todo and not self.region.knows_facets:
@@ -422,14 +428,15 @@ class _Oracle:
             for i in range(0, len(todo), 256):
                 ks = np.array(todo[i:i + 256])
                 previous = [cands.get(int(k)) for k in ks]
-                hps = self.region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks], previous=previous)
+                u, v2, v0, G = (np.stack([data[k][j] for k in ks]) for j in range(4))
+                hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=previous)
                 for k, hp in zip(ks, hps):
                     cands[int(k)] = hp
                     if hp is None or not hp.feasible:
                         continue
                     ans, pts = queries[k](hp)
                     if pts is not None and pts.size == 0 and queries[k] is _top_query:
-                        pts = strip_section(hp, g.u[k], g.v2[k])  # unbounded: exact for a strip
+                        pts = strip_section(hp, data[k][0], data[k][1])  # unbounded: exact for a strip
                         if pts is None:
                             continue
                     if pts is None:
@@ -462,14 +469,14 @@ class _Oracle:
 
         One compiled call where the polygon has a closed form (:meth:`CompiledBounds.tops`,
         its flagged points on the exact polygons), else one mapped evaluation of the path
-        dynamics and one stacked polygon build, except for certified queries (allocation
-        "inf", n ≥ 3), which are made point by point.
+        dynamics and one stacked polygon build; certified queries (allocation "inf",
+        n ≥ 3) are certified together (:meth:`_certified_tops`).
         """
         s = np.asarray(s, float)
         if not (s.min() >= 0.0 and s.max() <= 1.0):
             s = np.clip(s, 0.0, 1.0)
         if self.region.point_certified:
-            tops = [self.top(float(x)) for x in s]
+            tops = self._certified_tops(s) if s.size > 1 else [self.top(float(s[0]))]
             return tuple(np.array([getattr(t, k) for t in tops]) for k in ("b_max", "a_lo", "a_hi"))
         if self.fast is not None:
             b, lo, hi, flagged = self.fast.tops(s)
@@ -479,6 +486,31 @@ class _Oracle:
             return b, lo, hi
         return self.region.polygons_from(*self._dynamics_many(s)).tops()
 
+
+    def _certified_tops(self, s: np.ndarray) -> list[Top]:
+        """:meth:`top` at many points (allocation "inf", n ≥ 3), the candidates built and
+        certified together (:meth:`_certified_batch`: one batched allocation a round) instead
+        of one allocation a point; the same answers (certified or exact), and
+        :class:`_NoTensions` at the first point, in order, whose exact polygon is empty. A
+        three-link arm's ride-left scans had cost 5.3 s of its 10 s solve point by point.
+        """
+        xs = [float(x) for x in s]
+        exact = {k: self._cache[x] for k, x in enumerate(xs) if x in self._cache}  # as _certified: exact first
+        g = self.region.dynamics.evaluate(np.array(xs))
+        data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(len(xs))]
+        cands = {k: self._cand[x][1] for k, x in enumerate(xs) if x in self._cand}
+        known = set(exact)
+        tops = self._certified_batch(data, [_top_query] * len(xs), exact, cands)
+        for k in sorted(exact):
+            hp = exact[k]
+            if k not in known:  # built by the batch: kept as hp() keeps it
+                if len(self._cache) > 4096:
+                    self._cache.clear()
+                self._cache[xs[k]] = hp
+                self.evaluations += 1
+            if not hp.feasible:
+                raise _NoTensions(xs[k], hp.reason)
+        return tops
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
         end = self.end_margin
