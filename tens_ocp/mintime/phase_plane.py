@@ -490,9 +490,11 @@ class _Oracle:
     def _certified_tops(self, s: np.ndarray) -> list[Top]:
         """:meth:`top` at many points (allocation "inf", n ≥ 3), the candidates built and
         certified together (:meth:`_certified_batch`: one batched allocation a round) instead
-        of one allocation a point; the same answers (certified or exact), and
-        :class:`_NoTensions` at the first point, in order, whose exact polygon is empty. A
-        three-link arm's ride-left scans had cost 5.3 s of its 10 s solve point by point.
+        of one allocation a point; answers certified (or exact) as there, and
+        :class:`_NoTensions` at the first point, in order, whose exact polygon is empty.
+        The candidates can differ from a point-by-point loop's (facets learnt in another
+        order), and with them an answer within the certification's allowance: T moved by
+        1.8e-10 on a three-link arm, whose searches had taken 6 s of a 10 s solve.
         """
         xs = [float(x) for x in s]
         exact = {k: self._cache[x] for k, x in enumerate(xs) if x in self._cache}  # as _certified: exact first

@@ -183,3 +183,30 @@ def test_zero_inertia_ends_of_a_three_coordinate_model():
         sol = solve(prob, grid=200)
     assert sol.ok, sol.message
     assert sol.T == pytest.approx(solve(prob, method="convex", grid=1000).T, rel=2e-6)
+
+
+def test_many_certified_tops_equal_the_exact_polygons_tops():
+    """``_Oracle.tops_many`` at many points of a three-coordinate model certifies them
+    together (one batched allocation a round): the MVC and the a-range at its top equal
+    the exact polygons' (``region.halfplanes_from``, support-function LPs) to 1e-8
+    relative, the certification's allowance (tensions within 1e-9 of their range beyond
+    a limit) with a margin; and where some polygons are empty (a free bar that gravity
+    pulls beyond its cables' capacity for s in ~[0.26, 0.72]) it raises _NoTensions at the
+    first such point in the order asked, as a point-by-point loop would."""
+    from tens_ocp.mintime.phase_plane import _NoTensions
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm3-cables-mvc-sliver.toml"))
+    region, _, _ = make_region(prob, np.linspace(0, 1, 11))
+    s = np.linspace(0.05, 0.95, 13)
+    b, lo, hi = _Oracle(region).tops_many(s)
+    for k, x in enumerate(s):
+        top = top_of(region.halfplanes_from(*region.dynamics.at(float(x))))
+        scale = max(abs(top.a_lo), abs(top.a_hi))
+        assert b[k] == pytest.approx(top.b_max, rel=1e-8)
+        assert abs(lo[k] - top.a_lo) <= 1e-8 * scale and abs(hi[k] - top.a_hi) <= 1e-8 * scale
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "free-bar-sag.toml"))
+    region, _, _ = make_region(prob, np.linspace(0, 1, 11))
+    with pytest.raises(_NoTensions) as err:
+        _Oracle(region).tops_many(np.array([0.1, 0.2, 0.5, 0.4, 0.9]))
+    assert err.value.s == 0.5
