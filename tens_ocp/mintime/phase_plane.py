@@ -284,9 +284,16 @@ class _Oracle:
                 if self.deferred:
                     self._pending.append((self._mark, data, points, hp.__dict__.get("_normals")))
                     return answer
+                version = self.region.facet_version
                 if self.region.certify(*data, points):
                     self.certified_queries += 1
                     return answer
+                if self.region.facet_version == version and not hp.__dict__.get("_partial"):
+                    # nothing learnt, every facet asked: the same candidate would fail again
+                    # (points next to a zero-inertia end, whose rows' round-off ~ε/|u| exceeds
+                    # the certification's 1e-9: a free bar on a clamped spline had tried its
+                    # 926 such queries six times each, 2.4 s of its 5 s solve)
+                    break
         return query(self.hp(s))[0]
 
     def defer(self, on: bool) -> None:
