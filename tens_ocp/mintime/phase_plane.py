@@ -1298,10 +1298,12 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
             # just above it are admissible. Both tests, and not within _EPS_END of the start:
             # next to a zero-inertia end the polygons are ill-conditioned (a clamped two-link
             # arm's margin closed at s = 1e-8 with the MVC at 1.5e17; a free bar's polygon at
-            # s = 1e-6 admitted speeds² 4e-6 relative above its MVC)
+            # s = 1e-6 admitted speeds² 4e-6 relative above its MVC). "Well below" is 1e-4
+            # relative: the same bar at rtol 1e-12 stopped at s = 1.04e-6, 4.3e-6 below its
+            # MVC of 4.7e12, and a 1e-6 gap had called it infeasible (y052's gap: 99.8 %)
             b_stop, top = float(arc.dense(s_stop)[0]), oracle.mvc(s_stop)
             up = b_stop + 1e-6 * (1.0 + abs(b_stop))
-            lo_up, hi_up = oracle.bounds(s_stop, up) if up < top * (1.0 - 1e-6) else (np.inf, -np.inf)
+            lo_up, hi_up = oracle.bounds(s_stop, up) if up < top * (1.0 - 1e-4) else (np.inf, -np.inf)
             if lo_up <= hi_up:
                 raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: the maximum-"
                                   f"deceleration curve from it leaves the admissible region there at ṡ² = "

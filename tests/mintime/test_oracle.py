@@ -183,6 +183,13 @@ def test_zero_inertia_ends_of_a_three_coordinate_model():
         sol = solve(prob, grid=200)
     assert sol.ok, sol.message
     assert sol.T == pytest.approx(solve(prob, method="convex", grid=1000).T, rel=2e-6)
+    # at rtol 1e-12 the backward curve stops at s = 1.04e-6, 4.3e-6 below the MVC of
+    # 4.7e12 there (the polygons' round-off next to the end), which a least-speed test with
+    # a 1e-6 gap had called infeasible; the same T as at the default tolerance (measured
+    # 2.5e-11 apart, 1e-9 being the default rtol 1e-10 with a margin)
+    tight = solve(prob, grid=200, rtol=1e-12, atol=1e-14)
+    assert tight.ok, tight.message
+    assert tight.T == pytest.approx(sol.T, rel=1e-9)
 
 
 def test_many_certified_tops_equal_the_exact_polygons_tops():
