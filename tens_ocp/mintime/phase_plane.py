@@ -493,7 +493,6 @@ class _Oracle:
             return b, lo, hi
         return self.region.polygons_from(*self._dynamics_many(s)).tops()
 
-
     def _certified_tops(self, s: np.ndarray) -> list[Top]:
         """:meth:`top` at many points (allocation "inf", n ≥ 3), the candidates built and
         certified together (:meth:`_certified_batch`: one batched allocation a round) instead
@@ -520,6 +519,7 @@ class _Oracle:
             if not hp.feasible:
                 raise _NoTensions(xs[k], hp.reason)
         return tops
+
     def margin(self, s: float, b: float) -> float:
         """Positive inside the region, negative outside, zero on the MVC (continuous)."""
         end = self.end_margin
