@@ -498,9 +498,10 @@ class _Oracle:
         certified together (:meth:`_certified_batch`: one batched allocation a round) instead
         of one allocation a point; answers certified (or exact) as there, and
         :class:`_NoTensions` at the first point, in order, whose exact polygon is empty.
-        The candidates can differ from a point-by-point loop's (facets learnt in another
-        order), and with them an answer within the certification's allowance: T moved by
-        1.8e-10 on a three-link arm, whose searches had taken 6 s of a 10 s solve.
+        The candidates have the same facets as a point-by-point loop's, computed in one
+        batch (round-off apart): on the three-link arm whose curves chatter between two
+        facets (``arm3-mixed-kink-chatter.toml``, its searches 6 s of a 10 s solve) T moved
+        by 1.8e-10 at the default tolerance and by 1e-12 at rtol 1e-12.
         """
         xs = [float(x) for x in s]
         exact = {k: self._cache[x] for k, x in enumerate(xs) if x in self._cache}  # as _certified: exact first
