@@ -1207,10 +1207,19 @@ def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float =
     top jumps. A switching point located with finite-difference slopes (step 1e-7) lies
     up to that step right of such a kink, on the MVC a deceleration curve cannot leave
     (it would meet the MVC again at once). The kink is a jump of ``a_lo``
-    (:func:`_jump`), and the bracket's left end is returned.
+    (:func:`_jump`), and the bracket's left end is returned; or a breakpoint of the path
+    (a cubic spline's interior knot, where q‴ jumps and with it the MVC's slope), the
+    nearer of the two. A three-link arm on a spline had its switching points ~4e-8 right
+    of a knot, where the MVC's slope jumps from −73 to +45 with ``a_lo`` continuous, and
+    the deceleration curves crept towards the knot ~1e-10 an arc, until "more than 200
+    switching curves" (stress round 12, ``arm3-spline-knot-kink.toml``).
     """
-    at = _jump(oracle, max(s - span, 0.0), s, tol)
-    return s if at is None else at
+    lo = max(s - span, 0.0)
+    knots = oracle.region.dynamics.path.breakpoints
+    knots = knots[(knots >= lo) & (knots < s)]
+    at = _jump(oracle, lo, s, tol)
+    found = [float(x) for x in (at, knots.max() if knots.size else None) if x is not None]
+    return max(found) if found else s
 
 
 def _jump(oracle: _Oracle, lo: float, hi: float, tol: float) -> float | None:

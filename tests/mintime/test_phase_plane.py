@@ -458,6 +458,26 @@ def test_forward_curves_do_not_creep_over_a_sliver_of_mvc():
     assert sol.T == pytest.approx(solve(prob, method="convex", grid=4000).T, rel=1e-5)
 
 
+def test_switching_points_at_a_spline_knot_where_the_mvc_kinks():
+    """A three-link arm on a cubic spline (``data/arm3-spline-knot-kink.toml``, a stress
+    case, allocation "2"): the MVC's slope jumps at the interior knots (at 0.8 from −73
+    to +45), and the switching points ~4e-8 right of the knot (the finite-difference
+    slope straddling it) had made the deceleration curves creep towards it until "more
+    than 200 switching curves". The switching points are now on the knots, the same T at
+    grids 50 and 1000 (to 1e-12: measured 1e-16), and T against the convex method's
+    Richardson extrapolation from N = 2000 and 4000 (independent; measured 1.6e-6 apart,
+    the extrapolations from 1000/2000 and 2000/4000 differing by 1.3e-6): 5e-6.
+    ``max_arcs = 30`` keeps the failing case quick (the solve needs 8 curves)."""
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm3-spline-knot-kink.toml"))
+    coarse, fine = (solve(prob, grid=N, max_arcs=30) for N in (50, 1000))
+    assert coarse.ok and fine.ok, (coarse.message, fine.message)
+    assert coarse.T == pytest.approx(fine.T, rel=1e-12)
+    at = {w.s for w in fine.switching_points if w.kind == "discontinuity"}
+    assert set(prob.path.breakpoints[2:].tolist()) <= at, fine.switching_points  # 0.6 and 0.8 exactly
+    t2, t4 = (solve(prob, method="convex", grid=N).T for N in (2000, 4000))
+    assert fine.T == pytest.approx(2 * t4 - t2, rel=5e-6)
+
+
 def test_too_many_switching_curves_is_a_failure_not_infeasible():
     """The cap on switching curves is a limit of the search, no proof: failed, with the
     point where it stopped (the pulley arm's backward pass needs 3 curves, with 2 it stops
