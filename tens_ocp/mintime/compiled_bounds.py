@@ -2,7 +2,9 @@
 
 For allocation ``"inf"`` with n ≤ 2 the admissible polygon at a path point has a fixed
 set of rows in closed form (the region module: the interval ``G·box`` for n = 1, the
-zonotope facets normal to the generators for n = 2), so the acceleration bounds
+zonotope facets normal to the generators for n = 2), and for allocation ``"2"`` with
+any n (up to ``ALLOC2_MAX_N`` here: Corollary 2, each tendon's two limits on the tensions
+``G⁺τ + (I − G⁺G) t_d``, affine in (s̈, ṡ²)), so the acceleration bounds
 
 .. math::
 
@@ -73,8 +75,12 @@ class CompiledBounds:
         s = ca.SX.sym("s")
         _, _, _, u, v2, v0, G = region.dynamics.function(ca.fmin(ca.fmax(s, 0.0), 1.0))  # as exact: clip s
         t_mid, r = ca.DM((region.lower + region.upper) / 2.0), ca.DM((region.upper - region.lower) / 2.0)
-        rows_fn = _rows_from_dynamics(region.n, region.m)
-        alpha, beta, gamma, flag = rows_fn(u, v2, v0, G, t_mid, r)
+        if region.allocation == "2":
+            rows_fn = _rows_allocation_2(region.n, region.m)
+            alpha, beta, gamma, flag = rows_fn(u, v2, v0, G, t_mid, r, ca.DM(region.center))
+        else:
+            rows_fn = _rows_from_dynamics(region.n, region.m)
+            alpha, beta, gamma, flag = rows_fn(u, v2, v0, G, t_mid, r)
         R = rows_fn.size1_out(0)
         rows = self._rows = ca.Function("bound_rows", [s], [alpha, beta, gamma, flag])
         b = ca.SX.sym("b")
@@ -92,8 +98,12 @@ class CompiledBounds:
 
     @classmethod
     def for_region(cls, region: AdmissibleRegion) -> "CompiledBounds | None":
-        """The compiled bounds of ``region``, or None where its polygon has no closed form."""
-        if region.allocation != "inf" or region.n > 2:
+        """The compiled bounds of ``region``, or None where its polygon has no closed form
+        (allocation "inf" with n ≥ 3) or where a symbolic pseudo-inverse would be large
+        (allocation "2" with n > ``ALLOC2_MAX_N``)."""
+        if region.allocation == "2":
+            return cls(region) if region.n <= ALLOC2_MAX_N else None
+        if region.n > 2:
             return None
         return cls(region)
 
@@ -189,6 +199,43 @@ def _rows_from_dynamics(n: int, m: int) -> ca.Function:
     for f in flags[1:]:
         flag = ca.logic_or(flag, f)
     return ca.Function("rows_from_dynamics", [u, v2, v0, G, t_mid, r], [alpha, beta, gamma, flag], _CSE)
+
+
+#: Largest n for which allocation "2" is compiled (its rows need (G Gᵀ)⁻¹ symbolically).
+ALLOC2_MAX_N = 6
+_COND_FLAG = 1e-10  # det(G Gᵀ)/tr(G Gᵀ)ⁿ below this (σ_min/σ_max ≤ 1e-5 possible): the exact SVD decides
+
+
+@lru_cache(maxsize=None)
+def _rows_allocation_2(n: int, m: int) -> ca.Function:
+    """``(u, v₂, v₀, G, t_mid, r, t_d) -> (α, β, γ, flag)``: the polygon's rows at a path
+    point for allocation "2" (Corollary 2: the tensions ``t = G⁺τ + (I − G⁺G) t_d`` are
+    affine in (s̈, ṡ²); the region module's ``_rows_stack``), each tendon's two limits
+    ``t_mid ± r``, and the flag of the special cases.
+
+    ``G⁺ = Gᵀ(G Gᵀ)⁻¹`` is formed through the normal equations, whose round-off grows as
+    (σ_max/σ_min)² where the region module's SVD's grows as σ_max/σ_min: the flag sends
+    points with det(G Gᵀ)/tr(G Gᵀ)ⁿ ≤ ``_COND_FLAG`` to the exact polygon (it is at most
+    (σ_min/σ_max)², so an unflagged point has σ_min/σ_max > 1e-5), besides the row flags
+    of :func:`_rows_from_dynamics`."""
+    u, v2, v0 = (ca.SX.sym(c, n) for c in ("u", "v2", "v0"))
+    G = ca.SX.sym("G", n, m)
+    t_mid, r, t_d = (ca.SX.sym(c, m) for c in ("t_mid", "r", "t_d"))
+    A = G @ G.T
+    X = ca.solve(A, ca.horzcat(u, v2, v0, G @ t_d))  # (G Gᵀ)⁻¹ [u v₂ v₀ G t_d]
+    c, d, e0, back = (G.T @ X[:, j] for j in range(4))
+    e = e0 + t_d - back  # G⁺v₀ + (I − G⁺G) t_d
+    hi, lo = t_mid + r, t_mid - r
+    alpha, beta, gamma = ca.vertcat(c, -c), ca.vertcat(d, -d), ca.vertcat(hi - e, e - lo)
+    flags = [ca.det(A) <= _COND_FLAG * ca.trace(A) ** n]
+    scale = ca.fmax(ca.fmax(ca.mmax(ca.fabs(c)), ca.mmax(ca.fabs(d))), 1e-300)
+    rows = ca.sqrt(alpha**2 + beta**2)
+    flags.append(ca.mmin(rows) <= _ROW_FLAG * scale)
+    flags.append(ca.mmin(ca.fabs(alpha) / ca.fmax(rows, 1e-300)) <= _ALPHA_FLAG)
+    flag = flags[0]
+    for f in flags[1:]:
+        flag = ca.logic_or(flag, f)
+    return ca.Function("rows_allocation_2", [u, v2, v0, G, t_mid, r, t_d], [alpha, beta, gamma, flag], _CSE)
 
 
 @lru_cache(maxsize=None)

@@ -19,7 +19,7 @@ stage point:
 The time is ``T = ∫ ds / √b``, integrated by Gauss–Legendre quadrature on the dense
 outputs, with the substitution ``s = s₀ + w²`` at rest points where ``b = 0``.
 
-Where the polygon has a closed form (allocation "inf", n ≤ 2) each DOP853 try is one
+Where the polygon has a closed form (allocation "inf" with n ≤ 2, or "2") each DOP853 try is one
 call of a compiled CasADi Function (:mod:`.compiled_bounds`), and the steps whose stage
 points come near a special case are taken on the exact polygons. Where the polygon row
 that bounds s̈ changes inside a try, or the try leaves the polygon (a kink of the
@@ -70,7 +70,7 @@ class PhasePlaneOptions:
         Safety limit on the number of switching curves.
     compiled : bool
         Take the integration steps with compiled CasADi Functions where the polygon has a
-        closed form (allocation "inf", n ≤ 2; :mod:`.compiled_bounds`). False takes every
+        closed form (allocation "inf" with n ≤ 2, or "2"; :mod:`.compiled_bounds`). False takes every
         step on the exact polygons built by numpy: the same numbers to round-off, slower.
     """
 
@@ -136,7 +136,7 @@ class _Oracle:
 
     @property
     def fast(self) -> CompiledBounds | None:
-        """The region's compiled bounds and steps (allocation "inf", n ≤ 2), else None."""
+        """The region's compiled bounds and steps (allocation "inf" with n ≤ 2, or "2"), else None."""
         if self._fast is False:
             self._fast = CompiledBounds.for_region(self.region)
         return self._fast
@@ -1704,7 +1704,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         gone back to a step with a wrong answer), ``certified_tries`` (Runge–Kutta tries
         on certified answers), ``lp_count`` (LPs of the exact polygons) — these for
         allocation "inf" with n ≥ 3; ``compiled_steps`` and ``flagged_queries`` (compiled
-        DOP853 tries, and queries sent to the exact polygons, n ≤ 2); ``kink_retries``
+        DOP853 tries, and queries sent to the exact polygons, where compiled); ``kink_retries``
         (tries, certified or compiled, retried up to a kink of the right-hand side);
         ``arcs`` and ``switching_points``.
     """

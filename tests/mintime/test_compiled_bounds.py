@@ -8,6 +8,8 @@ side built from them, and whole solves with the compiled steps switched off.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.integrate import DOP853, solve_ivp
@@ -20,20 +22,39 @@ from tens_ocp.problem import load_problem
 from tens_ocp.region import top_of
 
 SMALL = ["pulley-link", "tensegrity-link", "two-link-arm", "two-link-pulley-arm"]
+DATA = Path(__file__).parent / "data"
+
+
 def _problems():
     """The named n ≤ 2 problems and variants with other limits and allocation centre."""
     out = [(name, load_problem(name)) for name in SMALL]
     out.append(("two-link-arm delta 0.6", load_problem("two-link-arm").with_limits(delta=0.6)))
     out.append(("tensegrity-link delta 0.3", load_problem("tensegrity-link").with_limits(delta=0.3)))
+    out.append(("two-link-pulley-arm allocation 2", load_problem("two-link-pulley-arm").with_limits(allocation="2")))
     return out
 
 
-@pytest.mark.parametrize("label, prob", _problems(), ids=[p[0] for p in _problems()])
+def _allocation_2():
+    """Allocation "2" (rows from G⁺, :func:`_rows_allocation_2`) on one, two and three
+    coordinates: the 1-DOF link (its tops all flagged: every row is parallel to the others,
+    to round-off, the unsure case of the tops), the pulley arm, and a three-link arm on a
+    spline (``data/arm3-spline-knot-kink.toml``)."""
+    return [("tensegrity-link", load_problem("tensegrity-link").with_limits(allocation="2")),
+            ("two-link-pulley-arm", load_problem("two-link-pulley-arm").with_limits(allocation="2")),
+            ("arm3-spline-knot-kink", load_problem(str(DATA / "arm3-spline-knot-kink.toml")))]
+
+
+_POINT_CASES = _problems() + [(f"{label} allocation 2", prob) for label, prob in _allocation_2()]
+
+
+@pytest.mark.parametrize("label, prob", _POINT_CASES, ids=[p[0] for p in _POINT_CASES])
 def test_point_bounds_equal_the_exact_polygon(label, prob):
     """At random (s, b) with b up to 1.5× the MVC (above it the bounds cross, lo > hi, and
     are still compared), the compiled bounds equal the exact polygon's to round-off
-    (measured ≤ 2e-14 relative; 1e-12 allows for the normalization of the exact rows). At
-    least 95 % of the points are answered (measured: all), so the check is not vacuous."""
+    (measured ≤ 2e-14 relative, ≤ 4.3e-14 with allocation "2", whose G⁺ comes from the
+    normal equations here and from an SVD there; 1e-12 allows for the normalization of
+    the exact rows). At least 95 % of the points are answered (measured: all), so the
+    check is not vacuous."""
     region = region_of(prob)
     fast = CompiledBounds.for_region(region)
     assert fast is not None
@@ -84,8 +105,9 @@ def test_special_cases_are_flagged_to_the_exact_polygon(arm_clamped):
     assert fast.point(0.5, -1e-3) is None
     assert fast.point(0.5, 0.1) is not None
     assert fast.tops(np.array([0.0, 1.0]))[3].all() and not fast.tops(np.array([0.5]))[3].any()
-    assert CompiledBounds.for_region(region_of(load_problem("helix-mcmp"))) is None  # n ≥ 3
-    assert CompiledBounds.for_region(region_of(load_problem("two-link-arm").with_limits(allocation="2"))) is None
+    helix = load_problem("helix-mcmp")
+    assert CompiledBounds.for_region(region_of(helix)) is None  # allocation "inf", n ≥ 3
+    assert CompiledBounds.for_region(region_of(helix.with_limits(allocation="2"))) is None  # n = 12 > 6
 
 
 @pytest.mark.parametrize("name, which", [("two-link-arm", "max"), ("two-link-pulley-arm", "min"),
@@ -138,12 +160,19 @@ def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
     assert err > 1.0 and err == pytest.approx(stepper._estimate_error_norm(K_ref, h, scale), rel=1e-6)
 
 
-@pytest.mark.parametrize("name", SMALL + ["arm-clamped"])
+@pytest.mark.parametrize("name", SMALL + ["arm-clamped"] + [f"{label} allocation 2" for label, _ in _allocation_2()])
 def test_compiled_and_exact_steps_give_the_same_solution(name, arm_clamped):
     """The whole solve with and without compiled steps: the same switching structure and
     T to 1e-9 relative (both integrate at rtol 1e-10; the step sizes differ by round-off
-    only; measured ≤ 1e-12 on the named problems). The clamped arm's end stages take the exact path (flagged)."""
-    prob = arm_clamped if name == "arm-clamped" else load_problem(name)
+    only; measured ≤ 1e-12 on the named problems, ≤ 1.3e-11 with allocation "2", the
+    three-link arm's 461 flagged tops on the exact polygons). The clamped arm's end stages
+    take the exact path (flagged)."""
+    if name == "arm-clamped":
+        prob = arm_clamped
+    elif name.endswith(" allocation 2"):
+        prob = dict(_allocation_2())[name.removesuffix(" allocation 2")]
+    else:
+        prob = load_problem(name)
     fast = solve(prob, method="phase-plane", grid=200)
     exact = solve(prob, method="phase-plane", grid=200, compiled=False)
     assert fast.ok and exact.ok, (fast.message, exact.message)
