@@ -7,9 +7,10 @@ first of the repeated timings, which the best-of timing drops); its per-problem 
 in every timing. Accuracy is measured against the phase-plane solution at tight tolerance
 (rtol 1e-12, exact-polygon steps), which the pulley link's closed form confirms to 1e-15.
 
-Run:  python benchmarks/bench_phase_plane.py [--quick] [--problems NAME ...] [--cells 3 4 5]
+Run:  python benchmarks/bench_phase_plane.py [--quick] [--problems NAME|FILE ...] [--cells 3 4 5]
                                              [--repeat 3]
-Prints one table per sweep; ratios > 1 mean the phase-plane solver is slower. Each solve
+(``--problems`` takes named problems or problem files, e.g. the three-coordinate ones in
+``tests/mintime/data/``, reported in results/README.md.) Prints one table per sweep; ratios > 1 mean the phase-plane solver is slower. Each solve
 is timed ``--repeat`` times (fresh problem each time) and the best wall and CPU times are
 kept, which filters out the load of a shared machine. ``--cells`` adds a sweep over the
 number of cells of the helix-mcmp structure (2 stages) at N = 200 (timed once).
