@@ -1,19 +1,21 @@
 """Phase-plane solver against toppra: wall time and accuracy on the same problem and grid.
 
 Both timings include building the admissible region (path dynamics and polygons) from
-scratch. The phase-plane solver's compiled stage recursion (allocation "inf", n ≤ 2)
-depends only on the number of polygon rows and is built once per process (~5 ms, in the
-first of the repeated timings, which the best-of timing drops); its per-problem part is
-in every timing. Accuracy is measured against the phase-plane solution at tight tolerance
-(rtol 1e-12, exact-polygon steps), which the pulley link's closed form confirms to 1e-15.
+scratch. The phase-plane solver's compiled stage recursion (allocation "inf" with n ≤ 2,
+or "2" with n ≤ 6) depends only on the number of polygon rows and is built once per
+process (~5 ms, in the first of the repeated timings, which the best-of timing drops);
+its per-problem part is in every timing. Accuracy is measured against the phase-plane
+solution at tight tolerance (rtol 1e-12, exact-polygon steps), which the pulley link's
+closed form confirms to 1e-15.
 
 Run:  python benchmarks/bench_phase_plane.py [--quick] [--problems NAME|FILE ...] [--cells 3 4 5]
                                              [--repeat 3]
 (``--problems`` takes named problems or problem files, e.g. the three-coordinate ones in
-``tests/mintime/data/``, reported in results/README.md.) Prints one table per sweep; ratios > 1 mean the phase-plane solver is slower. Each solve
-is timed ``--repeat`` times (fresh problem each time) and the best wall and CPU times are
-kept, which filters out the load of a shared machine. ``--cells`` adds a sweep over the
-number of cells of the helix-mcmp structure (2 stages) at N = 200 (timed once).
+``tests/mintime/data/``, reported in results/README.md.) Prints one table per sweep;
+ratios > 1 mean the phase-plane solver is slower. Each solve is timed ``--repeat`` times
+(fresh problem each time) and the best wall and CPU times are kept, which filters out the
+load of a shared machine. ``--cells`` adds a sweep over the number of cells of the
+helix-mcmp structure (2 stages) at N = 200 (timed once).
 """
 
 from __future__ import annotations

@@ -60,7 +60,7 @@ class CompiledBounds:
     """Acceleration bounds of an :class:`AdmissibleRegion` as compiled CasADi Functions.
 
     Build with :meth:`for_region`, which returns None where the polygon has no closed form
-    (allocation ``"2"``, or ``"inf"`` with n ≥ 3).
+    (allocation ``"inf"`` with n ≥ 3) or allocation ``"2"`` has n > ``ALLOC2_MAX_N``.
 
     Attributes
     ----------
@@ -191,19 +191,28 @@ def _rows_from_dynamics(n: int, m: int) -> ca.Function:
         W = ca.vertcat(ca.horzcat(-gy, gx), ca.horzcat(gy, -gx)) / ca.repmat(safe, 2, 2)  # facet normals (2m, 2)
         h = W @ tc + ca.fabs(W @ G) @ r
         alpha, beta, gamma = W @ u, W @ v2, h - W @ v0
-    scale = ca.fmax(ca.fmax(ca.mmax(ca.fabs(u)), ca.mmax(ca.fabs(v2))), 1e-300)
-    rows = ca.sqrt(alpha**2 + beta**2)
-    flags.append(ca.mmin(rows) <= _ROW_FLAG * scale)
-    flags.append(ca.mmin(ca.fabs(alpha) / ca.fmax(rows, 1e-300)) <= _ALPHA_FLAG)
-    flag = flags[0]
-    for f in flags[1:]:
-        flag = ca.logic_or(flag, f)
+    flag = _row_flags(alpha, beta, ca.fmax(ca.mmax(ca.fabs(u)), ca.mmax(ca.fabs(v2))), flags)
     return ca.Function("rows_from_dynamics", [u, v2, v0, G, t_mid, r], [alpha, beta, gamma, flag], _CSE)
+
+
+def _row_flags(alpha: ca.SX, beta: ca.SX, scale: ca.SX, flags: list) -> ca.SX:
+    """``flags`` or'ed with the rows' own special cases: a row shorter than ``_ROW_FLAG``
+    times the data ``scale`` (the exact code drops it) or with |α| at most ``_ALPHA_FLAG``
+    of its length (a velocity limit there)."""
+    rows = ca.sqrt(alpha**2 + beta**2)
+    flag = ca.mmin(rows) <= _ROW_FLAG * ca.fmax(scale, 1e-300)
+    flag = ca.logic_or(flag, ca.mmin(ca.fabs(alpha) / ca.fmax(rows, 1e-300)) <= _ALPHA_FLAG)
+    for f in flags:
+        flag = ca.logic_or(flag, f)
+    return flag
 
 
 #: Largest n for which allocation "2" is compiled (its rows need (G Gᵀ)⁻¹ symbolically).
 ALLOC2_MAX_N = 6
-_COND_FLAG = 1e-10  # det(G Gᵀ)/tr(G Gᵀ)ⁿ below this (σ_min/σ_max ≤ 1e-5 possible): the exact SVD decides
+# tr(G Gᵀ)·tr((G Gᵀ)⁻¹) at or above this (≥ cond(G)², ≤ n² cond(G)²): the exact SVD decides.
+# Unflagged, cond(G) < 316, and the normal equations' round-off ~ε cond(G)² stays below
+# ~2e-11 relative (the named problems: cond(G) ≤ 11.4, the product ≤ 520)
+_COND_FLAG = 1e5
 
 
 @lru_cache(maxsize=None)
@@ -214,34 +223,28 @@ def _rows_allocation_2(n: int, m: int) -> ca.Function:
     ``t_mid ± r``, and the flag of the special cases.
 
     ``G⁺ = Gᵀ(G Gᵀ)⁻¹`` is formed through the normal equations, whose round-off grows as
-    (σ_max/σ_min)² where the region module's SVD's grows as σ_max/σ_min: the flag sends
-    points with det(G Gᵀ)/tr(G Gᵀ)ⁿ ≤ ``_COND_FLAG`` to the exact polygon (it is at most
-    (σ_min/σ_max)², so an unflagged point has σ_min/σ_max > 1e-5), besides the row flags
-    of :func:`_rows_from_dynamics`."""
+    cond(G)² where the region module's SVD's grows as cond(G): points with
+    tr(G Gᵀ)·tr((G Gᵀ)⁻¹) ≥ ``_COND_FLAG`` (or not finite) are flagged to the exact
+    polygon, and with them rank loss, besides the row flags (:func:`_row_flags`)."""
     u, v2, v0 = (ca.SX.sym(c, n) for c in ("u", "v2", "v0"))
     G = ca.SX.sym("G", n, m)
     t_mid, r, t_d = (ca.SX.sym(c, m) for c in ("t_mid", "r", "t_d"))
     A = G @ G.T
-    X = ca.solve(A, ca.horzcat(u, v2, v0, G @ t_d))  # (G Gᵀ)⁻¹ [u v₂ v₀ G t_d]
+    X = ca.solve(A, ca.horzcat(u, v2, v0, G @ t_d, ca.SX.eye(n)))  # (G Gᵀ)⁻¹ [u v₂ v₀ G t_d I]
     c, d, e0, back = (G.T @ X[:, j] for j in range(4))
     e = e0 + t_d - back  # G⁺v₀ + (I − G⁺G) t_d
     hi, lo = t_mid + r, t_mid - r
     alpha, beta, gamma = ca.vertcat(c, -c), ca.vertcat(d, -d), ca.vertcat(hi - e, e - lo)
-    flags = [ca.det(A) <= _COND_FLAG * ca.trace(A) ** n]
-    scale = ca.fmax(ca.fmax(ca.mmax(ca.fabs(c)), ca.mmax(ca.fabs(d))), 1e-300)
-    rows = ca.sqrt(alpha**2 + beta**2)
-    flags.append(ca.mmin(rows) <= _ROW_FLAG * scale)
-    flags.append(ca.mmin(ca.fabs(alpha) / ca.fmax(rows, 1e-300)) <= _ALPHA_FLAG)
-    flag = flags[0]
-    for f in flags[1:]:
-        flag = ca.logic_or(flag, f)
+    cond = ca.trace(A) * ca.trace(X[:, 4:])
+    flag = _row_flags(alpha, beta, ca.fmax(ca.mmax(ca.fabs(c)), ca.mmax(ca.fabs(d))),
+                      [ca.logic_not(ca.logic_and(cond < _COND_FLAG, cond > 0))])
     return ca.Function("rows_allocation_2", [u, v2, v0, G, t_mid, r, t_d], [alpha, beta, gamma, flag], _CSE)
 
 
 @lru_cache(maxsize=None)
 def _bounds_from_rows(R: int) -> ca.Function:
     """``(α, β, γ, b) -> (a_lo, a_hi, flag)`` for R rows with no |α| near zero (flagged by
-    :func:`_rows_from_dynamics`): a_hi the least ``(γ − βb)/α`` over α > 0, a_lo the largest over
+    :func:`_row_flags`): a_hi the least ``(γ − βb)/α`` over α > 0, a_lo the largest over
     α < 0. The flag is raised below b = 0 (the row b ≥ 0) and for unbounded or NaN bounds,
     which the exact polygon answers (it also knows why)."""
     alpha, beta, gamma = (ca.SX.sym(c, R) for c in "abg")
@@ -259,7 +262,7 @@ _TOP_FLAG = 1e3  # margins of the top's tests, in units of the exact code's tole
 @lru_cache(maxsize=None)
 def _tops_from_rows(R: int) -> ca.Function:
     """``(α, β, γ) -> (b_max, a_lo, a_hi, flag)``: the region module's ``_tops_rows`` for R
-    rows with no |α| near zero (flagged by :func:`_rows_from_dynamics`).
+    rows with no |α| near zero (flagged by :func:`_row_flags`).
 
     Every pair of a row with α > 0 and one with α < 0 bounds b by ``C + D b ≥ 0`` (on the
     rows' boundaries ``a = c + d b``, ``c = γ/α``, ``d = −β/α``); the MVC is the least upper

@@ -19,12 +19,12 @@ stage point:
 The time is ``T = ∫ ds / √b``, integrated by Gauss–Legendre quadrature on the dense
 outputs, with the substitution ``s = s₀ + w²`` at rest points where ``b = 0``.
 
-Where the polygon has a closed form (allocation "inf" with n ≤ 2, or "2") each DOP853 try is one
-call of a compiled CasADi Function (:mod:`.compiled_bounds`), and the steps whose stage
-points come near a special case are taken on the exact polygons. Where the polygon row
-that bounds s̈ changes inside a try, or the try leaves the polygon (a kink of the
-right-hand side, which DOP853's error estimate does not see and its step control passes
-only by many rejections), the try is retried up to the kink.
+Where the polygon has a closed form (allocation "inf" with n ≤ 2, or "2" with n ≤ 6)
+each DOP853 try is one call of a compiled CasADi Function (:mod:`.compiled_bounds`), and
+the steps whose stage points come near a special case are taken on the exact polygons.
+Where the polygon row that bounds s̈ changes inside a try, or the try leaves the polygon
+(a kink of the right-hand side, which DOP853's error estimate does not see and its step
+control passes only by many rejections), the try is retried up to the kink.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from scipy.integrate._ivp.rk import SAFETY as _SAFETY
 from scipy.integrate._ivp.rk import Dop853DenseOutput, rk_step
 
 from ..problem import Problem
-from ..region import _ALPHA_ZERO, AdmissibleRegion, HalfPlanes, Top, strip_section, top_of
+from ..region import _ALPHA_ZERO, RANK1_RTOL, AdmissibleRegion, HalfPlanes, Top, strip_section, top_of
 from ..solution import Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
 from .compiled_bounds import ROW_C, CompiledBounds
@@ -70,8 +70,9 @@ class PhasePlaneOptions:
         Safety limit on the number of switching curves.
     compiled : bool
         Take the integration steps with compiled CasADi Functions where the polygon has a
-        closed form (allocation "inf" with n ≤ 2, or "2"; :mod:`.compiled_bounds`). False takes every
-        step on the exact polygons built by numpy: the same numbers to round-off, slower.
+        closed form (allocation "inf" with n ≤ 2, or "2" with n ≤ 6; :mod:`.compiled_bounds`).
+        False takes every step on the exact polygons built by numpy: the same numbers to
+        round-off, slower.
     """
 
     grid: int | None = None
@@ -136,7 +137,8 @@ class _Oracle:
 
     @property
     def fast(self) -> CompiledBounds | None:
-        """The region's compiled bounds and steps (allocation "inf" with n ≤ 2, or "2"), else None."""
+        """The region's compiled bounds and steps (allocation "inf" with n ≤ 2, or "2" with
+        n ≤ 6), else None."""
         if self._fast is False:
             self._fast = CompiledBounds.for_region(self.region)
         return self._fast
@@ -690,6 +692,9 @@ def _bounds_query(b: float, which: str | None = None):
 # changes T by O(ε²) relative; the ratios (γ − βb)/α lose ~1e-16/ε = 1e-10 relative to
 # cancellation, at the integration tolerance.
 _EPS_END = 1e-6
+# Within this of a zero-inertia end the polygons' round-off (~ε/|u|) is still above 1e-6
+# relative (4.3e-6 at s = 1.04e-6 on a free bar on a clamped spline; it falls as s grows)
+_NEAR_END = 1e-4
 
 
 def _end_speed2(problem: Problem, s: float) -> float:
@@ -1208,18 +1213,28 @@ def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float =
     up to that step right of such a kink, on the MVC a deceleration curve cannot leave
     (it would meet the MVC again at once). The kink is a jump of ``a_lo``
     (:func:`_jump`), and the bracket's left end is returned; or a breakpoint of the path
-    (a cubic spline's interior knot, where q‴ jumps and with it the MVC's slope), the
-    nearer of the two. A three-link arm on a spline had its switching points ~4e-8 right
-    of a knot, where the MVC's slope jumps from −73 to +45 with ``a_lo`` continuous, and
-    the deceleration curves crept towards the knot ~1e-10 an arc, until "more than 200
-    switching curves" (stress round 12, ``arm3-spline-knot-kink.toml``).
+    where the MVC's one-sided slopes differ (a cubic spline's interior knot, where q‴
+    jumps and with it the MVC's slope; :func:`_slope_jumps`), the nearer of the two. A
+    three-link arm on a spline had its switching points ~4e-8 right of a knot, where the
+    MVC's slope jumps from −73 to +45 with ``a_lo`` continuous, and the deceleration
+    curves crept towards the knot ~1e-10 an arc, until "more than 200 switching curves"
+    (stress round 12, ``arm3-spline-knot-kink.toml``).
     """
     lo = max(s - span, 0.0)
     knots = oracle.region.dynamics.path.breakpoints
-    knots = knots[(knots >= lo) & (knots < s)]
+    knots = [float(x) for x in knots[(knots >= lo) & (knots < s)] if _slope_jumps(oracle, float(x))]
     at = _jump(oracle, lo, s, tol)
-    found = [float(x) for x in (at, knots.max() if knots.size else None) if x is not None]
+    found = ([] if at is None else [at]) + knots
     return max(found) if found else s
+
+
+def _slope_jumps(oracle: _Oracle, s: float, h: float = 1e-7) -> bool:
+    """Do the MVC's one-sided difference slopes at ``s`` (step ``h``, as the searches')
+    differ by more than 1e-3 relative (the test of a discontinuity switching point,
+    :func:`_classify`)?"""
+    left, right = _slopes_left(oracle, np.array([s]), h)[0][0], _slopes_right(oracle, np.array([s]), h)[0][0]
+    with np.errstate(invalid="ignore"):  # an unbounded MVC: no kink to go onto
+        return bool(abs(right - left) > 1e-3 * (1 + abs(left) + abs(right)))
 
 
 def _jump(oracle: _Oracle, lo: float, hi: float, tol: float) -> float | None:
@@ -1272,9 +1287,10 @@ def _classify(oracle: _Oracle, s: float) -> str:
 
 
 def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneOptions,
-              s_end: float = 1.0) -> list[_Piece]:
+              s_end: float = 1.0, zero_inertia: tuple[bool, bool] = (False, False)) -> list[_Piece]:
     """Upper boundary B(s) of the controllable states, as pieces ordered by s, from the
-    end state ``(s_end, b_end)`` (``s_end < 1`` next to a zero-inertia end, see :func:`solve`)."""
+    end state ``(s_end, b_end)`` (``s_end < 1`` next to a zero-inertia end, see :func:`solve`;
+    ``zero_inertia``: which ends, start and end, are such, :func:`.common.free_ends`)."""
     pieces: list[_Piece] = []
     s_cur, b_cur = s_end, b_end
     creep = 0  # curves in a row that met the MVC again at once
@@ -1308,12 +1324,15 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
             # just above it are admissible. Both tests, and not within _EPS_END of the start:
             # next to a zero-inertia end the polygons are ill-conditioned (a clamped two-link
             # arm's margin closed at s = 1e-8 with the MVC at 1.5e17; a free bar's polygon at
-            # s = 1e-6 admitted speeds² 4e-6 relative above its MVC). "Well below" is 1e-4
-            # relative: the same bar at rtol 1e-12 stopped at s = 1.04e-6, 4.3e-6 below its
-            # MVC of 4.7e12, and a 1e-6 gap had called it infeasible (y052's gap: 99.8 %)
+            # s = 1e-6 admitted speeds² 4e-6 relative above its MVC). "Well below" is 1e-6
+            # relative, 1e-4 within _NEAR_END of a zero-inertia end: the same bar at rtol
+            # 1e-12 stopped at s = 1.04e-6, 4.3e-6 below its MVC of 4.7e12, and a 1e-6 gap had
+            # called it infeasible (the least-speed exit of free-bar-least-speed.toml: 99.8 %)
             b_stop, top = float(arc.dense(s_stop)[0]), oracle.mvc(s_stop)
+            near_end = (zero_inertia[0] and s_stop < _NEAR_END) or (zero_inertia[1] and s_stop > 1.0 - _NEAR_END)
             up = b_stop + 1e-6 * (1.0 + abs(b_stop))
-            lo_up, hi_up = oracle.bounds(s_stop, up) if up < top * (1.0 - 1e-4) else (np.inf, -np.inf)
+            gap = 1e-4 if near_end else 1e-6
+            lo_up, hi_up = oracle.bounds(s_stop, up) if up < top * (1.0 - gap) else (np.inf, -np.inf)
             if lo_up <= hi_up:
                 raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: the maximum-"
                                   f"deceleration curve from it leaves the admissible region there at ṡ² = "
@@ -1346,6 +1365,11 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
     else:
         raise _too_many_curves(opts.max_arcs, s_cur)
     return sorted(pieces, key=lambda p: p.s0)
+
+
+#: MVC values above this times the profile's largest speed² are a strip's, unbounded to
+#: round-off (:func:`_check_mvc_minima`): the inverse of the region module's test of u ∥ v₂.
+_MVC_UNBOUNDED = 1.0 / RANK1_RTOL
 
 
 def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, mvc_grid: np.ndarray,
@@ -1409,11 +1433,6 @@ def _check_mvc_minima(oracle: _Oracle, pieces: list[_Piece], grid: np.ndarray, m
             raise _Crossed(s, f"the profile passes above the MVC at s = {s:.9g} (ṡ² = {b:.6g} against the MVC's "
                            f"{found.fun:.6g}): the MVC dips there over less than the integrator's steps, "
                            "which step over it; no admissible profile was computed." + hint)
-
-
-#: MVC values above this times the profile's largest speed² are a strip's, unbounded to
-#: round-off (:func:`_check_mvc_minima`): 1/RANK1_RTOL, the region module's test of u ∥ v₂.
-_MVC_UNBOUNDED = 1e10
 
 
 def _check_continuous(pieces: list[_Piece]) -> None:
@@ -1740,7 +1759,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         if free1:  # start the backward pass next to the end, at its velocity limit
             b1, s_end = _end_speed2(problem, 1.0), 1.0 - _EPS_END
         search = _search_points(grid)
-        B = _backward(oracle, b1, search, opts, s_end=s_end)
+        B = _backward(oracle, b1, search, opts, s_end=s_end, zero_inertia=(free0, free1))
         if free1:
             B.append(_constant_piece(s_end, 1.0, "decel", b1))
         if free0:

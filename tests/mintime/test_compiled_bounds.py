@@ -36,9 +36,9 @@ def _problems():
 
 def _allocation_2():
     """Allocation "2" (rows from G⁺, :func:`_rows_allocation_2`) on one, two and three
-    coordinates: the 1-DOF link (its tops all flagged: every row is parallel to the others,
-    to round-off, the unsure case of the tops), the pulley arm, and a three-link arm on a
-    spline (``data/arm3-spline-knot-kink.toml``)."""
+    coordinates: the 1-DOF link (v₂ = 0 there: every top is infinite), the pulley arm, and
+    a three-link arm on a spline (``data/arm3-spline-knot-kink.toml``, whose tops are mostly
+    flagged: two tendons' rows are parallel to round-off, the tops' unsure case)."""
     return [("tensegrity-link", load_problem("tensegrity-link").with_limits(allocation="2")),
             ("two-link-pulley-arm", load_problem("two-link-pulley-arm").with_limits(allocation="2")),
             ("arm3-spline-knot-kink", load_problem(str(DATA / "arm3-spline-knot-kink.toml")))]
@@ -164,7 +164,7 @@ def test_one_try_equals_scipys_dop853_step_on_the_exact_polygons(name, which):
 def test_compiled_and_exact_steps_give_the_same_solution(name, arm_clamped):
     """The whole solve with and without compiled steps: the same switching structure and
     T to 1e-9 relative (both integrate at rtol 1e-10; the step sizes differ by round-off
-    only; measured ≤ 1e-12 on the named problems, ≤ 1.3e-11 with allocation "2", the
+    only; measured ≤ 1e-12 on the named problems, ≤ 1.4e-11 with allocation "2", the
     three-link arm's 461 flagged tops on the exact polygons). The clamped arm's end stages
     take the exact path (flagged)."""
     if name == "arm-clamped":
@@ -228,3 +228,34 @@ def test_compiled_kink_retries_converge_to_plain_step_control(monkeypatch):
         m.setattr(_PredictingDOP853, "_to_kink", staticmethod(lambda *a: None))
         without = solve(prob, method="phase-plane", grid=200)
     assert default.stats["compiled_steps"] < without.stats["compiled_steps"]
+
+
+def test_allocation_2_rows_against_an_svd_and_the_conditioning_flag():
+    """The allocation-"2" rows (:func:`_rows_allocation_2`) at random data with G of set
+    condition numbers, against the region module's formula computed with numpy's SVD
+    pseudo-inverse (``t = G⁺τ + (I − G⁺G) t_d`` within ``t_mid ± r``): equal to 1e-12 of
+    the rows' size at cond(G) = 10 (the normal equations' round-off ~ε cond²: measured
+    ~1e-15), and the flag raised at cond(G) = 1e3 and 1e6 (≥ 316, where that round-off
+    would pass 2e-11), and at rank loss; not at cond(G) = 10."""
+    from tens_ocp.mintime.compiled_bounds import _rows_allocation_2
+
+    rng = np.random.default_rng(5)
+    for n, m in ((2, 4), (3, 6)):
+        fn = _rows_allocation_2(n, m)
+        for cond, flagged in ((10.0, False), (1e3, True), (1e6, True), (np.inf, True)):
+            U, _ = np.linalg.qr(rng.normal(size=(n, n)))
+            V, _ = np.linalg.qr(rng.normal(size=(m, n)))
+            sv = np.geomspace(1.0, 1.0 / cond, n) if np.isfinite(cond) else np.r_[np.ones(n - 1), 0.0]
+            G = U @ np.diag(sv) @ V.T
+            u, v2, v0 = (rng.normal(size=n) for _ in range(3))
+            t_mid, r, t_d = rng.uniform(2, 4, m), rng.uniform(0.5, 1, m), rng.uniform(2, 4, m)
+            al, be, ga, fl = (np.asarray(x).ravel() for x in fn(u, v2, v0, G, t_mid, r, t_d))
+            assert bool(fl[0]) is flagged, (n, cond)
+            if flagged:
+                continue
+            Gp = np.linalg.pinv(G)
+            c, d = Gp @ u, Gp @ v2
+            e = Gp @ v0 + (np.eye(m) - Gp @ G) @ t_d
+            ref = (np.r_[c, -c], np.r_[d, -d], np.r_[t_mid + r - e, e - t_mid + r])
+            for got, want in zip((al, be, ga), ref):
+                np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())

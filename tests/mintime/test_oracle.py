@@ -205,7 +205,9 @@ def test_many_certified_tops_equal_the_exact_polygons_tops():
     prob = load_problem(str(Path(__file__).parent / "data" / "arm3-cables-mvc-sliver.toml"))
     region, _, _ = make_region(prob, np.linspace(0, 1, 11))
     s = np.linspace(0.05, 0.95, 13)
-    b, lo, hi = _Oracle(region).tops_many(s)
+    oracle = _Oracle(region)
+    b, lo, hi = oracle.tops_many(s)
+    assert oracle.certified_queries > 0  # the batch certified (measured: all 13), not only exact polygons
     for k, x in enumerate(s):
         top = top_of(region.halfplanes_from(*region.dynamics.at(float(x))))
         scale = max(abs(top.a_lo), abs(top.a_hi))

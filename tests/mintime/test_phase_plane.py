@@ -464,7 +464,7 @@ def test_switching_points_at_a_spline_knot_where_the_mvc_kinks():
     to +45), and the switching points ~4e-8 right of the knot (the finite-difference
     slope straddling it) had made the deceleration curves creep towards it until "more
     than 200 switching curves". The switching points are now on the knots, the same T at
-    grids 50 and 1000 (to 1e-12: measured 1e-16), and T against the convex method's
+    grids 50 and 1000 (to 1e-12: measured 1.5e-13), and T against the convex method's
     Richardson extrapolation from N = 2000 and 4000 (independent; measured 1.6e-6 apart,
     the extrapolations from 1000/2000 and 2000/4000 differing by 1.3e-6): 5e-6.
     ``max_arcs = 30`` keeps the failing case quick (the solve needs 8 curves)."""
