@@ -412,17 +412,17 @@ class _Oracle:
         teach their separating facets and are tried again. Points left over (and those in
         ``exact``) are answered on the exact polygon, which is then kept in ``exact``.
         """
-        data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(len(queries))]
         if self._grid_cands[0] is not g:  # candidates of an earlier call on this grid: their normals are reused
             self._grid_cands = (g, {})
-        return self._certified_batch(data, queries, exact, self._grid_cands[1])
+        return self._certified_batch(g, queries, exact, self._grid_cands[1])
 
-    def _certified_batch(self, data: list[tuple], queries: list[Callable], exact: dict[int, HalfPlanes],
+    def _certified_batch(self, g, queries: list[Callable], exact: dict[int, HalfPlanes],
                          cands: dict[int, HalfPlanes | None]) -> list:
-        """:meth:`certified_on_grid` for points given by their path dynamics ``data[k] =
-        (u, v2, v0, G)``; ``cands`` holds (and receives) their candidate polygons, whose
-        facet normals a later call reuses."""
+        """:meth:`certified_on_grid` at any points, given by their path dynamics ``g`` (a
+        :class:`~tens_ocp.dynamics.PathDynamicsGrid`); ``cands`` holds (and receives) their
+        candidate polygons, whose facet normals a later call reuses."""
         N = len(queries)
+        data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(N)]
         answers: list = [None] * N
         todo = [k for k in range(N) if k not in exact]
         if todo and not self.region.knows_facets:
@@ -437,15 +437,14 @@ class _Oracle:
             for i in range(0, len(todo), 256):
                 ks = np.array(todo[i:i + 256])
                 previous = [cands.get(int(k)) for k in ks]
-                u, v2, v0, G = (np.stack([data[k][j] for k in ks]) for j in range(4))
-                hps = self.region.candidate_halfplanes_many(u, v2, v0, G, previous=previous)
+                hps = self.region.candidate_halfplanes_many(g.u[ks], g.v2[ks], g.v0[ks], g.G[ks], previous=previous)
                 for k, hp in zip(ks, hps):
                     cands[int(k)] = hp
                     if hp is None or not hp.feasible:
                         continue
                     ans, pts = queries[k](hp)
                     if pts is not None and pts.size == 0 and queries[k] is _top_query:
-                        pts = strip_section(hp, data[k][0], data[k][1])  # unbounded: exact for a strip
+                        pts = strip_section(hp, g.u[k], g.v2[k])  # unbounded: exact for a strip
                         if pts is None:
                             continue
                     if pts is None:
@@ -507,11 +506,9 @@ class _Oracle:
         """
         xs = [float(x) for x in s]
         exact = {k: self._cache[x] for k, x in enumerate(xs) if x in self._cache}  # as _certified: exact first
-        g = self.region.dynamics.evaluate(np.array(xs))
-        data = [(g.u[k], g.v2[k], g.v0[k], g.G[k]) for k in range(len(xs))]
         cands = {k: self._cand[x][1] for k, x in enumerate(xs) if x in self._cand}
         known = set(exact)
-        tops = self._certified_batch(data, [_top_query] * len(xs), exact, cands)
+        tops = self._certified_batch(self.region.dynamics.evaluate(np.array(xs)), [_top_query] * len(xs), exact, cands)
         for k in sorted(exact):
             hp = exact[k]
             if k not in known:  # built by the batch: kept as hp() keeps it
