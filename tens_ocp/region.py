@@ -322,6 +322,30 @@ def _normalize(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, scale: fl
     return hp
 
 
+def _degenerate_polygon(V: np.ndarray) -> HalfPlanes:
+    """The polygon that is the segment between the two rows of ``V`` (or the point ``V[0]``):
+    four rows, the segment's line both ways and its two ends.
+
+    The support LPs of a polygon with u ∦ v₂ span a segment or a point where the plane
+    ``τ = u a + v₂ b + v₀`` only touches the zonotope ``G·box`` (on an edge or at a
+    vertex: a tendon network whose self-stress reaches a limit there). The set is bounded,
+    since (a, b) ↦ u a + v₂ b is one-to-one and the zonotope is bounded. It had been
+    taken for a strip (the rank-1 rows, bounded along ``a + κ b`` only, b unbounded):
+    a three-link arm on a clamped straight spline, whose polygons are the point (0, 0)
+    from s = 0.965 (scipy LPs), had an unbounded MVC there.
+    """
+    p, q = V[0], V[-1]
+    d = q - p
+    L = float(np.hypot(d[0], d[1]))
+    e = d / L if L > 0 else np.array([1.0, 0.0])
+    w = np.array([e[1], -e[0]])
+    c = float(w @ p)
+    alpha = np.array([w[0], -w[0], e[0], -e[0]])
+    beta = np.array([w[1], -w[1], e[1], -e[1]])
+    gamma = np.array([c, -c, float(e @ q), -float(e @ p)])
+    return _normalize(alpha, beta, gamma, 1.0)
+
+
 def _signs(al: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     pos = valid & (al > _ALPHA_ZERO)
     neg = valid & (al < -_ALPHA_ZERO)
@@ -1169,8 +1193,8 @@ class AdmissibleRegion:
                 break
             V = _hull(np.vstack([V, new]))
         k = V.shape[0]
-        if k < 3:  # degenerate (segment or point) polygon
-            return self._halfplanes_rank1(u, v2, v0, G, scale)
+        if k < 3:  # a segment or a point: u ∦ v₂ (a strip returned above), so bounded
+            return _degenerate_polygon(V)
         al, be, ga = [], [], []
         for i in range(k):
             p, q = V[i], V[(i + 1) % k]
