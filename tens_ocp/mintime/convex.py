@@ -118,6 +118,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
+from scipy.optimize import linprog
 
 from ..dynamics import PathDynamicsGrid
 from ..problem import Problem
@@ -168,6 +169,12 @@ class ConvexOptions:
         failed verdict is always that solve's; a warm start can still succeed where the
         slow profile would have failed (e.g. run out of ``max_iter``, which limits each
         Ipopt run).
+    lp_first : bool
+        With ``coarse_start``: where a coarse grid is infeasible, an LP of the N-point
+        grid's constraints decides infeasibility before Ipopt runs there
+        (:func:`_lp_infeasible`; a feasible LP leaves the solve to Ipopt from the slow
+        profile, as before). False: Ipopt's restoration phase proves it (minutes on large
+        grids).
     """
 
     grid: int | None = None
@@ -175,6 +182,7 @@ class ConvexOptions:
     tol: float | None = None
     max_iter: int = 500
     coarse_start: bool = True
+    lp_first: bool = True
 
     def __post_init__(self) -> None:
         if self.grid is not None and (not isinstance(self.grid, (int, np.integer)) or self.grid < 3):
@@ -574,10 +582,7 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions,
     p = ca.MX.sym("p", 0)
     ipopt["jac_g"] = ca.Function("jac_g", [x, p], [g, ca.MX(A)], ["x", "p"], ["g", "jac_g_x"])
     solver = ca.nlpsol("convex_mintime", "ipopt", {"x": x, "f": T, "g": g}, ipopt)
-    lbx = np.concatenate([np.zeros(nb), np.full(2, -np.inf), -np.ones(K * data.m)])
-    ubx = np.concatenate([np.full(nb, np.inf), np.full(2, np.inf), np.ones(K * data.m)])
-    fixed = nb + np.asarray(data.fixed_accelerations, int)  # act nowhere (u = 0 at a zero-inertia end)
-    lbx[fixed] = ubx[fixed] = 0.0
+    lbx, ubx = _variable_bounds(data)
     args = dict(x0=cold, lbx=lbx, ubx=ubx, lbg=data.rhs, ubg=data.rhs)
     if warm is not None:
         args.update(x0=warm[0], lam_x0=warm[1], lam_g0=warm[2])
@@ -592,6 +597,46 @@ def _solve_ipopt(data: ConvexData, opts: ConvexOptions,
             "iterations (all constraints are linear, so its point of least violation certifies it)"))
     return _Run(xs, stats, Status.FAILED,
                 f"Ipopt did not converge: {out.return_status} after {out.iterations} iterations")
+
+
+def _variable_bounds(data: ConvexData) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` of the decision vector: b̂ ≥ 0, the end accelerations free (fixed
+    to 0 at a zero-inertia end, where u = 0 and they act nowhere), |w| ≤ 1."""
+    nb, Km = data.nb, data.K * data.m
+    lbx = np.concatenate([np.zeros(nb), np.full(2, -np.inf), -np.ones(Km)])
+    ubx = np.concatenate([np.full(nb, np.inf), np.full(2, np.inf), np.ones(Km)])
+    fixed = nb + np.asarray(data.fixed_accelerations, int)
+    lbx[fixed] = ubx[fixed] = 0.0
+    return lbx, ubx
+
+
+def _lp_infeasible(data: ConvexData) -> tuple[_Run | None, dict]:
+    """The transcription's infeasibility proved by a linear program (a run, or None), and
+    the LP's stats (``lp_feasibility_s``, its wall time; ``lp_status``, scipy's code).
+
+    Every constraint is linear, so the NLP is infeasible exactly where the LP of its
+    constraints with a zero objective is (HiGHS, through scipy). It is asked where a
+    coarse grid of :func:`_solve_sequence` was infeasible, because Ipopt proves
+    infeasibility only through its restoration phase: on two stress files (four and six
+    coordinates, allocation "2") the N-point grid's proof took 306 iterations and 314 s at
+    N = 2000, and 272 iterations and 216 s at N = 1000; this LP took 3.6 and 0.02 s, with
+    the same verdict. Not where the slow profile only finds no strictly feasible start:
+    that is so on many feasible problems too (two-link-arm), where this LP took up to
+    1.4 s at N = 1000, as long as Ipopt's solve. HiGHS's feasibility tolerance
+    (1e-7 on rows scaled to a unit largest coefficient) is looser than Ipopt's
+    ``constr_viol_tol`` (1e-9), so a grid it calls infeasible Ipopt cannot solve either.
+    None where the LP finds a point or does not conclude: Ipopt then runs as before.
+    """
+    lbx, ubx = _variable_bounds(data)
+    t0 = time.perf_counter()
+    res = linprog(np.zeros(data.nx), A_eq=data.A, b_eq=data.rhs, bounds=np.column_stack([lbx, ubx]),
+                  method="highs")
+    stats = {"lp_feasibility_s": time.perf_counter() - t0, "lp_status": int(res.status)}
+    if res.status != 2:
+        return None, stats
+    stats.update(solver="highs", return_status="Infeasible", iterations=int(getattr(res, "nit", 0) or 0))
+    return _Run(np.zeros(data.nx), dict(stats), Status.INFEASIBLE,
+                "no admissible profile on the grid: its constraints, all linear, are infeasible (a HiGHS LP)"), stats
 
 
 #: Grid sequence of ``coarse_start``: each grid has about this many times fewer intervals
@@ -673,9 +718,12 @@ def _solve_sequence(problem: Problem, data: ConvexData, box: TensionBox,
                     opts: ConvexOptions) -> _Run:
     """``data`` (the N-point grid) solved after the coarser grids of :func:`coarse_grids`,
     each started from the one before; from the slow profile if any of them does not
-    succeed (or cannot be built). Returns the N-point run, its stats with the levels'
-    records and totals (``levels``, ``iterations_total``, ``ipopt_wall_total_s``)."""
+    succeed (or cannot be built), except where one of them is infeasible and the N-point
+    grid's LP proves it infeasible too (:func:`_lp_infeasible`, with ``lp_first``).
+    Returns the N-point run, its stats with the levels' records and totals (``levels``,
+    ``iterations_total``, ``ipopt_wall_total_s``)."""
     levels: list[dict] = []
+    infeasible = False  # did a coarse or warm-started Ipopt run prove its grid infeasible?
     prev: tuple[ConvexData, _Run] | None = None
     for Nc in coarse_grids(data.N)[:-1]:
         grid = np.linspace(0.0, 1.0, Nc)
@@ -689,18 +737,29 @@ def _solve_sequence(problem: Problem, data: ConvexData, box: TensionBox,
         run = _solve_ipopt(coarse, opts, None if prev is None else _transfer(*prev, coarse))
         levels.append(_level(Nc, run, prev is not None))
         if run.bad is not None:
-            prev = None
+            prev, infeasible = None, run.bad is Status.INFEASIBLE
             break
         prev = (coarse, run)
     run = None
     if prev is not None:
         run = _solve_ipopt(data, opts, _transfer(*prev, data))
         levels.append(_level(data.N, run, True))
+        infeasible = run.bad is Status.INFEASIBLE
+    lp_stats: dict = {}
+    if (run is None or run.bad is not None) and infeasible and opts.lp_first:
+        lp, lp_stats = _lp_infeasible(data)  # the N-point grid's LP decides before its cold solve
+        if lp is not None:
+            return _with_levels(lp, levels)
     if run is None or run.bad is not None:
         run = _solve_ipopt(data, opts)
         levels.append(_level(data.N, run, False))
+    return _with_levels(run, levels, **lp_stats)
+
+
+def _with_levels(run: _Run, levels: list[dict], **extra) -> _Run:
+    """``run`` with the levels' records and totals in its stats (:func:`_solve_sequence`)."""
     run.stats.update(levels=levels, iterations_total=sum(lv["iterations"] for lv in levels),
-                     ipopt_wall_total_s=sum(lv["ipopt_wall_s"] for lv in levels))
+                     ipopt_wall_total_s=sum(lv["ipopt_wall_s"] for lv in levels), **extra)
     return run
 
 
@@ -771,7 +830,9 @@ def solve(problem: Problem, options: ConvexOptions | None = None) -> Solution:
         ``decision_tensions`` (N + 1, m) and accelerations ``decision_sdd`` with
         ``decision_index`` (their rows of ``s``), their largest limit violation
         ``decision_violation`` and tendon-equation residual ``decision_residual``
-        (newtons and N·m).
+        (newtons and N·m); where a coarse grid was infeasible, ``lp_feasibility_s`` and
+        ``lp_status`` of the N-point grid's LP (:func:`_lp_infeasible`; its infeasible
+        verdict has ``solver`` "highs").
         ``mvc`` is not formed (nan). Infeasible or failed solves carry the solver's
         message and no time.
     """

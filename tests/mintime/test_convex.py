@@ -253,22 +253,30 @@ def test_deterministic():
     assert a.T == b.T and np.array_equal(a.sd, b.sd)
 
 
-@pytest.mark.parametrize("solver", ["ipopt", "clarabel"])
-def test_gravity_that_cannot_be_held_is_infeasible(tmp_path, solver):
+@pytest.mark.parametrize("solver,grid,named", [("ipopt", 1000, "HiGHS"), ("ipopt", 100, "Ipopt"),
+                                               ("clarabel", 100, "Clarabel")])
+def test_gravity_that_cannot_be_held_is_infeasible(tmp_path, solver, grid, named):
     """Tendons of 10 N cannot hold the vertical pulley link (r f_y < m g a/2): no profile.
 
-    All constraints are linear, so Ipopt's infeasibility verdict is a certificate. The
-    module is called directly (its own verdict): :func:`tens_ocp.solve` and the CLI decide
-    this case before any method runs, from the end state."""
+    All constraints are linear, so an infeasibility verdict is a certificate; three
+    solvers give it independently: Ipopt's restoration phase on a single grid; at N = 1000
+    the coarse grid's Ipopt run, then the N-point grid's LP (HiGHS, asked before Ipopt
+    there); Clarabel on the SOCP. The module is called directly (its own verdict):
+    :func:`tens_ocp.solve` and the CLI decide this case before any method runs, from the
+    end state."""
     from tens_ocp.mintime import convex
 
     src = open(load_problem("pulley-link-vertical").source).read()
     f = tmp_path / "weak.toml"
     f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
-    sol = convex.solve(load_problem(str(f)), ConvexOptions(grid=100, solver=solver))
+    sol = convex.solve(load_problem(str(f)), ConvexOptions(grid=grid, solver=solver))
     assert sol.status is Status.INFEASIBLE
     assert math.isnan(sol.T)
-    assert "no admissible profile" in sol.message and solver.capitalize()[:5] in sol.message
+    assert "no admissible profile" in sol.message and named in sol.message
+    assert (sol.stats.get("lp_status") == 2) == (named == "HiGHS")  # scipy's linprog: 2 = infeasible
+    if named == "HiGHS":  # the coarse grid's Ipopt verdict came first, and no N-point Ipopt run
+        assert [(lv["grid"], lv["return_status"]) for lv in sol.stats["levels"]] == [
+            (251, "Infeasible_Problem_Detected")]
     assert main(["solve", str(f), "--method", "convex", "--grid", "50"]) == 1
 
 
@@ -373,7 +381,7 @@ def test_coarse_start_falls_back_to_the_cold_solve(tmp_path):
     src = open(load_problem("pulley-link-vertical").source).read()
     f = tmp_path / "weak.toml"
     f.write_text(src.replace("yield_force_n = 100.0", "yield_force_n = 10.0"))
-    sol = convex.solve(load_problem(str(f)), ConvexOptions(grid=1000))
+    sol = convex.solve(load_problem(str(f)), ConvexOptions(grid=1000, lp_first=False))  # Ipopt's verdict
     assert sol.status is Status.INFEASIBLE and "no admissible profile" in sol.message
     assert [lv["start"] for lv in sol.stats["levels"]] == ["slow profile", "slow profile"]
 
