@@ -135,30 +135,40 @@ def min_norm_tension_batch(G_perp: np.ndarray, t_part: np.ndarray, t_min: np.nda
     f = np.zeros(p + 1)
     f[p] = 1.0
     for i in range(N):
-        scale = 1.0 + float(np.abs(h[i]).max())
         if p == 0:
             viol = float(h[i].max())
-            feasible[i] = viol <= KKT_RTOL * scale
+            feasible[i] = viol <= KKT_RTOL * (1.0 + float(np.abs(h[i]).max()))
             continue
-        E = np.vstack([G_perp[i].T, h[i][None, :]])
+        # The least-distance program is homogeneous: η(c h) = c η(h). It is solved for
+        # h / c with c = max |h|, so that the NNLS residual test below, where
+        # −r_{ρ+1} = 1 / (1 + ‖η‖²), does not depend on the units of the tensions (unscaled,
+        # tensions of ~1e6 N made −r_{ρ+1} ≈ 1e-12 and read as a failed solve).
+        c = float(np.abs(h[i]).max()) or 1.0
+        hs = h[i] / c
+        scale = 1.0 + float(np.abs(hs).max())
+        E = np.vstack([G_perp[i].T, hs[None, :]])
         u, rnorm = nnls(E, f, maxiter=50 * (m + p))
         r = E @ u - f
         if rnorm <= 1e-12 or -r[p] <= 1e-12:
             # r = 0: u ≥ 0 with G⊥ᵀu = 0 and hᵀu = 1 is a Farkas certificate of infeasibility
-            farkas = np.abs(G_perp[i].T @ u).max() <= KKT_RTOL * (1 + u.max()) and h[i] @ u > 0.5
-            if not farkas:
+            farkas = np.abs(G_perp[i].T @ u).max() <= KKT_RTOL * (1 + u.max()) and hs @ u > 0.5
+            if farkas:
+                continue
+            if not -r[p] > 0.0:
                 raise SolverError(f"NNLS returned neither a solution nor a certificate (problem {i})")
-            continue
+            # no certificate: a feasible problem whose minimizer is ≳ 1e6 × max |h| (a nearly
+            # rank-deficient G); its KKT point is computed, polished and checked below
         e = -r[:p] / r[p]
         mu = u / (-r[p])  # ≥ 0 (NNLS)
-        gap[i], resid[i] = _kkt(G_perp[i], h[i], e, mu, scale)
+        g_i, resid[i] = _kkt(G_perp[i], hs, e, mu, scale)
         if resid[i] > KKT_RTOL:  # NNLS round-off on large tensions: polish on its active set
-            better = _polished(G_perp[i], h[i], mu, scale, resid[i])
+            better = _polished(G_perp[i], hs, mu, scale, resid[i])
             if better is not None:
-                e, mu, gap[i], resid[i] = better
+                e, mu, g_i, resid[i] = better
         if resid[i] > KKT_RTOL:
             raise SolverError(f"η₂† KKT check failed (residual {resid[i]:.2e}) for problem {i}")
-        eta[i] = e
-        mult[i] = mu
+        eta[i] = c * e
+        mult[i] = c * mu
+        gap[i] = c * c * g_i
         feasible[i] = True
     return MinNormSolution(eta=eta, multipliers=mult, feasible=feasible, gap=gap, kkt_residual=resid)

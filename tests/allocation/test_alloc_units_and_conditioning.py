@@ -1,0 +1,46 @@
+"""Allocations that must not depend on the units of the forces or on round-off in G G⁺τ.
+
+Every expected value here comes from outside the allocation code: a tension vector solved by
+hand, or a tension vector ``t₀`` inside the box from which τ = G t₀ was built.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tens_ocp.allocation import AllocationStatus, allocate
+
+# Two coordinates, three tendons: null(G) is spanned by v = (0.5, 1, 1).
+G3 = np.array([[0.1, -0.1, 0.05], [0.0, 0.08, -0.08]])
+TAU3 = np.array([0.3, 0.2])
+
+
+@pytest.mark.parametrize("unit", [1.0, 1e6, 1e9, 1e12])
+@pytest.mark.parametrize("method", ["2-min-force", "inf-min-force"])
+def test_min_force_is_homogeneous_in_the_force_unit(method, unit):
+    """η₂† and η∞† of (k τ, k f_y, k t_min) are k times those of (τ, f_y, t_min).
+
+    Independent solution, by hand: with t₃ at its bound t_min = 1 N, G t = τ gives
+    t₂ = 0.2/0.08 + 1 = 3.5 and t₁ = (0.3 − 0.05 + 0.35)/0.1 = 6. Along the only free
+    direction v = (0.5, 1, 1) every tension falls together, and t₃ stops the descent, so
+    t = (6, 3.5, 1) minimizes both ‖t‖₂ and ‖t‖∞. In newtons of f_y = 1e7 N and more the
+    least-distance solver of η₂† had raised SolverError (its residual test was absolute).
+    The tolerance 1e-9 relative is the allocation's KKT acceptance (KKT_RTOL).
+    """
+    res = allocate(G3, unit * TAU3, unit * 10.0, method, unit * 1.0)
+    assert res.status is AllocationStatus.OK
+    np.testing.assert_allclose(res.tensions / unit, [6.0, 3.5, 1.0], rtol=1e-9)
+
+
+def test_min_norm_needing_tensions_far_beyond_the_deficit_is_solved():
+    """A feasible η₂† whose tensions are ~1e8 times the tautness deficit: solved, not raised.
+
+    G = ε [1, −1] with ε = 1e-8 and τ = 1: every allocation is t = (t₂ + 1/ε, t₂), so the
+    minimum norm with t ≥ t_min = 1 N is t = (1 + 1e8, 1) (hand solution; saturated,
+    since f_y = 10 N). Tolerance 1e-9 of ‖t‖∞ = 1e8 N: the KKT acceptance is relative to
+    the size of the terms of G⊥η − h, so the small tension is exact to ~1e-8 N only.
+    """
+    res = allocate(np.array([[1e-8, -1e-8]]), np.array([1.0]), 10.0, "2-min-force", 1.0)
+    assert res.status is AllocationStatus.SATURATED
+    np.testing.assert_allclose(res.tensions, [1.0 + 1e8, 1.0], rtol=0.0, atol=1e-9 * 1e8)
