@@ -189,7 +189,11 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
         residual = tau - np.einsum("nim,nm->ni", G, t_part)
         g_norm = np.linalg.norm(G, axis=(1, 2))
     range_residual = np.linalg.norm(residual, axis=1)
-    out_of_range = range_residual > range_rtol * (np.linalg.norm(tau, axis=1) + g_norm * fy.max())
+    # G of full row rank has range ℝⁿ: its residual is the round-off of G G⁺ τ, which grows
+    # with cond(G) (~1e-7 relative at cond 1e9, where the range test would fail), never a
+    # left-null-space component of τ
+    out_of_range = (range_residual > range_rtol * (np.linalg.norm(tau, axis=1) + g_norm * fy.max())) \
+        & (rank_b < n)
 
     eta = np.zeros((N, rho_max))
     gap = np.zeros(N)
@@ -261,7 +265,9 @@ def _core_single(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rt
     m, rho = G_perp.shape
     t_part = G_pinv @ tau
     range_residual = float(np.linalg.norm(tau - G @ t_part))
-    out_of_range = range_residual > range_rtol * (float(np.linalg.norm(tau)) + float(np.linalg.norm(G)) * float(fy.max()))
+    # full row rank: τ is in the range whatever the round-off of G G⁺ τ (see _core)
+    out_of_range = rank < G.shape[0] and \
+        range_residual > range_rtol * (float(np.linalg.norm(tau)) + float(np.linalg.norm(G)) * float(fy.max()))
     gap = 0.0
     basis: tuple[int, ...] = ()
     infeasible = False
@@ -339,7 +345,8 @@ def allocate(
         closed forms; the result is the same, only faster.
     range_rtol : float
         Relative tolerance of the range test ``‖(I − GG⁺)τ‖₂ ≤ range_rtol (‖τ‖₂ +
-        ‖G‖_F max f_y)``.
+        ‖G‖_F max f_y)``, made only when G is rank deficient (numerical rank < n): a G of
+        full row rank produces every τ.
 
     Returns
     -------

@@ -16,6 +16,7 @@ class AllocationStatus(str, Enum):
     ``OUT_OF_RANGE``
         τ is not in the range of G (``G_L τ ≠ 0``, seed §3): no tension vector produces
         it. The result allocates the projection ``G G⁺ τ`` with the requested method.
+        Only for a rank-deficient G (a G of full row rank produces every τ).
     ``INFEASIBLE``
         Min-force methods only: no η gives ``t ≥ t_min``. The result is the min-max
         allocation η∞* (the best achievable saturation).

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tens_ocp.allocation import AllocationStatus, allocate
+from tens_ocp.allocation import AllocationStatus, allocate, allocate_batch
 
 # Two coordinates, three tendons: null(G) is spanned by v = (0.5, 1, 1).
 G3 = np.array([[0.1, -0.1, 0.05], [0.0, 0.08, -0.08]])
@@ -44,3 +44,44 @@ def test_min_norm_needing_tensions_far_beyond_the_deficit_is_solved():
     res = allocate(np.array([[1e-8, -1e-8]]), np.array([1.0]), 10.0, "2-min-force", 1.0)
     assert res.status is AllocationStatus.SATURATED
     np.testing.assert_allclose(res.tensions, [1.0 + 1e8, 1.0], rtol=0.0, atol=1e-9 * 1e8)
+
+
+def _near_rank_loss(rng, small):
+    """A 3 × 6 G with singular values (3, 1.5, 3 small) and a τ = G t₀, t₀ ∈ [2, 8]⁶ N."""
+    U, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    G = U @ np.diag([3.0, 1.5, 3.0 * small]) @ V[:3]
+    t0 = rng.uniform(2.0, 8.0, 6)
+    return G, G @ t0, t0
+
+
+@pytest.mark.parametrize("small", [2e-9, 1e-10])
+def test_full_row_rank_G_is_never_out_of_range(small):
+    """cond(G) = 5e8 (accepted by the path's rank check, σ_min > 1e-9 σ_max) and 1e10.
+
+    τ = G t₀ with t₀ inside [0, f_y] (f_y = 10 N) is produced by t₀ itself, so the status
+    must be ok with S ≤ S(t₀) = max |2 t₀/f_y − 1| (independent of the allocator). Before,
+    the round-off of G G⁺τ through the explicit pseudo-inverse (~1e-16 · cond · ‖τ‖) broke
+    the range test's 1e-9 and 69 % of such τ were reported "not in the range of G" at
+    cond 1e9. The 1e-6 slack on S covers that round-off in the tensions (≲ 1e-6 N).
+    """
+    rng = np.random.default_rng(11)
+    cases = [_near_rank_loss(rng, small) for _ in range(20)]
+    for G, tau, t0 in cases:
+        res = allocate(G, tau, 10.0, "inf")
+        assert res.rank == 3
+        assert res.status is AllocationStatus.OK, res.message
+        assert res.saturation <= np.abs(2.0 * t0 / 10.0 - 1.0).max() + 1e-6
+    batch = allocate_batch(np.array([c[0] for c in cases]), np.array([c[1] for c in cases]), 10.0, "inf")
+    assert batch.status_counts() == {"ok": 20}
+
+
+def test_rank_deficient_G_is_still_out_of_range():
+    """The range test still applies where it means something: rank 1 < n = 2.
+
+    G's rows are proportional, so τ = (1, 0) has a component (2, −1)/√5 outside the range
+    (independent: the left null vector of G by hand).
+    """
+    G = np.array([[1.0, -1.0, 0.0], [2.0, -2.0, 0.0]])
+    assert allocate(G, [1.0, 0.0], 10.0).status is AllocationStatus.OUT_OF_RANGE
+    assert list(allocate_batch(G, np.array([[1.0, 0.0]]), 10.0).status) == ["out_of_range"]
