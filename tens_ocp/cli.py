@@ -11,6 +11,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -545,6 +546,16 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _silence_stdout() -> None:
+    """Point stdout at the null device after its reader went away (``| head``), so that
+    the interpreter's final flush of the unwritten rest does not fail again at exit."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # no file descriptor (a captured stream): nothing to flush
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     parser = build_parser()
@@ -559,6 +570,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OptionError as exc:  # an option value the command cannot use: exit 2, as argparse's own
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:  # output piped into head & co. (an OSError: caught before those)
+        _silence_stdout()
+        return EXIT_OK
     except OSError as exc:  # an output path that cannot be written (--out a file, no permission)
         print(f"tens-ocp: error: cannot write {exc.filename or '?'}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -571,9 +585,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (TensOcpError, ValueError) as exc:
         print(f"tens-ocp: error: {exc}", file=sys.stderr)
         return EXIT_FAIL
-    except BrokenPipeError:  # output piped into head & co.
-        sys.stderr.close()
-        return EXIT_OK
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("tens-ocp: interrupted", file=sys.stderr)
         return 130

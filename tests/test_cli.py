@@ -230,3 +230,22 @@ def test_an_output_path_that_cannot_be_written_is_a_usage_error(tmp_path, capsys
     f.write_text("")
     assert main(["figure", "fig7a", "--out", str(f)]) == 2
     assert f"cannot write {f}" in capsys.readouterr().err
+
+
+def test_output_piped_into_a_reader_that_stops_is_not_an_error():
+    """``tens-ocp show NAME --json | head -c 10``: exit 0 and nothing on stderr.
+
+    The reader's end of the pipe is closed before the command writes, so its first write
+    fails with EPIPE whatever the timing (independent of the CLI: the operating system's
+    pipe semantics). BrokenPipeError is an OSError, and the handler for unwritable output
+    paths used to catch it first: exit 2 with "cannot write ?: Broken pipe".
+    """
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "tens_ocp", "show", "tensegrity-link", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0, err
+    assert err == ""
