@@ -249,3 +249,26 @@ def test_output_piped_into_a_reader_that_stops_is_not_an_error():
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 0, err
     assert err == ""
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--initial-error", "1e160"], "initial_error (--initial-error)"),  # a scipy IndexError traceback
+    (["--initial-error", "1e308"], "initial_error (--initial-error)"),  # exit 1, "tau must be finite"
+    (["--length-error", "1e308"], "uncertainty (--uncertainty, --length-error"),  # OverflowError traceback
+    (["--uncertainty", "1e308"], "uncertainty (--uncertainty, --length-error"),  # exit 1, "mass must be > 0"
+    (["--anchor-error", "1e308"], "uncertainty (--uncertainty, --length-error"),  # exit 1, "G must be finite"
+    (["--disturbance", "1e308"], "disturbance (--disturbance)"),  # exit 1, "G must be finite", warnings
+    (["--bandwidth", "1e200"], "bandwidth (--bandwidth)"),  # OverflowError traceback
+])
+def test_track_option_values_that_overflow_the_law_are_usage_errors(capsys, argv, says):
+    """Finite option values so large that the controller's arithmetic overflows: exit 2 with
+    one line naming the problem and the option (the README's contract for bad input, checked
+    on the captured stderr; no numbers are compared, so there is no tolerance)."""
+    try:
+        rc = main(["track", "tensegrity-link", *argv])
+    except SystemExit as exc:
+        rc = exc.code
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith("tens-ocp: error: tensegrity-link: ") and says in err[0]

@@ -38,7 +38,7 @@ from ..gridmap import map_eval, point_eval
 from ..errors import OptionError, TensOcpError
 from ..linalg import pseudo_inverse
 from ..model import TendonModel
-from ..problem import Problem, load_problem
+from ..problem import REPRESENTABLE, Problem, load_problem
 from ..progress import progress as show_progress
 from ..solution import Solution
 from .gain import GainCheck, gain_requirement
@@ -470,7 +470,11 @@ def track(
         hold (``ḡ ≥ 1``).
     OptionError
         A control period ``1/rate_hz`` longer than the run ``T + settle_s`` (known once the
-        reference is planned).
+        reference is planned); option values that would overflow the feedback law: an
+        initial error or disturbance amplitude beyond
+        :data:`~tens_ocp.problem.REPRESENTABLE` (1e150), a bandwidth beyond its cube root,
+        model errors whose estimated model cannot be built or is not finite within it
+        along the reference.
     ValueError
         Bad options (unknown controller or allocation, the sign law in a continuous run,
         non-positive rate, wrong initial-error shape, a non-finite or negative settle
@@ -495,6 +499,13 @@ def track(
     if method.endswith("min-force") and min_tension is None:
         raise ValueError(f"allocation {method!r} needs the problem's [limits] min_tension_n")
 
+    n = prob.model.n
+    z0 = np.broadcast_to(np.asarray(initial_error, float), (n,)).copy() if np.ndim(initial_error) == 0 \
+        else np.asarray(initial_error, float)
+    if z0.shape != (n,):
+        raise ValueError(f"initial_error must be a number or have {n} entries, got shape {z0.shape}")
+    _check_size(f"{prob.name}: initial_error (--initial-error)", z0, "rad or m")
+
     if reference is None:
         from ..mintime import solve
 
@@ -507,16 +518,13 @@ def track(
     ref = reference_from_solution(reference)
     T = ref.T
     true = prob.model
-    est = true if unc.exact else TendonModel(unc.apply(prob.model_spec))
+    est = true if unc.exact else _estimated_model(prob, unc, ref)
     fy = true.yield_forces
-    n = true.n
-    z0 = np.broadcast_to(np.asarray(initial_error, float), (n,)).copy() if np.ndim(initial_error) == 0 \
-        else np.asarray(initial_error, float)
-    if z0.shape != (n,):
-        raise ValueError(f"initial_error must be a number or have {n} entries, got shape {z0.shape}")
 
     v_s, tau_s = _reference_torques(true, ref, 201)
-    d_w = dist.resolve(np.abs(tau_s).max(axis=0), T)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
+        d_w = dist.resolve(np.abs(tau_s).max(axis=0), T)
+    _check_size(f"{prob.name}: disturbance (--disturbance) amplitude", d_w.amplitude, "N·m or N")
     peak_speed = float(np.abs(v_s).max())
     # "inf" and "2" allocate as the plan does: centred on its tension box, which a
     # [limits] min_tension_n moves off f_y/2 (the same tensions for the plan's torque)
@@ -524,6 +532,10 @@ def track(
     box = plan.tension_bounds() if method in ("inf", "2") and plan.limits.min_tension_n is not None else None
     alloc = _Allocator(fy, method, min_tension, box)
     loop = _Loop(true, est, ref, None, alloc, d_w, fy)
+    w = law_spec.bandwidth_rad_s if law_spec.bandwidth_rad_s is not None else 20.0 / T
+    if w > _MAX_BANDWIDTH:  # the laws' gains reach w³ (computed torque's k_i)
+        raise OptionError(f"{prob.name}: bandwidth (--bandwidth) = {w:g} rad/s: must be at most {_MAX_BANDWIDTH:.3g} "
+                          f"rad/s, whose cube is {REPRESENTABLE:g} (larger gains overflow the feedback law)")
     if isinstance(law_spec, RobustLyapunov):
         if law_spec.gain is not None:  # given: nothing to design
             design, k_d = float("nan"), law_spec.gain
@@ -559,6 +571,55 @@ def track(
                         control_wall_s=loop.wall, allocation_wall_s=alloc.wall,
                         allocation_routes=str(alloc.rt.route_counts))
     return result
+
+
+#: Largest closed-loop bandwidth, rad/s: the laws' gains are powers of it up to the cube
+#: (computed torque's ``k_i = ω³``), which must stay within REPRESENTABLE.
+_MAX_BANDWIDTH = REPRESENTABLE ** (1.0 / 3.0)
+
+
+def _check_size(what: str, values: np.ndarray, unit: str) -> None:
+    """Refuse option values that are not finite or exceed :data:`~tens_ocp.problem.REPRESENTABLE`.
+
+    Larger values overflow the feedback law's products (gains times errors, squares of
+    speeds) into inf and NaN, which used to stop the run with a traceback or an unrelated
+    message ("tau must be finite").
+
+    Raises
+    ------
+    OptionError
+        Naming ``what`` and its largest value.
+    """
+    v = np.abs(np.asarray(values, float))
+    if v.size and not (np.all(np.isfinite(v)) and v.max() <= REPRESENTABLE):
+        raise OptionError(f"{what} = {float(v.max()):g} {unit}: must be finite and at most "
+                          f"{REPRESENTABLE:g} in magnitude (larger values overflow the feedback law)")
+
+
+def _estimated_model(prob: Problem, unc: Uncertainty, ref: Reference) -> TendonModel:
+    """The controller's model, refused when the errors make it non-physical or overflow it.
+
+    Its mass matrix, gravity terms and coupling along the reference (201 samples) must be
+    finite and within :data:`~tens_ocp.problem.REPRESENTABLE`, as a problem file's are.
+
+    Raises
+    ------
+    OptionError
+        Naming the uncertainty options and what went wrong.
+    """
+    what = f"{prob.name}: uncertainty (--uncertainty, --length-error, --anchor-error: {unc.describe()})"
+    try:
+        est = TendonModel(unc.apply(prob.model_spec))
+        q, v, _ = ref.sample(np.linspace(0.0, ref.T, 201))
+        M, V, g, G = _parts_on(est, q, v)
+    except (OverflowError, ValueError, TensOcpError) as exc:
+        raise OptionError(f"{what}: the estimated model cannot be built: {exc}") from None
+    for name, x in (("M", M), ("g", g), ("G", G)):
+        x = np.abs(np.asarray(x, float))
+        if not (np.all(np.isfinite(x)) and x.max(initial=0.0) <= REPRESENTABLE):
+            raise OptionError(f"{what}: the estimated model's {name} along the reference is not finite or "
+                              f"exceeds {REPRESENTABLE:g}: the errors are too large")
+    return est
 
 
 def _check_reference(prob: Problem, reference: Solution) -> None:
