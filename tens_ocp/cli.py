@@ -275,9 +275,11 @@ def _parse_disturbance(text: str | None):
 
     if text is None:
         return None
-    frac, _, freq = text.partition("@")
+    frac, at, freq = text.partition("@")
     try:
-        return Disturbance(fraction=float(frac), frequency_hz=float(freq) if freq else None)
+        if at and not freq.strip():  # "0.1@": a frequency was announced but not given
+            raise ValueError("no frequency after '@'")
+        return Disturbance(fraction=float(frac), frequency_hz=float(freq) if at else None)
     except ValueError as exc:
         raise ValueError(f"--disturbance {text!r}: expected FRACTION or FRACTION@HZ ({exc})") from None
 

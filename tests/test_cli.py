@@ -203,6 +203,8 @@ def test_track_options_out_of_range_name_the_option(argv, option, capsys):
     (["track", "tensegrity-link", "--uncertainty", "nan"], "argument --uncertainty"),
     (["track", "tensegrity-link", "--anchor-error", "-0.1"], "uncertainty 'anchor' must be >= 0"),
     (["track", "tensegrity-link", "--disturbance", "0.1@-3"], "--disturbance '0.1@-3'"),
+    # an '@' without a frequency ran silently with the default 4/T
+    (["track", "tensegrity-link", "--disturbance", "0.1@"], "--disturbance '0.1@'"),
     (["track", "tensegrity-link", "--controller", "robust", "--anti-windup"], "--anti-windup applies to"),
     (["track", "tensegrity-link", "--controller", "robust", "--robust-input", "sign"], "give --rate-hz"),
     (["track", "tensegrity-link", "--allocation", "inf-min-force"], "needs [limits] min_tension_n"),
