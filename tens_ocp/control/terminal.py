@@ -911,6 +911,15 @@ def _lqg_loop(nd: _Normalized, Q0: np.ndarray, lam: float) -> _LqgPoint | None:
     return float(np.linalg.eigvalsh(cl.output_covariance).max()), cl.energy, (Ac, Bc, Cc), cl
 
 
+def _lambda_scale(nd: _Normalized) -> float:
+    """The natural scale ``(‖A‖₂ / ‖B_u‖₂)²`` of the output weight λ (normalized data), 1
+    when either norm is zero or the ratio is not finite."""
+    a = float(np.linalg.norm(nd.A, 2))
+    b = float(np.linalg.norm(nd.Bu, 2))
+    scale = (a / b) ** 2 if a > 0.0 and b > 0.0 else 1.0
+    return scale if math.isfinite(scale) and scale > 0.0 else 1.0
+
+
 def _lqg_proxy(nd: _Normalized, Q0: np.ndarray) -> tuple[np.ndarray, float] | None:
     """State covariance and energy of an LQG design that (nearly) meets the bound.
 
@@ -922,7 +931,7 @@ def _lqg_proxy(nd: _Normalized, Q0: np.ndarray) -> tuple[np.ndarray, float] | No
     if zero is not None and zero[0] <= 1.0:
         return zero[3].covariance[: nd.A.shape[0], : nd.A.shape[0]], zero[1]
     lo = hi = None
-    lam = 1.0
+    lam = _lambda_scale(nd)  # the input units' scale of λ (as in lqg_design)
     for _ in range(40):
         r = _lqg_loop(nd, Q0, lam)
         if r is None:
@@ -1249,8 +1258,14 @@ def lqg_design(
     if zero is not None and zero[0] <= 1.0:
         return finish(0.0, zero[1], "optimal")
     lo, hi = None, None
-    lam = 1.0
-    for _ in range(42):  # bracket over 1e-20 … 1e20
+    # λ weighs z² (units of Ω, 1 here) against uᵀu, so its scale is that of the inputs:
+    # u ~ ‖A‖ x / ‖B_u‖ moves the state at its own rate. The LQG at (B_u, λ) is the one at
+    # (c B_u, λ / c²), so bracketing 1e-20 … 1e20 times this scale makes the search
+    # independent of the input units (a fixed 1e-20 … 1e20 declared a plant infeasible
+    # whose actuators need λ > 1e20 in their units, e.g. B_u ~ 1e-12).
+    lam0 = _lambda_scale(nd)
+    lam = lam0
+    for _ in range(42):  # bracket over 1e-20 … 1e20 times λ₀
         r = evaluate(lam)
         if r is None:
             raise SolverError(
@@ -1267,7 +1282,7 @@ def lqg_design(
             if lo is not None:
                 break
             lam /= 10.0
-        if not 1e-20 <= lam <= 1e20:
+        if not 1e-20 * lam0 <= lam <= 1e20 * lam0:
             break
     if hi is None:
         r = evaluate(lo)  # type: ignore[arg-type]
@@ -1280,7 +1295,7 @@ def lqg_design(
             Om,
         )
     if lo is None:
-        # bound inactive down to λ = 1e-20: the gap is at most λ Ω
+        # bound inactive down to λ = 1e-20 λ₀: the gap is at most λ Ω
         r = evaluate(hi)
         return finish(hi, r[1] + hi * (r[0] - 1.0), "optimal")  # type: ignore[index]
     best_lower = -math.inf
