@@ -203,6 +203,8 @@ def test_track_options_out_of_range_name_the_option(argv, option, capsys):
     (["track", "tensegrity-link", "--uncertainty", "nan"], "argument --uncertainty"),
     (["track", "tensegrity-link", "--anchor-error", "-0.1"], "uncertainty 'anchor' must be >= 0"),
     (["track", "tensegrity-link", "--disturbance", "0.1@-3"], "--disturbance '0.1@-3'"),
+    # an '@' without a frequency ran silently with the default 4/T
+    (["track", "tensegrity-link", "--disturbance", "0.1@"], "--disturbance '0.1@'"),
     (["track", "tensegrity-link", "--controller", "robust", "--anti-windup"], "--anti-windup applies to"),
     (["track", "tensegrity-link", "--controller", "robust", "--robust-input", "sign"], "give --rate-hz"),
     (["track", "tensegrity-link", "--allocation", "inf-min-force"], "needs [limits] min_tension_n"),
@@ -230,3 +232,45 @@ def test_an_output_path_that_cannot_be_written_is_a_usage_error(tmp_path, capsys
     f.write_text("")
     assert main(["figure", "fig7a", "--out", str(f)]) == 2
     assert f"cannot write {f}" in capsys.readouterr().err
+
+
+def test_output_piped_into_a_reader_that_stops_is_not_an_error():
+    """``tens-ocp show NAME --json | head -c 10``: exit 0 and nothing on stderr.
+
+    The reader's end of the pipe is closed before the command writes, so its first write
+    fails with EPIPE whatever the timing (independent of the CLI: the operating system's
+    pipe semantics). BrokenPipeError is an OSError, and the handler for unwritable output
+    paths used to catch it first: exit 2 with "cannot write ?: Broken pipe".
+    """
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "tens_ocp", "show", "tensegrity-link", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0, err
+    assert err == ""
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--initial-error", "1e160"], "initial_error (--initial-error)"),  # a scipy IndexError traceback
+    (["--initial-error", "1e308"], "initial_error (--initial-error)"),  # exit 1, "tau must be finite"
+    (["--length-error", "1e308"], "uncertainty (--uncertainty, --length-error"),  # OverflowError traceback
+    (["--uncertainty", "1e308"], "uncertainty (--uncertainty, --length-error"),  # exit 1, "mass must be > 0"
+    (["--anchor-error", "1e308"], "uncertainty (--uncertainty, --length-error"),  # exit 1, "G must be finite"
+    (["--disturbance", "1e308"], "disturbance (--disturbance)"),  # exit 1, "G must be finite", warnings
+    (["--bandwidth", "1e200"], "bandwidth (--bandwidth)"),  # OverflowError traceback
+])
+def test_track_option_values_that_overflow_the_law_are_usage_errors(capsys, argv, says):
+    """Finite option values so large that the controller's arithmetic overflows: exit 2 with
+    one line naming the problem and the option (the README's contract for bad input, checked
+    on the captured stderr; no numbers are compared, so there is no tolerance)."""
+    try:
+        rc = main(["track", "tensegrity-link", *argv])
+    except SystemExit as exc:
+        rc = exc.code
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith("tens-ocp: error: tensegrity-link: ") and says in err[0]
