@@ -1382,9 +1382,39 @@ def static_tensions(
         raise InfeasibleError(
             f"the equilibrium tensions closest to the target leave tendon {model.tendon_names[k]!r} at "
             f"{t[k]:.4g} N (≤ {min_tension_n:g} N); null-space dimension {G_perp.shape[1]}. "
-            "Give a target_n with more pretension or a different network"
+            + _pretension_advice(G, t0, target, min_tension_n, model.tendon_names)
         )
     return t
+
+
+def _pretension_advice(G: np.ndarray, t0: np.ndarray, target: np.ndarray, min_tension_n: float,
+                       names: Sequence[str]) -> str:
+    """What target makes every equilibrium tension exceed ``min_tension_n`` at a
+    configuration with particular tensions ``t0`` (:func:`static_tensions`), for the
+    refused ``target``.
+
+    Every equilibrium is ``t0 + σ`` with σ a self-stress (G σ = 0). With the network's most
+    uniform self-stress ``s`` (:func:`~tens_ocp.model.analysis.self_stress`, mean 1, every
+    entry > 0 where one exists) ``t0 + c s`` exceeds the minimum for every
+    ``c > c_min = max_i (min_tension_n − t0_i)/s_i``; the advice names c_min and the target
+    ``t0 + c s`` with the refused target's mean pretension ``c = mean(target − t0)``, or
+    ``1.1 c_min`` if that is larger. More uniform pretension need not help: its
+    projection on the null space can lower a tendon further (a two-link arm on six cables,
+    measured: a uniform 60 N target left a tendon at −4.2 N, 150 N at −9.5 N).
+    """
+    from ..model.analysis import self_stress
+
+    ss = self_stress(G)
+    if not ss.exists:
+        return ("The network has no positive self-stress here (an LP): no equilibrium keeps every tendon "
+                "taut; a different network is needed")
+    s = ss.tensions
+    c_min = float(np.max((min_tension_n - t0) / s))
+    c = max(1.1 * c_min, float(np.mean(target - t0)))
+    advised = t0 + (c if c > 0 else 1.0) * s
+    listed = ", ".join(f"{n}: {x:.4g}" for n, x in zip(names, advised))
+    return (f"The network's most uniform self-stress s (an LP; mean 1, least {ss.margin:.3g}) gives every tendon "
+            f"more than {min_tension_n:g} N in t = G⁺g + c s for c > {c_min:.6g}: e.g. target_n = [{listed}] N")
 
 
 NodeAxis = tuple[str, int]

@@ -136,3 +136,101 @@ def test_unstable_mode_no_controller_can_reach_is_infeasible_for_every_method(wh
     for d in runs:
         assert d.status.value == "infeasible", d.message
         assert f"not {'detectable' if which == 'undetectable' else 'stabilizable'}" in d.message
+
+
+_SIX_CABLE_ARM = """
+[model]
+dimension = 2
+gravity_m_per_s2 = [0.0, -3.7]
+[[model.anchors]]
+name = "o"
+position_m = [0.0, 0.0]
+[[model.anchors]]
+name = "l"
+position_m = [-0.5, 0.1]
+[[model.anchors]]
+name = "r"
+position_m = [0.6, -0.1]
+[[model.anchors]]
+name = "ll"
+position_m = [-1.0, -0.3]
+[[model.anchors]]
+name = "rr"
+position_m = [1.1, -0.3]
+[[model.bars]]
+name = "a"
+base = "o"
+length_m = 0.7
+mass_kg = 1.5
+[[model.bars]]
+name = "b"
+base = "a.tip"
+length_m = 0.5
+mass_kg = 0.8
+[[model.tendons]]
+name = "t1"
+from = "a@0.5"
+to = "l"
+[[model.tendons]]
+name = "t2"
+from = "a@0.5"
+to = "r"
+[[model.tendons]]
+name = "t3"
+from = "b.tip"
+to = "ll"
+[[model.tendons]]
+name = "t4"
+from = "b.tip"
+to = "rr"
+[[model.tendons]]
+name = "t5"
+from = "b@0.3"
+to = "r"
+[[model.tendons]]
+name = "t6"
+from = "b@0.6"
+to = "l"
+[limits]
+yield_force_n = 250.0
+[path]
+kind = "joint-line"
+start_deg = [30.0, 50.0]
+end_deg = [80.0, 110.0]
+"""
+
+
+def test_static_tensions_advice_is_a_target_that_works(tmp_path) -> None:
+    """A two-link arm on six cables at (80°, 110°): a uniform target (60 N, and 150 N)
+    leaves a cable slack (its null-space projection lowers it), though a positive
+    self-stress exists. The error's advice had been "more pretension"; it now gives
+    c_min of t = G⁺g + c s along the most uniform self-stress s. Checked against an LP
+    solved here (scipy, max μ with G s = 0, s ≥ μ, Σ s = m) and by the advised target,
+    which must give an equilibrium (G t = g to round-off) with every cable taut."""
+    import re
+
+    from scipy.optimize import linprog
+
+    from tens_ocp.problem import load_problem
+
+    f = tmp_path / "arm6.toml"
+    f.write_text(_SIX_CABLE_ARM)
+    model = load_problem(str(f)).model
+    q = np.radians([80.0, 110.0])
+    for level in (60.0, 150.0):
+        with pytest.raises(InfeasibleError, match="more uniform|self-stress") as err:
+            static_tensions(model, q, target_n=np.full(6, level))
+    G, g = np.array(model.G(q), float), np.array(model.g(q), float).ravel()
+    m = G.shape[1]
+    res = linprog(np.r_[np.zeros(m), -1.0], A_ub=np.hstack([-np.eye(m), np.ones((m, 1))]), b_ub=np.zeros(m),
+                  A_eq=np.vstack([np.hstack([G, np.zeros((2, 1))]), np.r_[np.ones(m), 0.0]]),
+                  b_eq=np.r_[np.zeros(2), m], bounds=[(0, None)] * m + [(None, None)], method="highs")
+    assert res.status == 0 and res.x[-1] > 0.1  # a positive self-stress (measured least 0.38 of the mean)
+    s = res.x[:m]
+    t0 = np.linalg.pinv(G) @ g
+    c_min = float(np.max(-t0 / s))
+    said = float(re.search(r"for c > ([-0-9.e+]+)", str(err.value)).group(1))
+    assert said == pytest.approx(c_min, rel=1e-5)  # printed to 6 significant digits (the LP optimum is unique here)
+    t = static_tensions(model, q, target_n=t0 + 1.1 * c_min * s)
+    assert t.min() > 0.0
+    np.testing.assert_allclose(G @ t, g, atol=1e-9 * np.abs(G).max() * np.abs(t).max())
