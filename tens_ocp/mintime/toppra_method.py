@@ -6,8 +6,9 @@ allocations) is handed over per grid point as a canonical linear constraint
 
 .. math::  a_i u + b_i x + c_i = v, \\qquad F v \\le 0
 
-with ``a_i = α``, ``b_i = β``, ``c_i = −γ`` (rows padded to a common count) and
-``F = I``. toppra's TOPPRA algorithm with the seidel solver computes the profile on the
+with ``a_i = α``, ``b_i = β``, ``c_i = −γ`` (rows padded to a common count; a polygon
+of more than :data:`PRUNE_ROWS` rows without its redundant ones, :func:`_essential_rows`)
+and ``F = I``. toppra's TOPPRA algorithm with the seidel solver computes the profile on the
 grid; its duration (constant-acceleration parametrizer) is the reported T.
 
 toppra's solvers work with absolute tolerances (1e-10 … 1e-5 on ṡ² and s̈), so the
@@ -68,19 +69,26 @@ class ToppraOptions:
             raise ValueError(f"discretization must be one of {DISCRETIZATIONS}, got {self.discretization!r}")
 
 
-def polygon_constraint(polys, discretization: str = "interpolation", speed2_scale: float = 1.0):
+def polygon_constraint(polys, discretization: str = "interpolation", speed2_scale: float = 1.0,
+                       mvc: np.ndarray | None = None):
     """A toppra ``LinearConstraint`` from per-grid-point half-planes (see module doc), in
-    units of ``speed2_scale`` for both ṡ² and s̈ (σ of the module doc)."""
+    units of ``speed2_scale`` for both ṡ² and s̈ (σ of the module doc); ``mvc``: the
+    polygons' largest speeds² if known (:func:`~tens_ocp.region.top_of`), for
+    :func:`_essential_rows`."""
     import toppra.constraint as tc
 
-    K = max(len(hp.alpha) for hp in polys)
+    if mvc is None:
+        mvc = [None] * len(polys)
+    rows = [_essential_rows(hp, b_max) if len(hp.alpha) > PRUNE_ROWS else (hp.alpha, hp.beta, hp.gamma)
+            for hp, b_max in zip(polys, mvc)]
+    K = max(len(al) for al, _, _ in rows)
     N = len(polys)
     A = np.zeros((N, K))
     B = np.zeros((N, K))
     C = -np.ones((N, K))  # padding rows: 0·u + 0·x − 1 ≤ 0
-    for k, hp in enumerate(polys):
-        r = len(hp.alpha)
-        A[k, :r], B[k, :r], C[k, :r] = hp.alpha, hp.beta, -hp.gamma / speed2_scale
+    for k, (al, be, ga) in enumerate(rows):
+        r = len(al)
+        A[k, :r], B[k, :r], C[k, :r] = al, be, -ga / speed2_scale
 
     class _Polygon(tc.LinearConstraint):
         def __init__(self) -> None:
@@ -99,6 +107,48 @@ def polygon_constraint(polys, discretization: str = "interpolation", speed2_scal
             return A, B, C, np.eye(K), np.zeros(K), None, None
 
     return _Polygon()
+
+
+#: Polygons with more rows than this are handed to toppra without their redundant rows
+#: (:func:`_essential_rows`); n ≤ 2 polygons have at most 2m + 1 rows, n ≥ 3 ones up to
+#: hundreds (the zonotope's facets, most not touching the section).
+PRUNE_ROWS = 16
+
+
+def _essential_rows(hp, b_max: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows of ``hp`` that touch it: those tight (to 1e-9 relative) at one of its
+    vertices, the others being redundant; all of them where the vertices are not found
+    (an unbounded polygon, none strictly inside at half its top speed², Qhull failing).
+
+    The same polygon, so the same toppra problem, except for toppra's own numerics: its
+    seidel 2-D LPs found a five-coordinate arm's controllable set empty at s ≈ 0.2525
+    at N = 500, 999, 1000 and 2000 (polygons of 37–229 rows, most redundant), and solve it
+    on the essential rows (5–15), T within 1e-3 of the phase plane's at N = 1000.
+    Qhull's half-space intersection gives the vertices (from a point inside, at half the
+    polygon's top speed² ``b_max``, computed here if not given), ~0.2 ms a polygon of 229
+    rows.
+    """
+    from scipy.spatial import HalfspaceIntersection, QhullError
+
+    from ..region import top_of
+
+    every = (hp.alpha, hp.beta, hp.gamma)
+    b = 0.5 * (top_of(hp).b_max if b_max is None else b_max)
+    if not (np.isfinite(b) and b > 0.0):
+        return every
+    lo, hi = hp.accel_bounds(b)
+    if not lo < hi:
+        return every
+    try:
+        V = HalfspaceIntersection(np.column_stack([hp.alpha, hp.beta, -hp.gamma]),
+                                  np.array([0.5 * (lo + hi), b])).intersections
+    except (QhullError, ValueError):
+        return every
+    if not np.all(np.isfinite(V)):
+        return every
+    slack = hp.gamma[:, None] - (np.outer(hp.alpha, V[:, 0]) + np.outer(hp.beta, V[:, 1]))
+    keep = slack.min(axis=1) <= 1e-9 * (1.0 + np.abs(hp.gamma) + np.abs(V).max())
+    return hp.alpha[keep], hp.beta[keep], hp.gamma[keep]
 
 
 def _toppra_path(path):
@@ -180,7 +230,7 @@ def solve(problem: Problem, options: ToppraOptions | None = None) -> Solution:
     mvc = np.array([_top(hp) for hp in polys])
     sigma = _speed2_unit(polys)
     root = np.sqrt(sigma)
-    constraint = polygon_constraint(polys, opts.discretization, sigma)
+    constraint = polygon_constraint(polys, opts.discretization, sigma, mvc)
     inst = ta.TOPPRA([constraint], _toppra_path(problem.path), gridpoints=grid, solver_wrapper="seidel",
                      parametrizer="ParametrizeConstAccel")
     sd0, sd1 = problem.boundary.start_speed_per_s, problem.boundary.end_speed_per_s

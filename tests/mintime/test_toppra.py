@@ -15,6 +15,7 @@ import pytest
 
 from tens_ocp.mintime import solve
 from tens_ocp.problem import load_problem
+from tens_ocp.region import HalfPlanes
 
 
 @pytest.mark.parametrize("name,allocation", [("tensegrity-link", "inf"), ("tensegrity-link-vertical", "2"),
@@ -112,3 +113,34 @@ def test_an_empty_controllable_set_is_no_proof_of_infeasibility():
     assert own.stats["toppra_infeasible_at"] == pytest.approx(0.5866, abs=1e-3)
     tp = solve(prob, method="toppra", grid=1000)
     assert tp.status.value == "failed" and f"the phase-plane method finds T = {pp.T:.6g} s" in tp.message
+
+
+def test_redundant_rows_are_left_out_exactly_and_toppra_then_solves():
+    """``arm5-redundant-rows-toppra.toml`` (stress round 13): five coordinates, polygons of
+    37–229 rows, most of them redundant. toppra's seidel LPs had found its controllable
+    set empty at s ≈ 0.2525 (N = 500, 999, 1000, 2000) where the phase plane, convex,
+    collocation and an independent TOPP find a maneuver. The rows handed over are now the
+    essential ones: checked to be the same polygon (the same top and a-range at five
+    speeds², against the region's own exact polygon), and toppra then solves it; its T
+    against the convex method's on the same grid (both first order: toppra measured
+    2.0e-3 below the phase plane at N = 500, convex 3e-5 above; 5e-3)."""
+    from tens_ocp.mintime import toppra_method
+    from tens_ocp.mintime.common import make_region
+    from tens_ocp.region import top_of
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm5-redundant-rows-toppra.toml"))
+    _, _, polys = make_region(prob, np.linspace(0.0, 1.0, 500))  # as toppra's grid builds them
+    many = [hp for hp in polys if len(hp.alpha) > toppra_method.PRUNE_ROWS]
+    assert len(many) > 100
+    for hp in many[::10]:
+        al, be, ga = toppra_method._essential_rows(hp)
+        assert len(al) < len(hp.alpha)
+        top = top_of(hp)
+        kept = HalfPlanes(al, be, ga)
+        assert top_of(kept).b_max == pytest.approx(top.b_max, rel=1e-12)
+        for b in np.linspace(0.0, top.b_max, 5):
+            assert kept.accel_bounds(b) == pytest.approx(hp.accel_bounds(b), rel=1e-12, abs=1e-12)
+    tp = solve(prob, method="toppra", grid=500)
+    assert tp.ok, tp.message
+    cv = solve(prob, method="convex", grid=500)
+    assert tp.T == pytest.approx(cv.T, rel=5e-3)
