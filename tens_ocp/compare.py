@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import TensOcpError
 from .problem import Problem
+from .resimulate import DIVERGED, SEGMENTS
 from .solution import Solution
 
 __all__ = ["CompareEntry", "CompareResult", "compare", "write_compare", "REFERENCE_METHOD"]
@@ -84,6 +85,14 @@ class CompareResult:
                 rs = f"{max(e.resim['end_position_error'], e.resim['end_velocity_error']):.1e}"
             lines.append(f"{s.method:<13}{s.status.value:<11}{T:>13}{dp:>11}{s.stats.get('wall_s', float('nan')):>10.3f}"
                          f"{(str(it) if it is not None else '-'):>10}{viol:>10}{rs:>15}")
+        anchored = [(e.solution.method, e.resim["segment_deviation"]) for e in self.entries
+                    if e.resim and np.isfinite(e.resim.get("segment_deviation", np.nan))]
+        if anchored:  # the open loop diverged: say so, with the re-anchored check
+            lines.append(f"resim: the open loop went more than {100 * DIVERGED:g} % of the motion off the plan "
+                         "(an unstable open loop amplifies every small error).")
+            lines.append(f"       Re-simulated in {SEGMENTS} stretches of the grid, each from the plan's state at its "
+                         "start, the largest deviation (rad or m) at a stretch's end: "
+                         + ", ".join(f"{m} {d:.1e}" for m, d in anchored))
         return "\n".join(lines)
 
 

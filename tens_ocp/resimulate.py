@@ -41,6 +41,16 @@ class Resimulation:
     success : bool
         The integrator reached T.
     message : str
+    segment_deviation : float
+        Where the open loop went further than :data:`DIVERGED` (1 %) of the motion from
+        the plan: the largest deviation of q from the plan at the ends of
+        :data:`SEGMENTS` (20) stretches, each re-simulated from the plan's state at its
+        start (rad or m); nan otherwise. An unstable open loop amplifies every small
+        error of the tensions' interpolation, whatever the solution's accuracy (a six-link
+        arm: ~100 times every 0.05 s, 92 rad off at the end of a 0.41 s maneuver, alike for
+        all four methods; re-anchored, 3.5e-4 rad with the phase plane's tensions at
+        N = 1000): re-anchored, the re-simulation measures the solution again.
+        ``tens-ocp track`` follows the plan in closed loop.
     """
 
     t: np.ndarray
@@ -52,6 +62,7 @@ class Resimulation:
     max_path_distance: float
     success: bool
     message: str
+    segment_deviation: float = float("nan")
 
     def summary(self) -> dict[str, float | bool | str]:
         """JSON-friendly scalars."""
@@ -60,6 +71,7 @@ class Resimulation:
             "end_velocity_error": self.end_velocity_error,
             "max_trajectory_deviation": self.max_trajectory_deviation,
             "max_path_distance": self.max_path_distance,
+            "segment_deviation": self.segment_deviation,
             "success": self.success,
         }
 
@@ -88,17 +100,53 @@ def resimulate(solution: Solution, *, rtol: float = 1e-10, atol: float = 1e-12) 
         raise TensOcpError("the solution does not carry its problem; solve it with tens_ocp.solve")
     model, path = prob.model, prob.path
     t_grid, tens = solution.t, solution.tensions
-    q0 = path(0.0)
-    qd0 = path(0.0, 1) * solution.sd[0]
-
     n = model.n
-    fd = model.dynamics_parts
-    # Tensions are linear in time on each grid interval: integrate interval by interval so
-    # that the integrator never steps across a kink of the input.
-    x = np.concatenate([q0, qd0])
-    ts, xs = [0.0], [x]
-    ok, message = True, "reached T"
-    for k in range(t_grid.size - 1):
+
+    def planned(k: int) -> np.ndarray:  # the plan's state at grid point k
+        return np.concatenate([path(float(solution.s[k])), path(float(solution.s[k]), 1) * solution.sd[k]])
+
+    ts_arr, X, message = _integrate(model.dynamics_parts, t_grid, tens, planned(0), 0, t_grid.size - 1,
+                                    rtol, atol)
+    q, qd = X[:, :n], X[:, n:]
+    if message:
+        inf = float("inf")
+        return Resimulation(ts_arr, q, qd, inf, inf, inf, inf, False, message)
+    q_end, qd_end = path(1.0), path(1.0, 1) * solution.sd[-1]
+    # planned motion at the same times: q(s(t)) with s(t) from the solution's t(s)
+    s_plan = np.interp(ts_arr, t_grid, solution.s)
+    q_plan = path.evaluate(s_plan)[0]
+    worst = float(np.abs(q - q_plan).max())
+    motion = float(np.ptp(path.evaluate(np.linspace(0.0, 1.0, 201))[0], axis=0).max())
+    segment = float("nan")
+    if worst > DIVERGED * max(motion, 1e-300):
+        segment = _segment_deviation(model.dynamics_parts, t_grid, tens, planned, n, rtol, atol)
+    return Resimulation(
+        t=ts_arr, q=q, qd=qd,
+        end_position_error=float(np.abs(q[-1] - q_end).max()),
+        end_velocity_error=float(np.abs(qd[-1] - qd_end).max()),
+        max_trajectory_deviation=worst,
+        max_path_distance=_path_distance(q, path),
+        success=True, message="reached T", segment_deviation=segment,
+    )
+
+
+#: Open-loop deviation, as a fraction of the motion (the largest range of a coordinate along
+#: the path), beyond which :func:`resimulate` also re-simulates in re-anchored segments.
+DIVERGED = 0.01
+#: Segments of the re-anchored re-simulation (:attr:`Resimulation.segment_deviation`).
+SEGMENTS = 20
+
+
+def _integrate(fd, t_grid: np.ndarray, tens: np.ndarray, x0: np.ndarray, k0: int, k1: int,
+               rtol: float, atol: float) -> tuple[np.ndarray, np.ndarray, str]:
+    """The forward dynamics from state ``x0`` at grid point ``k0`` to ``k1`` with the
+    tensions linear in time on each grid interval, integrated interval by interval so that
+    the integrator never steps across a kink of the input. Returns the times and states at
+    the grid points reached, and "" or the integrator's failure."""
+    n = x0.size // 2
+    x = np.asarray(x0, float)
+    ts, xs = [float(t_grid[k0])], [x]
+    for k in range(k0, k1):
         ta, tb = float(t_grid[k]), float(t_grid[k + 1])
         if tb <= ta:
             continue
@@ -111,28 +159,26 @@ def resimulate(solution: Solution, *, rtol: float = 1e-10, atol: float = 1e-12) 
 
         seg = solve_ivp(rhs, (ta, tb), x, method="DOP853", rtol=rtol, atol=atol, first_step=tb - ta)
         if not seg.success:
-            ok, message = False, f"integration failed at t = {ta:.6g} s: {seg.message}"
-            break
+            return np.array(ts), np.array(xs), f"integration failed at t = {ta:.6g} s: {seg.message}"
         x = seg.y[:, -1]
         ts.append(tb)
         xs.append(x)
-    ts_arr, X = np.array(ts), np.array(xs)
-    q, qd = X[:, :n], X[:, n:]
-    q_end, qd_end = path(1.0), path(1.0, 1) * solution.sd[-1]
-    if not ok:
-        inf = float("inf")
-        return Resimulation(ts_arr, q, qd, inf, inf, inf, inf, False, message)
-    # planned motion at the same times: q(s(t)) with s(t) from the solution's t(s)
-    s_plan = np.interp(ts_arr, t_grid, solution.s)
-    q_plan = path.evaluate(s_plan)[0]
-    return Resimulation(
-        t=ts_arr, q=q, qd=qd,
-        end_position_error=float(np.abs(q[-1] - q_end).max()),
-        end_velocity_error=float(np.abs(qd[-1] - qd_end).max()),
-        max_trajectory_deviation=float(np.abs(q - q_plan).max()),
-        max_path_distance=_path_distance(q, path),
-        success=True, message=message,
-    )
+    return np.array(ts), np.array(xs), ""
+
+
+def _segment_deviation(fd, t_grid: np.ndarray, tens: np.ndarray, planned, n: int, rtol: float,
+                       atol: float) -> float:
+    """Largest deviation of q from the plan at the ends of :data:`SEGMENTS` stretches of
+    grid intervals, each re-simulated from the plan's state at its start (nan if one
+    fails)."""
+    cuts = np.unique(np.linspace(0, t_grid.size - 1, SEGMENTS + 1).round().astype(int))
+    worst = 0.0
+    for k0, k1 in zip(cuts[:-1], cuts[1:]):
+        _, X, message = _integrate(fd, t_grid, tens, planned(int(k0)), int(k0), int(k1), rtol, atol)
+        if message:
+            return float("nan")
+        worst = max(worst, float(np.abs(X[-1, :n] - planned(int(k1))[:n]).max()))
+    return worst
 
 
 def _path_distance(q: np.ndarray, path, samples: int = 2001) -> float:

@@ -8,6 +8,9 @@ perturbed on purpose must show a large end error.
 from __future__ import annotations
 
 import json
+import math
+
+import numpy as np
 
 import pytest
 
@@ -63,3 +66,37 @@ def test_compare_rejects_unknown_method():
 def test_compare_needs_a_problem_or_all(capsys):
     assert main(["compare"]) == 2
     assert "compare needs one problem" in capsys.readouterr().err
+
+
+def test_an_unstable_open_loop_is_also_resimulated_in_re_anchored_stretches():
+    """A six-link arm (``mintime/data/arm6-unstable-open-loop.toml``, stress round 13)
+    whose open loop is unstable: driven by the convex solution's tensions it ends 127 rad
+    off at N = 200 (every method alike, 92 rad with the phase plane's at N = 1000).
+    Re-anchored at the plan's state every 1/20 of the grid the deviation stays small, and
+    it shrinks with shorter stretches (10, 20, 40 of them: measured 4.3e-3, 5.5e-4,
+    4.0e-4 rad), as an amplified local error must; on the stable tensegrity link the
+    re-anchored check is not needed and not made."""
+    import importlib
+    from pathlib import Path
+
+    rs = importlib.import_module("tens_ocp.resimulate")
+    prob = load_problem(str(Path(__file__).parent / "mintime" / "data" / "arm6-unstable-open-loop.toml"))
+    sol = solve(prob, method="convex", grid=200)
+    assert sol.ok
+    r = resimulate(sol)
+    assert r.success and r.max_trajectory_deviation > 1.0  # rad: diverged
+    assert 0.0 < r.segment_deviation < 1e-2
+    path, n = prob.path, prob.model.n
+
+    def planned(k):
+        return np.concatenate([path(float(sol.s[k])), path(float(sol.s[k]), 1) * sol.sd[k]])
+
+    devs = []
+    for segments in (10, 40):
+        old, rs.SEGMENTS = rs.SEGMENTS, segments
+        try:
+            devs.append(rs._segment_deviation(prob.model.dynamics_parts, sol.t, sol.tensions, planned, n, 1e-10, 1e-12))
+        finally:
+            rs.SEGMENTS = old
+    assert devs[0] > r.segment_deviation > devs[1]
+    assert math.isnan(resimulate(solve(load_problem("tensegrity-link"), grid=200)).segment_deviation)
