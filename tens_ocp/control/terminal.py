@@ -912,11 +912,15 @@ def _lqg_loop(nd: _Normalized, Q0: np.ndarray, lam: float) -> _LqgPoint | None:
 
 
 def _lambda_scale(nd: _Normalized) -> float:
-    """The natural scale ``(‖A‖₂ / ‖B_u‖₂)²`` of the output weight λ (normalized data), 1
-    when either norm is zero or the ratio is not finite."""
-    a = float(np.linalg.norm(nd.A, 2))
+    """The natural scale ``(max(‖A‖₂, 1) / ‖B_u‖₂)²`` of the output weight λ (normalized
+    data), 1 when ‖B_u‖ is zero or the ratio is not finite.
+
+    ‖A‖ is floored at 1 (the former λ₀ = 1 for unit inputs): a nearly static plant
+    (‖A‖ ~ 1e-10) had put the whole bracket where the control Riccati equation has no
+    numerical solution, and lqg_design raised where λ = 1 had given the optimum."""
+    a = max(float(np.linalg.norm(nd.A, 2)), 1.0)
     b = float(np.linalg.norm(nd.Bu, 2))
-    scale = (a / b) ** 2 if a > 0.0 and b > 0.0 else 1.0
+    scale = (a / b) ** 2 if b > 0.0 else 1.0
     return scale if math.isfinite(scale) and scale > 0.0 else 1.0
 
 
@@ -1382,39 +1386,37 @@ def static_tensions(
         raise InfeasibleError(
             f"the equilibrium tensions closest to the target leave tendon {model.tendon_names[k]!r} at "
             f"{t[k]:.4g} N (≤ {min_tension_n:g} N); null-space dimension {G_perp.shape[1]}. "
-            + _pretension_advice(G, t0, target, min_tension_n, model.tendon_names)
+            + _pretension_advice(t0, G_perp, min_tension_n, model.yield_forces, model.tendon_names)
         )
     return t
 
 
-def _pretension_advice(G: np.ndarray, t0: np.ndarray, target: np.ndarray, min_tension_n: float,
+def _pretension_advice(t0: np.ndarray, G_perp: np.ndarray, min_tension_n: float, fy: np.ndarray,
                        names: Sequence[str]) -> str:
-    """What target makes every equilibrium tension exceed ``min_tension_n`` at a
-    configuration with particular tensions ``t0`` (:func:`static_tensions`), for the
-    refused ``target``.
+    """Which target :func:`static_tensions` would accept at a configuration with particular
+    tensions ``t0`` and null-space basis ``G_perp``: the equilibrium ``t0 + G⊥ η`` farthest
+    inside ``(min_tension_n, f_y)`` (an LP: max m with ``min + m ≤ t ≤ f_y − m``), as a
+    ``target_n`` to pass (its own projection), or that none exists.
 
-    Every equilibrium is ``t0 + σ`` with σ a self-stress (G σ = 0). With the network's most
-    uniform self-stress ``s`` (:func:`~tens_ocp.model.analysis.self_stress`, mean 1, every
-    entry > 0 where one exists) ``t0 + c s`` exceeds the minimum for every
-    ``c > c_min = max_i (min_tension_n − t0_i)/s_i``; the advice names c_min and the target
-    ``t0 + c s`` with the refused target's mean pretension ``c = mean(target − t0)``, or
-    ``1.1 c_min`` if that is larger. More uniform pretension need not help: its
-    projection on the null space can lower a tendon further (a two-link arm on six cables,
-    measured: a uniform 60 N target left a tendon at −4.2 N, 150 N at −9.5 N).
+    More uniform pretension need not help: its projection on the null space can lower a
+    tendon further (a two-link arm on six cables, measured: a uniform 60 N target left a
+    tendon at −4.2 N, 150 N at −9.5 N, "more pretension" the advice then).
     """
-    from ..model.analysis import self_stress
+    from scipy.optimize import linprog
 
-    ss = self_stress(G)
-    if not ss.exists:
-        return ("The network has no positive self-stress here (an LP): no equilibrium keeps every tendon "
-                "taut; a different network is needed")
-    s = ss.tensions
-    c_min = float(np.max((min_tension_n - t0) / s))
-    c = max(1.1 * c_min, float(np.mean(target - t0)))
-    advised = t0 + (c if c > 0 else 1.0) * s
-    listed = ", ".join(f"{n}: {x:.4g}" for n, x in zip(names, advised))
-    return (f"The network's most uniform self-stress s (an LP; mean 1, least {ss.margin:.3g}) gives every tendon "
-            f"more than {min_tension_n:g} N in t = G⁺g + c s for c > {c_min:.6g}: e.g. target_n = [{listed}] N")
+    m, rho = G_perp.shape
+    # variables (η, margin): maximize the margin
+    A_ub = np.vstack([np.hstack([-G_perp, np.ones((m, 1))]), np.hstack([G_perp, np.ones((m, 1))])])
+    b_ub = np.concatenate([t0 - min_tension_n, fy - t0])
+    res = linprog(np.r_[np.zeros(rho), -1.0], A_ub=A_ub, b_ub=b_ub, bounds=[(None, None)] * rho + [(None, None)],
+                  method="highs")
+    if res.status != 0 or res.x[-1] <= 0.0:
+        return (f"No equilibrium here keeps every tendon above {min_tension_n:g} N and below its yield force (an "
+                "LP over the self-stresses): another configuration or tendon network is needed")
+    t = t0 + G_perp @ res.x[:rho]
+    listed = ", ".join(f"{n}: {x:.6g}" for n, x in zip(names, t))
+    return (f"Equilibria with every tendon above {min_tension_n:g} N and below its yield force exist (an LP over the "
+            f"self-stresses: at best {res.x[-1]:.4g} N inside both), e.g. target_n = [{listed}] N")
 
 
 NodeAxis = tuple[str, int]

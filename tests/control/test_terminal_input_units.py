@@ -59,3 +59,28 @@ def test_optimal_energy_scales_with_the_input_unit(c):
         assert d.status == "optimal", (name, d.message)
         assert d.energy * c**2 == pytest.approx(ref, rel=1e-6), name
         assert d.energy_verified * c**2 == pytest.approx(ref, rel=1e-6), name
+
+
+@pytest.mark.parametrize("eps", [1e-4, 1e-10, 1e-15])
+def test_a_nearly_static_plant_is_designed(eps):
+    """ẋ = −ε x + u + w, z = y = x (W = 1, V = 0.01), Ω = 1: the optimum is independent of
+    ε to O(ε). Its reference here is the LQG dual at A = −ε computed with scipy's Riccati
+    solvers (scalar closed forms). The output weight's bracket had started at
+    (‖A‖/‖B_u‖)² ~ ε², where the control Riccati equation has no numerical solution:
+    lqg_design raised for ε ≤ 1e-10, where λ = 1 (the old start) gives the optimum.
+    Tolerance 1e-6 relative: the designs' verification tolerance is 1e-5, the bisection's
+    bracket far tighter."""
+    a = np.array([[-eps]])
+    one = np.eye(1)
+    Q = sla.solve_continuous_are(a.T, one, one, 0.01 * one)
+    L = Q / 0.01
+
+    def minus_dual(log_lam: float) -> float:
+        lam = np.exp(log_lam)
+        P = sla.solve_continuous_are(a, one, lam * one, one)
+        return -(lam * float(Q[0, 0]) + float(P[0, 0] * L[0, 0] ** 2 * 0.01) - lam)
+
+    ref = -float(minimize_scalar(minus_dual, bounds=(-20.0, 20.0), method="bounded", options={"xatol": 1e-10}).fun)
+    d = lqg_design(Plant(A=a, Bu=one, Bw=one, Cy=one, Cz=one, W=one, V=0.01 * one), 1.0)
+    assert d.status == "optimal", d.message
+    assert d.energy == pytest.approx(ref, rel=1e-6)

@@ -202,11 +202,11 @@ end_deg = [80.0, 110.0]
 
 def test_static_tensions_advice_is_a_target_that_works(tmp_path) -> None:
     """A two-link arm on six cables at (80°, 110°): a uniform target (60 N, and 150 N)
-    leaves a cable slack (its null-space projection lowers it), though a positive
-    self-stress exists. The error's advice had been "more pretension"; it now gives
-    c_min of t = G⁺g + c s along the most uniform self-stress s. Checked against an LP
-    solved here (scipy, max μ with G s = 0, s ≥ μ, Σ s = m) and by the advised target,
-    which must give an equilibrium (G t = g to round-off) with every cable taut."""
+    leaves a cable slack (its null-space projection lowers it), though equilibria with
+    every cable taut exist. The error's advice had been "more pretension"; it now names
+    the equilibrium farthest inside the limits. Checked against an LP solved here (scipy,
+    over t with G t = g: the largest margin m with m ≤ t ≤ f_y − m) and by feeding the
+    printed target back: an equilibrium (G t = g to round-off) inside the limits."""
     import re
 
     from scipy.optimize import linprog
@@ -217,20 +217,22 @@ def test_static_tensions_advice_is_a_target_that_works(tmp_path) -> None:
     f.write_text(_SIX_CABLE_ARM)
     model = load_problem(str(f)).model
     q = np.radians([80.0, 110.0])
-    for level in (60.0, 150.0):
-        with pytest.raises(InfeasibleError, match="more uniform|self-stress") as err:
-            static_tensions(model, q, target_n=np.full(6, level))
     G, g = np.array(model.G(q), float), np.array(model.g(q), float).ravel()
+    fy = model.yield_forces
     m = G.shape[1]
-    res = linprog(np.r_[np.zeros(m), -1.0], A_ub=np.hstack([-np.eye(m), np.ones((m, 1))]), b_ub=np.zeros(m),
-                  A_eq=np.vstack([np.hstack([G, np.zeros((2, 1))]), np.r_[np.ones(m), 0.0]]),
-                  b_eq=np.r_[np.zeros(2), m], bounds=[(0, None)] * m + [(None, None)], method="highs")
-    assert res.status == 0 and res.x[-1] > 0.1  # a positive self-stress (measured least 0.38 of the mean)
-    s = res.x[:m]
-    t0 = np.linalg.pinv(G) @ g
-    c_min = float(np.max(-t0 / s))
-    said = float(re.search(r"for c > ([-0-9.e+]+)", str(err.value)).group(1))
-    assert said == pytest.approx(c_min, rel=1e-5)  # printed to 6 significant digits (the LP optimum is unique here)
-    t = static_tensions(model, q, target_n=t0 + 1.1 * c_min * s)
-    assert t.min() > 0.0
-    np.testing.assert_allclose(G @ t, g, atol=1e-9 * np.abs(G).max() * np.abs(t).max())
+    res = linprog(np.r_[np.zeros(m), -1.0], A_ub=np.vstack([np.hstack([-np.eye(m), np.ones((m, 1))]),
+                                                            np.hstack([np.eye(m), np.ones((m, 1))])]),
+                  b_ub=np.r_[np.zeros(m), fy], A_eq=np.hstack([G, np.zeros((2, 1))]), b_eq=g,
+                  bounds=[(None, None)] * (m + 1), method="highs")
+    assert res.status == 0 and res.x[-1] > 1.0  # N: taut equilibria exist (measured 28 N inside)
+    for level in (60.0, 150.0):
+        with pytest.raises(InfeasibleError, match="Equilibria with every tendon above 0 N") as err:
+            static_tensions(model, q, target_n=np.full(6, level))
+        text = str(err.value)
+        assert "more pretension" not in text
+        said = float(re.search(r"at best ([-0-9.e+]+) N inside", text).group(1))
+        assert said == pytest.approx(res.x[-1], rel=1e-3)  # printed to 4 significant digits
+        target = np.array([float(x) for x in re.findall(r"t\d: ([-0-9.e+]+)", text.split("target_n = ")[1])])
+        t = static_tensions(model, q, target_n=target)
+        assert t.min() > 0.0 and np.all(t < fy)
+        np.testing.assert_allclose(G @ t, g, atol=1e-9 * np.abs(G).max() * np.abs(t).max())
