@@ -28,13 +28,14 @@ from __future__ import annotations
 import logging
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..problem import Problem
+from ..region import HalfPlanes
 from ..solution import Solution, Status
 from .common import end_acceleration, end_speed_band, finish_solution, first_inadmissible, free_ends, make_region
 
@@ -69,8 +70,8 @@ class ToppraOptions:
             raise ValueError(f"discretization must be one of {DISCRETIZATIONS}, got {self.discretization!r}")
 
 
-def polygon_constraint(polys, discretization: str = "interpolation", speed2_scale: float = 1.0,
-                       mvc: np.ndarray | None = None):
+def polygon_constraint(polys: Sequence[HalfPlanes], discretization: str = "interpolation",
+                       speed2_scale: float = 1.0, mvc: Sequence[float] | None = None):
     """A toppra ``LinearConstraint`` from per-grid-point half-planes (see module doc), in
     units of ``speed2_scale`` for both ṡ² and s̈ (σ of the module doc); ``mvc``: the
     polygons' largest speeds² if known (:func:`~tens_ocp.region.top_of`), for
@@ -115,7 +116,7 @@ def polygon_constraint(polys, discretization: str = "interpolation", speed2_scal
 PRUNE_ROWS = 16
 
 
-def _essential_rows(hp, b_max: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _essential_rows(hp: HalfPlanes, b_max: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The rows of ``hp`` that touch it: those tight (to 1e-9 relative) at one of its
     vertices, the others being redundant; all of them where the vertices are not found
     (an unbounded polygon, none strictly inside at half its top speed², Qhull failing).
@@ -124,20 +125,27 @@ def _essential_rows(hp, b_max: float | None = None) -> tuple[np.ndarray, np.ndar
     seidel 2-D LPs found a five-coordinate arm's controllable set empty at s ≈ 0.2525
     at N = 500, 999, 1000 and 2000 (polygons of 37–229 rows, most redundant), and solve it
     on the essential rows (5–15), T within 1e-3 of the phase plane's at N = 1000.
-    Qhull's half-space intersection gives the vertices (from a point inside, at half the
-    polygon's top speed² ``b_max``, computed here if not given), ~0.2 ms a polygon of 229
-    rows.
+    Qhull's half-space intersection gives the vertices (from a point inside, half-way up
+    from the least to the top speed² ``b_max``, or further up where that is outside;
+    ``b_max`` computed here if not given), ~0.2 ms a polygon of 229 rows.
     """
     from scipy.spatial import HalfspaceIntersection, QhullError
 
     from ..region import top_of
 
     every = (hp.alpha, hp.beta, hp.gamma)
-    b = 0.5 * (top_of(hp).b_max if b_max is None else b_max)
-    if not (np.isfinite(b) and b > 0.0):
+    top = top_of(hp).b_max if b_max is None else b_max
+    if not (np.isfinite(top) and top > 0.0):
         return every
-    lo, hi = hp.accel_bounds(b)
-    if not lo < hi:
+    # a point strictly inside: at a speed² between the least and the top (a least speed
+    # set by tilted rows is not known here: the speeds² tried move up towards the top)
+    least = hp.speed_band()[0]
+    for x in (0.5, 0.75, 0.9, 0.99):
+        b = least + x * (top - least)
+        lo, hi = hp.accel_bounds(b)
+        if lo < hi:
+            break
+    else:
         return every
     try:
         V = HalfspaceIntersection(np.column_stack([hp.alpha, hp.beta, -hp.gamma]),

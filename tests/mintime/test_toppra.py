@@ -144,3 +144,24 @@ def test_redundant_rows_are_left_out_exactly_and_toppra_then_solves():
     assert tp.ok, tp.message
     cv = solve(prob, method="convex", grid=500)
     assert tp.T == pytest.approx(cv.T, rel=5e-3)
+
+
+def test_redundant_rows_are_left_out_above_a_least_speed():
+    """A triangle, (0, 8), (±2, 10) in (s̈, ṡ²), whose least speed² (8, from two tilted
+    rows) lies above half its top (10): a point inside is found further up, and the rows
+    |a| ≤ 5, a ≤ 100, a ≤ 200, b ≤ 50 and b ≥ 0, which touch it nowhere, are left out;
+    the rest is the same polygon (its a-range at the speeds² 8 … 10 and its top computed
+    from all the rows, exactly)."""
+    from tens_ocp.mintime import toppra_method
+    from tens_ocp.region import top_of
+
+    r = 1.0 / np.sqrt(2.0)
+    rows = [(0.0, 1.0, 10.0), (-r, -r, -8.0 * r), (r, -r, -8.0 * r), (1.0, 0.0, 5.0), (-1.0, 0.0, 5.0),
+            (1.0, 0.0, 100.0), (1.0, 0.0, 200.0), (0.0, 1.0, 50.0), (0.0, -1.0, 0.0)]
+    hp = HalfPlanes(*(np.array(c) for c in zip(*rows)))
+    al, be, ga = toppra_method._essential_rows(hp)
+    assert sorted(zip(al, be, ga)) == sorted(rows[:3])
+    kept = HalfPlanes(al, be, ga)
+    assert top_of(kept).b_max == top_of(hp).b_max == 10.0
+    for b in np.linspace(8.0, 10.0, 9):
+        assert kept.accel_bounds(b) == hp.accel_bounds(b)
