@@ -67,7 +67,10 @@ class MinNormSolution:
     gap : ndarray, shape (N,)
         Duality gap ``μᵀ(G⊥η − h) = ‖η‖² − μᵀh``, N² (complementarity).
     kkt_residual : ndarray, shape (N,)
-        ``max(relative violation, gap / (1 + ‖η‖²))``.
+        ``max(relative violation, gap / (1 + ‖η‖²))``, evaluated on the problem scaled to
+        ``max |h| = 1`` (the least-distance program is homogeneous: η and μ scale with
+        ``max |h|``, the gap with its square), so that it does not depend on the force
+        unit.
     """
 
     eta: np.ndarray

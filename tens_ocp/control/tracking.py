@@ -42,7 +42,7 @@ from ..problem import REPRESENTABLE, Problem, load_problem
 from ..progress import progress as show_progress
 from ..solution import Solution
 from .gain import GainCheck, gain_requirement
-from .laws import CONTROLLERS, ComputedTorque, RobustLyapunov, _BoundRobust
+from .laws import CONTROLLERS, ComputedTorque, RobustLyapunov, _BoundRobust, _bandwidth
 from .reference import Reference, joint_rates, reference_from_solution
 from .uncertainty import Disturbance, DisturbanceSignal, Uncertainty
 
@@ -532,7 +532,7 @@ def track(
     box = plan.tension_bounds() if method in ("inf", "2") and plan.limits.min_tension_n is not None else None
     alloc = _Allocator(fy, method, min_tension, box)
     loop = _Loop(true, est, ref, None, alloc, d_w, fy)
-    w = law_spec.bandwidth_rad_s if law_spec.bandwidth_rad_s is not None else 20.0 / T
+    w = _bandwidth(law_spec.bandwidth_rad_s, T)
     if w > _MAX_BANDWIDTH:  # the laws' gains reach w³ (computed torque's k_i)
         raise OptionError(f"{prob.name}: bandwidth (--bandwidth) = {w:g} rad/s: must be at most {_MAX_BANDWIDTH:.3g} "
                           f"rad/s, whose cube is {REPRESENTABLE:g} (larger gains overflow the feedback law)")

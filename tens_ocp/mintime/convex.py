@@ -753,6 +753,9 @@ def _solve_sequence(problem: Problem, data: ConvexData, box: TensionBox,
     if run is None or run.bad is not None:
         run = _solve_ipopt(data, opts)
         levels.append(_level(data.N, run, False))
+        if run.bad is Status.INFEASIBLE and lp_stats.get("lp_status") == 0:  # the two disagree: no verdict
+            run = _Run(run.x, run.stats, Status.FAILED, f"{run.message}, but an LP (HiGHS) found the constraints "
+                       "feasible to its tolerance (1e-7): the grid is too close to infeasible to tell")
     return _with_levels(run, levels, **lp_stats)
 
 
