@@ -324,7 +324,7 @@ def _normalize(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, scale: fl
 
 def _degenerate_polygon(V: np.ndarray) -> HalfPlanes:
     """The polygon that is the segment between the two rows of ``V`` (or the point ``V[0]``):
-    four rows, the segment's line both ways and its two ends.
+    four rows, the segment's line both ways and its two ends (and b ≥ 0, as every polygon).
 
     The support LPs of a polygon with u ∦ v₂ span a segment or a point where the plane
     ``τ = u a + v₂ b + v₀`` only touches the zonotope ``G·box`` (on an edge or at a
@@ -1193,8 +1193,9 @@ class AdmissibleRegion:
                 break
             V = _hull(np.vstack([V, new]))
         k = V.shape[0]
-        if k < 3:  # a segment or a point: u ∦ v₂ (a strip returned above), so bounded
-            return _degenerate_polygon(V)
+        chord = V if k < 3 else _thin_chord(V)
+        if chord is not None:  # a segment or a point: u ∦ v₂ (a strip returned above), so bounded
+            return _degenerate_polygon(chord)
         al, be, ga = [], [], []
         for i in range(k):
             p, q = V[i], V[(i + 1) % k]
@@ -1246,6 +1247,24 @@ class AdmissibleRegion:
         """Polygons at every grid point (path dynamics evaluated in one mapped call)."""
         grid = self.dynamics.evaluate(s)
         return self.polygons_from(grid.u, grid.v2, grid.v0, grid.G).halfplanes()
+
+
+def _thin_chord(V: np.ndarray, rtol: float = 1e-9) -> np.ndarray | None:
+    """The ends of the longest chord of the convex polygon with vertices ``V`` (k ≥ 3) where
+    every vertex lies within ``rtol (1 + max |V|)`` of its line (the support LPs' own
+    resolution, :meth:`AdmissibleRegion._halfplanes_lp`): a segment, up to a sliver of
+    round-off. None for a polygon wider than that. The LPs can return a segment's end
+    twice, ~1e-13 apart: the hull was then a sliver triangle whose two nearly parallel
+    edges the tops took for flat (b unbounded), for about 40 % of the segments' slopes."""
+    i, j = np.triu_indices(V.shape[0], 1)
+    d = V[j] - V[i]
+    longest = int(np.argmax(np.hypot(d[:, 0], d[:, 1])))
+    p, e = V[i[longest]], d[longest]
+    L = float(np.hypot(e[0], e[1]))
+    off = np.abs(e[0] * (V[:, 1] - p[1]) - e[1] * (V[:, 0] - p[0])) / max(L, 1e-300)
+    if off.max() > rtol * (1.0 + np.abs(V).max()):
+        return None
+    return np.array([p, V[j[longest]]])
 
 
 def _hull(P: np.ndarray) -> np.ndarray:

@@ -356,25 +356,28 @@ def test_tied_support_lps_still_give_the_polygon():
     assert sol.T == pytest.approx(solve(prob, method="convex", grid=4000).T, rel=1e-5)
 
 
-def test_polygon_where_the_plane_only_touches_the_zonotope_is_bounded():
+@pytest.mark.parametrize("kappa", [-3.0, -1.0, -0.4, 0.0, 0.5, 2.0, "level"])
+def test_polygon_where_the_plane_only_touches_the_zonotope_is_bounded(kappa):
     """Three coordinates, u ∦ v₂, and the plane ``τ = u a + v₂ b + v₀`` a supporting plane of
     the zonotope ``G·box`` (normal w ⊥ one generator g_j, so the plane meets it along that
     generator's edge only). Built so that the polygon is known in closed form: with
     v₀ the edge's end (t_j at its lower limit, every other tendon at the limit w favours)
     and v₂ = g_j − κ u (u ⊥ w), ``u a + v₂ b = u (a − κ b) + g_j b`` lies on the edge iff
     a = κ b and 0 ≤ b ≤ L = hi_j − lo_j: the segment from (0, 0) to (κ L, L), MVC = L.
-    With v₂ + w instead, no b > 0 is admissible: the point (0, 0), MVC = 0. Both are
-    also checked against a scipy LP (max b). The support LPs span only a segment or a
-    point there, and the polygon had been taken for a strip (b unbounded: a three-link arm
-    on a clamped straight spline had an infinite MVC where an LP finds zero). Tolerance
-    1e-7 relative: the LPs' feasibility tolerance (HiGHS, 1e-7)."""
+    With v₂ + w instead, no b > 0 is admissible: the point (0, 0), MVC = 0. "level": u = g_j,
+    v₂ = x ⊥ w and v₀ moved by −2x, the segment b = 2, 0 ≤ a ≤ L (its top an edge). All are
+    also checked against scipy LPs (max b; a's range at the top). The support LPs span only
+    a segment or a point there (or a sliver triangle, a corner returned twice ~1e-13
+    apart: κ < 0), and the polygon had been taken for a strip (b unbounded: a three-link
+    arm on a clamped straight spline had an infinite MVC where an LP finds zero).
+    Tolerance 1e-7 relative: the LPs' feasibility tolerance (HiGHS, 1e-7)."""
     from tens_ocp.mintime.common import region_of
 
     prob = load_problem(str(Path(__file__).parent / "mintime" / "data" / "arm3-cables-mvc-sliver.toml"))
     rng = np.random.default_rng(5)
     _, _, _, G = region_of(prob).dynamics.at(0.3)
     lo, hi = prob.tension_bounds()
-    j, kappa = 0, 0.5
+    j = 0
     g = G[:, j]
     r = rng.normal(size=3)
     w = r - (r @ g) / (g @ g) * g
@@ -382,26 +385,34 @@ def test_polygon_where_the_plane_only_touches_the_zonotope_is_bounded():
     assert np.all(np.abs(np.delete(gw, j)) > 1e-3 * np.linalg.norm(w) * np.linalg.norm(np.delete(G, j, 1), axis=0))
     t0 = np.where(gw > 0, hi, lo)
     t0[j] = lo[j]
-    v0 = G @ t0
     x = rng.normal(size=3)
-    u = x - (x @ w) / (w @ w) * w
+    x = x - (x @ w) / (w @ w) * w  # in the supporting plane, not along g_j
     L = hi[j] - lo[j]
     scale = float(np.abs(G).max() * (np.abs(hi).max() + 1.0))
+    if kappa == "level":
+        u, v0 = g, G @ t0 - 2.0 * x
+        cases = [(x, 2.0, (0.0, L))]
+    else:
+        u, v0 = x, G @ t0
+        cases = [(g - kappa * u, L, (kappa * L,) * 2), (g - kappa * u + w, 0.0, (0.0, 0.0))]
 
-    def lp_top(v2):
+    def lp(v2, c, b_fixed=None):
         A_eq = np.hstack([-u[:, None], -v2[:, None], G])
-        bounds = [(None, None), (0.0, None)] + list(zip(lo, hi))
-        res = linprog(np.r_[0.0, -1.0, np.zeros(G.shape[1])], A_eq=A_eq, b_eq=v0, bounds=bounds, method="highs")
+        bounds = [(None, None), (0.0, None) if b_fixed is None else (b_fixed, b_fixed)] + list(zip(lo, hi))
+        res = linprog(np.r_[c, np.zeros(G.shape[1])], A_eq=A_eq, b_eq=v0, bounds=bounds, method="highs")
         assert res.status == 0
-        return res.x[1]
+        return res.x[:2]
 
-    for v2, b_top in ((g - kappa * u, L), (g - kappa * u + w, 0.0)):
+    for v2, b_top, a_top in cases:
         region = region_of(prob)  # a fresh region: no facets yet, the polygon by LPs
         hp = region.halfplanes_from(u, v2, v0, G)
         top = top_of(hp)
         assert hp.feasible
         assert top.b_max == pytest.approx(b_top, rel=1e-7, abs=1e-7 * scale)
-        assert top.b_max == pytest.approx(lp_top(v2), rel=1e-7, abs=1e-7 * scale)
-        assert (top.a_lo, top.a_hi) == pytest.approx((kappa * b_top,) * 2, rel=1e-7, abs=1e-7 * scale)
-        lo_a, hi_a = hp.accel_bounds(0.5 * b_top)
-        assert (lo_a, hi_a) == pytest.approx((0.5 * kappa * b_top,) * 2, rel=1e-7, abs=1e-7 * scale)
+        assert top.b_max == pytest.approx(lp(v2, (0.0, -1.0))[1], rel=1e-7, abs=1e-7 * scale)
+        assert (top.a_lo, top.a_hi) == pytest.approx(a_top, rel=1e-7, abs=1e-7 * scale)
+        lp_range = (lp(v2, (1.0, 0.0), b_top)[0], lp(v2, (-1.0, 0.0), b_top)[0])
+        assert hp.accel_bounds(b_top) == pytest.approx(lp_range, rel=1e-7, abs=1e-7 * scale)
+        if b_top > 0 and kappa != "level":  # half-way up the segment: a single acceleration
+            lo_a, hi_a = hp.accel_bounds(0.5 * b_top)
+            assert (lo_a, hi_a) == pytest.approx((0.5 * kappa * b_top,) * 2, rel=1e-7, abs=1e-7 * scale)
