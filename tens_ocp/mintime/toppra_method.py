@@ -119,7 +119,7 @@ PRUNE_ROWS = 16
 def _essential_rows(hp: HalfPlanes, b_max: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The rows of ``hp`` that touch it: those tight (to 1e-9 relative) at one of its
     vertices, the others being redundant; all of them where the vertices are not found
-    (an unbounded polygon, none strictly inside at half its top speed², Qhull failing).
+    (an unbounded polygon, no point strictly inside at the speeds² tried, Qhull failing).
 
     The same polygon, so the same toppra problem, except for toppra's own numerics: its
     seidel 2-D LPs found a five-coordinate arm's controllable set empty at s ≈ 0.2525
