@@ -138,69 +138,7 @@ def test_unstable_mode_no_controller_can_reach_is_infeasible_for_every_method(wh
         assert f"not {'detectable' if which == 'undetectable' else 'stabilizable'}" in d.message
 
 
-_SIX_CABLE_ARM = """
-[model]
-dimension = 2
-gravity_m_per_s2 = [0.0, -3.7]
-[[model.anchors]]
-name = "o"
-position_m = [0.0, 0.0]
-[[model.anchors]]
-name = "l"
-position_m = [-0.5, 0.1]
-[[model.anchors]]
-name = "r"
-position_m = [0.6, -0.1]
-[[model.anchors]]
-name = "ll"
-position_m = [-1.0, -0.3]
-[[model.anchors]]
-name = "rr"
-position_m = [1.1, -0.3]
-[[model.bars]]
-name = "a"
-base = "o"
-length_m = 0.7
-mass_kg = 1.5
-[[model.bars]]
-name = "b"
-base = "a.tip"
-length_m = 0.5
-mass_kg = 0.8
-[[model.tendons]]
-name = "t1"
-from = "a@0.5"
-to = "l"
-[[model.tendons]]
-name = "t2"
-from = "a@0.5"
-to = "r"
-[[model.tendons]]
-name = "t3"
-from = "b.tip"
-to = "ll"
-[[model.tendons]]
-name = "t4"
-from = "b.tip"
-to = "rr"
-[[model.tendons]]
-name = "t5"
-from = "b@0.3"
-to = "r"
-[[model.tendons]]
-name = "t6"
-from = "b@0.6"
-to = "l"
-[limits]
-yield_force_n = 250.0
-[path]
-kind = "joint-line"
-start_deg = [30.0, 50.0]
-end_deg = [80.0, 110.0]
-"""
-
-
-def test_static_tensions_advice_is_a_target_that_works(tmp_path) -> None:
+def test_static_tensions_advice_is_a_target_that_works() -> None:
     """A two-link arm on six cables at (80°, 110°): a uniform target (60 N, and 150 N)
     leaves a cable slack (its null-space projection lowers it), though equilibria with
     every cable taut exist. The error's advice had been "more pretension"; it now names
@@ -208,14 +146,13 @@ def test_static_tensions_advice_is_a_target_that_works(tmp_path) -> None:
     over t with G t = g: the largest margin m with m ≤ t ≤ f_y − m) and by feeding the
     printed target back: an equilibrium (G t = g to round-off) inside the limits."""
     import re
+    from pathlib import Path
 
     from scipy.optimize import linprog
 
     from tens_ocp.problem import load_problem
 
-    f = tmp_path / "arm6.toml"
-    f.write_text(_SIX_CABLE_ARM)
-    model = load_problem(str(f)).model
+    model = load_problem(str(Path(__file__).parent / "data" / "six-cable-arm.toml")).model
     q = np.radians([80.0, 110.0])
     G, g = np.array(model.G(q), float), np.array(model.g(q), float).ravel()
     fy = model.yield_forces
