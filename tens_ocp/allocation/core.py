@@ -191,7 +191,10 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
     range_residual = np.linalg.norm(residual, axis=1)
     # G of full row rank has range ℝⁿ: its residual is the round-off of G G⁺ τ, which grows
     # with cond(G) (~1e-7 relative at cond 1e9, where the range test would fail), never a
-    # left-null-space component of τ
+    # left-null-space component of τ; below full rank that component is measured directly
+    deficient = np.nonzero(rank_b < n)[0]
+    for k in deficient:
+        range_residual[k] = _left_null_part(G if shared else G[k], tau[k], int(rank_b[k]))
     out_of_range = (range_residual > range_rtol * (np.linalg.norm(tau, axis=1) + g_norm * fy.max())) \
         & (rank_b < n)
 
@@ -260,13 +263,24 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
     )
 
 
+def _left_null_part(G: np.ndarray, tau: np.ndarray, rank: int) -> float:
+    """``‖U_⊥ᵀ τ‖``: the part of τ outside the range of a rank-deficient G, with ``U_⊥`` the
+    left singular vectors beyond ``rank`` (orthonormal, so accurate to ~ε‖τ‖ whatever the
+    conditioning of G's retained singular values). ``τ − G G⁺ τ`` through the explicit
+    pseudo-inverse carries round-off ~ε cond ‖τ‖: a rank-2 G of three rows with
+    σ₂/σ₁ = 2e-9 had called 15 of 50 produced τ = G t₀ out of range."""
+    U = np.linalg.svd(G, full_matrices=True)[0]
+    return float(np.linalg.norm(U[:, rank:].T @ tau))
+
+
 def _core_single(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> AllocationResult:
     """:func:`_core` for one problem with 1-D arrays (a control loop calls it per step)."""
     m, rho = G_perp.shape
     t_part = G_pinv @ tau
-    range_residual = float(np.linalg.norm(tau - G @ t_part))
     # full row rank: τ is in the range whatever the round-off of G G⁺ τ (see _core)
-    out_of_range = rank < G.shape[0] and \
+    deficient = rank < G.shape[0]
+    range_residual = _left_null_part(G, tau, rank) if deficient else float(np.linalg.norm(tau - G @ t_part))
+    out_of_range = deficient and \
         range_residual > range_rtol * (float(np.linalg.norm(tau)) + float(np.linalg.norm(G)) * float(fy.max()))
     gap = 0.0
     basis: tuple[int, ...] = ()

@@ -85,3 +85,25 @@ def test_rank_deficient_G_is_still_out_of_range():
     G = np.array([[1.0, -1.0, 0.0], [2.0, -2.0, 0.0]])
     assert allocate(G, [1.0, 0.0], 10.0).status is AllocationStatus.OUT_OF_RANGE
     assert list(allocate_batch(G, np.array([[1.0, 0.0]]), 10.0).status) == ["out_of_range"]
+
+
+@pytest.mark.parametrize("small", [2e-9, 1e-10])
+def test_produced_tau_of_an_ill_conditioned_rank_deficient_G_is_in_range(small):
+    """Rank 2 of 3 rows with singular values (3, 3 small, 0): τ = G t₀ with t₀ in the box
+    is produced by t₀, so it is not out of range; τ plus 1e-6 ‖τ‖ along the left null
+    vector (the third left singular vector, from numpy's SVD here) is. Before, the range
+    residual τ − G G⁺τ carried the pseudo-inverse's round-off (~ε cond ‖τ‖) and 15 of 50
+    produced τ were called out of range at σ₂/σ₁ = 2e-9."""
+    rng = np.random.default_rng(12)
+    for _ in range(20):
+        U, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        G = U @ np.diag([3.0, 3.0 * small, 0.0]) @ V[:3]
+        t0 = rng.uniform(2.0, 8.0, 6)
+        tau = G @ t0
+        res = allocate(G, tau, 10.0, "inf")
+        assert res.rank == 2 and res.status is not AllocationStatus.OUT_OF_RANGE, res.message
+        off = tau + 1e-6 * np.linalg.norm(tau) * np.linalg.svd(G)[0][:, 2]
+        assert allocate(G, off, 10.0, "inf").status is AllocationStatus.OUT_OF_RANGE
+        batch = allocate_batch(np.array([G, G]), np.array([tau, off]), 10.0, "inf")
+        assert list(batch.status)[1] == "out_of_range" and list(batch.status)[0] != "out_of_range"
