@@ -193,8 +193,8 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
     # with cond(G) (~1e-7 relative at cond 1e9, where the range test would fail), never a
     # left-null-space component of τ; below full rank that component is measured directly
     deficient = np.nonzero(rank_b < n)[0]
-    for k in deficient:
-        range_residual[k] = _left_null_part(G if shared else G[k], tau[k], int(rank_b[k]))
+    if deficient.size:
+        range_residual[deficient] = _left_null_part(G if shared else G[deficient], tau[deficient], rank_b[deficient])
     out_of_range = (range_residual > range_rtol * (np.linalg.norm(tau, axis=1) + g_norm * fy.max())) \
         & (rank_b < n)
 
@@ -263,14 +263,18 @@ def _core(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> 
     )
 
 
-def _left_null_part(G: np.ndarray, tau: np.ndarray, rank: int) -> float:
-    """``‖U_⊥ᵀ τ‖``: the part of τ outside the range of a rank-deficient G, with ``U_⊥`` the
-    left singular vectors beyond ``rank`` (orthonormal, so accurate to ~ε‖τ‖ whatever the
-    conditioning of G's retained singular values). ``τ − G G⁺ τ`` through the explicit
-    pseudo-inverse carries round-off ~ε cond ‖τ‖: a rank-2 G of three rows with
-    σ₂/σ₁ = 2e-9 had called 15 of 50 produced τ = G t₀ out of range."""
-    U = np.linalg.svd(G, full_matrices=True)[0]
-    return float(np.linalg.norm(U[:, rank:].T @ tau))
+def _left_null_part(G: np.ndarray, tau: np.ndarray, rank: np.ndarray) -> np.ndarray:
+    """``‖U_⊥ᵀ τ_k‖`` for K problems: the part of each τ outside the range of its
+    rank-deficient G, with ``U_⊥`` the left singular vectors beyond the rank (orthonormal,
+    so accurate to ~ε‖τ‖ whatever the conditioning of G's retained singular values).
+    ``G`` is one (n, m) matrix for all, or (K, n, m); ``tau`` (K, n); ``rank`` (K,).
+    ``τ − G G⁺ τ`` through the explicit pseudo-inverse carries round-off ~ε cond ‖τ‖: a
+    rank-2 G of three rows with σ₂/σ₁ = 2e-9 had called 15 of 50 produced τ = G t₀ out of
+    range."""
+    U = np.linalg.svd(G, full_matrices=True)[0]  # one SVD for a shared G
+    proj = tau @ U if U.ndim == 2 else np.einsum("kij,ki->kj", U, tau)  # rows: (Uᵀ τ_k)ᵀ
+    beyond = np.arange(tau.shape[1])[None, :] >= np.asarray(rank)[:, None]
+    return np.linalg.norm(np.where(beyond, proj, 0.0), axis=1)
 
 
 def _core_single(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rtol) -> AllocationResult:
@@ -279,7 +283,8 @@ def _core_single(G, tau, rank, G_pinv, G_perp, fy, t_min, method, warm, range_rt
     t_part = G_pinv @ tau
     # full row rank: τ is in the range whatever the round-off of G G⁺ τ (see _core)
     deficient = rank < G.shape[0]
-    range_residual = _left_null_part(G, tau, rank) if deficient else float(np.linalg.norm(tau - G @ t_part))
+    range_residual = float(_left_null_part(G, tau[None, :], np.array([rank]))[0]) if deficient \
+        else float(np.linalg.norm(tau - G @ t_part))
     out_of_range = deficient and \
         range_residual > range_rtol * (float(np.linalg.norm(tau)) + float(np.linalg.norm(G)) * float(fy.max()))
     gap = 0.0

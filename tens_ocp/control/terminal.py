@@ -1263,10 +1263,11 @@ def lqg_design(
         return finish(0.0, zero[1], "optimal")
     lo, hi = None, None
     # λ weighs z² (units of Ω, 1 here) against uᵀu, so its scale is that of the inputs:
-    # u ~ ‖A‖ x / ‖B_u‖ moves the state at its own rate. The LQG at (B_u, λ) is the one at
-    # (c B_u, λ / c²), so bracketing 1e-20 … 1e20 times this scale makes the search
-    # independent of the input units (a fixed 1e-20 … 1e20 declared a plant infeasible
-    # whose actuators need λ > 1e20 in their units, e.g. B_u ~ 1e-12).
+    # u ~ ‖A‖ x / ‖B_u‖ moves the state at its own rate (‖A‖ floored at 1, _lambda_scale).
+    # The LQG at (B_u, λ) is the one at (c B_u, λ / c²), so bracketing 1e-20 … 1e20 times
+    # this scale makes the search independent of the input units (a fixed 1e-20 … 1e20
+    # declared a plant infeasible whose actuators need λ > 1e20 in their units, e.g.
+    # B_u ~ 1e-12).
     lam0 = _lambda_scale(nd)
     lam = lam0
     for _ in range(42):  # bracket over 1e-20 … 1e20 times λ₀

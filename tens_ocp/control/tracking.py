@@ -591,9 +591,15 @@ def _check_size(what: str, values: np.ndarray, unit: str) -> None:
         Naming ``what`` and its largest value.
     """
     v = np.abs(np.asarray(values, float))
-    if v.size and not (np.all(np.isfinite(v)) and v.max() <= REPRESENTABLE):
+    if not _representable(v):
         raise OptionError(f"{what} = {float(v.max()):g} {unit}: must be finite and at most "
                           f"{REPRESENTABLE:g} in magnitude (larger values overflow the feedback law)")
+
+
+def _representable(x: np.ndarray) -> bool:
+    """Every entry finite and at most :data:`~tens_ocp.problem.REPRESENTABLE` in magnitude."""
+    x = np.abs(np.asarray(x, float))
+    return bool(np.all(np.isfinite(x)) and x.max(initial=0.0) <= REPRESENTABLE)
 
 
 def _estimated_model(prob: Problem, unc: Uncertainty, ref: Reference) -> TendonModel:
@@ -615,8 +621,7 @@ def _estimated_model(prob: Problem, unc: Uncertainty, ref: Reference) -> TendonM
     except (OverflowError, ValueError, TensOcpError) as exc:
         raise OptionError(f"{what}: the estimated model cannot be built: {exc}") from None
     for name, x in (("M", M), ("g", g), ("G", G)):
-        x = np.abs(np.asarray(x, float))
-        if not (np.all(np.isfinite(x)) and x.max(initial=0.0) <= REPRESENTABLE):
+        if not _representable(x):
             raise OptionError(f"{what}: the estimated model's {name} along the reference is not finite or "
                               f"exceeds {REPRESENTABLE:g}: the errors are too large")
     return est

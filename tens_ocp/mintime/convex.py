@@ -621,8 +621,9 @@ def _lp_infeasible(data: ConvexData) -> tuple[_Run | None, dict]:
     coordinates, allocation "2") the N-point grid's proof took 306 iterations and 314 s at
     N = 2000, and 272 iterations and 216 s at N = 1000; this LP took 3.6 and 0.02 s, with
     the same verdict. Not where the slow profile only finds no strictly feasible start:
-    that is so on many feasible problems too (two-link-arm), where this LP took up to
-    1.4 s at N = 1000, as long as Ipopt's solve. HiGHS's feasibility tolerance
+    that is so on many feasible problems too (two-link-arm; 16 of the 48 files of that
+    round), where this LP took up to 1.4 s at N = 1000, as long as Ipopt's solve. HiGHS's
+    feasibility tolerance
     (1e-7 on rows scaled to a unit largest coefficient) is looser than Ipopt's
     ``constr_viol_tol`` (1e-9), so a grid it calls infeasible Ipopt cannot solve either.
     None where the LP finds a point or does not conclude: Ipopt then runs as before.

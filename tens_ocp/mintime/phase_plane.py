@@ -152,13 +152,17 @@ class _Oracle:
             hp = self._near_hp(s)
             if hp is not None:
                 return hp
-            self.evaluations += 1
-            hp = self.region.halfplanes(s)
-            if len(self._cache) > 4096:
-                self._cache.clear()
-            self._cache[s] = hp
+            hp = self._keep(s, self.region.halfplanes(s))
         if not hp.feasible:  # no tensions at any speed here: no maneuver along the path
             raise _NoTensions(s, hp.reason)
+        return hp
+
+    def _keep(self, s: float, hp: HalfPlanes) -> HalfPlanes:
+        """Remember the exact polygon ``hp`` built at ``s`` (counted in ``evaluations``)."""
+        self.evaluations += 1
+        if len(self._cache) > 4096:
+            self._cache.clear()
+        self._cache[s] = hp
         return hp
 
     def _near_point(self, s: float) -> float | None:
@@ -512,10 +516,7 @@ class _Oracle:
         for k in sorted(exact):
             hp = exact[k]
             if k not in known:  # built by the batch: kept as hp() keeps it
-                if len(self._cache) > 4096:
-                    self._cache.clear()
-                self._cache[xs[k]] = hp
-                self.evaluations += 1
+                self._keep(xs[k], hp)
             if not hp.feasible:
                 raise _NoTensions(xs[k], hp.reason)
         return tops
@@ -1227,8 +1228,8 @@ def _kink_left(oracle: _Oracle, s: float, span: float = _KINK_SPAN, tol: float =
 
 def _slope_jumps(oracle: _Oracle, s: float, h: float = 1e-7) -> bool:
     """Do the MVC's one-sided difference slopes at ``s`` (step ``h``, as the searches')
-    differ by more than 1e-3 relative (the test of a discontinuity switching point,
-    :func:`_classify`)?"""
+    differ by more than 1e-3 relative (a discontinuity switching point, :func:`_classify`;
+    a knot the switching point goes onto, :func:`_kink_left`)?"""
     left, right = _slopes_left(oracle, np.array([s]), h)[0][0], _slopes_right(oracle, np.array([s]), h)[0][0]
     with np.errstate(invalid="ignore"):  # an unbounded MVC: no kink to go onto
         return bool(abs(right - left) > 1e-3 * (1 + abs(left) + abs(right)))
@@ -1277,10 +1278,7 @@ def _classify(oracle: _Oracle, s: float) -> str:
     top = oracle.top(s)
     if top.a_hi - top.a_lo > 1e-9 * (1 + abs(top.a_hi)):
         return "singular"
-    at = np.array([s])
-    left, right = float(_slopes_left(oracle, at)[0][0]), float(_slopes_right(oracle, at)[0][0])
-    jump = abs(right - left) > 1e-3 * (1 + abs(left) + abs(right))
-    return "discontinuity" if jump else "tangent"
+    return "discontinuity" if _slope_jumps(oracle, s) else "tangent"
 
 
 def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneOptions,
