@@ -114,6 +114,10 @@ class _BoundComputedTorque:
     ki: float
     anti_windup: bool = False
 
+    def magnitudes(self) -> dict[str, float]:
+        """The gains the law multiplies errors by (see :meth:`_BoundRobust.magnitudes`)."""
+        return {"kp": self.kp, "kv": self.kv, "ki": self.ki}
+
     def __call__(self, z, zd, nu, q_ref, v_ref, a_ref, v, M, V, g) -> LawOutput:
         a_cmd = a_ref - self.kv * zd - self.kp * z - self.ki * nu
         tau = M @ a_cmd + V @ v + g
@@ -179,6 +183,12 @@ class _BoundRobust:
     k_d: float
     sign: bool
     phi: float
+
+    def magnitudes(self) -> dict[str, float]:
+        """The factors the law multiplies errors by: ``λ``, ``κ``, their product (``κ r``
+        holds ``κλz``), ``|k_d|`` and the boundary layer's gain ``|k_d|/φ``."""
+        return {"lambda_rad_s": self.lam, "kappa_per_s": self.kappa, "lambda_rad_s * kappa_per_s": self.lam * self.kappa,
+                "|k_d|": abs(self.k_d), "|k_d| / boundary_layer": abs(self.k_d) / self.phi}
 
     def switching(self, r: np.ndarray) -> np.ndarray:
         return np.sign(r) if self.sign else np.clip(r / self.phi, -1.0, 1.0)

@@ -413,6 +413,7 @@ def track(
     atol: float = 1e-12,
     grid: int | None = None,
     progress: bool = False,
+    max_evaluations: int = 200_000,
 ) -> TrackingResult:
     """Simulate tracking control of a min-time trajectory (seed §3, §6).
 
@@ -458,6 +459,13 @@ def track(
         Grid of the default reference solve.
     progress : bool
         Show a progress bar on stderr (digital runs).
+    max_evaluations : int
+        Budget of closed-loop right-hand-side evaluations of a continuous run; beyond it the
+        run stops with status ``"failed"`` (recorded up to the last jump of q̈_d before it)
+        instead of crawling on. A boundary-layer law whose ``|k_d|/φ`` makes it a sign
+        law chatters (``RobustLyapunov(gain=-1e100)`` on pulley-link had run for hours); the
+        named problems' runs take at most ~46 000 (helix-mcmp, robust law, 10 % mass error,
+        5 % disturbance; two-link-arm ~27 000), 0.3–0.6 ms each.
 
     Returns
     -------
@@ -488,8 +496,9 @@ def track(
                          "--rate-hz) or use the boundary-layer law robust_input='saturation'")
     if rate_hz is not None and not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ValueError(f"rate_hz must be a positive number, got {rate_hz}")
-    if samples < 2 or substeps < 1:
-        raise ValueError(f"samples must be >= 2 and substeps >= 1, got {samples} and {substeps}")
+    if samples < 2 or substeps < 1 or max_evaluations < 1:
+        raise ValueError(f"samples, substeps and max_evaluations must be >= 2, >= 1 and >= 1, got {samples}, "
+                         f"{substeps} and {max_evaluations}")
     if settle_s is not None and not (math.isfinite(settle_s) and settle_s >= 0.0):
         raise ValueError(f"settle_s must be a finite number of seconds >= 0, got {settle_s}")
     unc = Uncertainty.coerce(uncertainty)
@@ -547,6 +556,7 @@ def track(
     else:
         design, k_d = 0.0, 0.0
         loop.law = law_spec.bind(T)
+    _check_gains(prob.name, loop.law)
 
     if settle_s is None:
         settle_s = 0.25 * T if ref.end_at_rest else 0.0
@@ -560,7 +570,7 @@ def track(
     x0 = np.concatenate([q0 + z0, v0, np.zeros(n)])
 
     if rate_hz is None:
-        rec, status, message = _run_continuous(loop, x0, t_end, samples, rtol, atol)
+        rec, status, message = _run_continuous(loop, x0, t_end, samples, rtol, atol, max_evaluations)
         mode = "continuous"
     else:
         rec, status, message = _run_digital(loop, x0, t_end, float(rate_hz), substeps, progress)
@@ -596,6 +606,28 @@ def _check_size(what: str, values: np.ndarray, unit: str) -> None:
                           f"{REPRESENTABLE:g} in magnitude (larger values overflow the feedback law)")
 
 
+def _check_gains(name: str, law) -> None:
+    """Refuse a bound law whose gains (explicit ones, or the designed ``k_d``) exceed
+    :data:`~tens_ocp.problem.REPRESENTABLE`, as the bandwidth check does for the default
+    gains: the law multiplies errors by them, and the allocation squares the torque
+    (``ComputedTorque(kp=1e200)`` had commanded 8e195 N, with overflow warnings).
+
+    Raises
+    ------
+    OptionError
+        Naming the gain and its value.
+    """
+    for key, value in law.magnitudes().items():
+        if not _representable(np.array([value])):
+            raise OptionError(f"{name}: controller gain {key} = {value:g}: must be finite and at most "
+                              f"{REPRESENTABLE:g} (larger gains overflow the feedback law)")
+
+
+def _gains_text(law) -> str:
+    """``"kp = 1, kv = 2, …"``: the bound law's gains, for messages."""
+    return ", ".join(f"{key} = {value:.4g}" for key, value in law.magnitudes().items())
+
+
 def _representable(x: np.ndarray) -> bool:
     """Every entry finite and at most :data:`~tens_ocp.problem.REPRESENTABLE` in magnitude."""
     x = np.abs(np.asarray(x, float))
@@ -605,8 +637,8 @@ def _representable(x: np.ndarray) -> bool:
 def _estimated_model(prob: Problem, unc: Uncertainty, ref: Reference) -> TendonModel:
     """The controller's model, refused when the errors make it non-physical or overflow it.
 
-    Its mass matrix, gravity terms and coupling along the reference (201 samples) must be
-    finite and within :data:`~tens_ocp.problem.REPRESENTABLE`, as a problem file's are.
+    Its mass matrix, Coriolis matrix, gravity terms and coupling along the reference (201
+    samples) must be finite and within :data:`~tens_ocp.problem.REPRESENTABLE`, as a problem file's are.
 
     Raises
     ------
@@ -620,7 +652,7 @@ def _estimated_model(prob: Problem, unc: Uncertainty, ref: Reference) -> TendonM
         M, V, g, G = _parts_on(est, q, v)
     except (OverflowError, ValueError, TensOcpError) as exc:
         raise OptionError(f"{what}: the estimated model cannot be built: {exc}") from None
-    for name, x in (("M", M), ("g", g), ("G", G)):
+    for name, x in (("M", M), ("V", V), ("g", g), ("G", G)):
         if not _representable(x):
             raise OptionError(f"{what}: the estimated model's {name} along the reference is not finite or "
                               f"exceeds {REPRESENTABLE:g}: the errors are too large")
@@ -668,10 +700,23 @@ def _check_period(rate_hz: float, T: float, settle_s: float) -> None:
             f">= {1.0 / horizon:.6g} Hz")
 
 
-def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rtol: float, atol: float):
+class _TooManyEvaluations(Exception):
+    """The continuous run's right-hand-side budget is spent (at ``t``)."""
+
+    def __init__(self, t: float) -> None:
+        super().__init__(t)
+        self.t = t
+
+
+def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rtol: float, atol: float,
+                    max_evaluations: int):
     n = loop.true.n
+    calls = [0]
 
     def rhs(t, x):
+        calls[0] += 1
+        if calls[0] > max_evaluations:
+            raise _TooManyEvaluations(t)
         q, v, nu = x[:n], x[n:2 * n], x[2 * n:]
         t_cmd, t_app, z, *_ = loop.control(t, q, v, nu)
         return np.concatenate([v, loop.plant_accel(t, q, v, t_app), loop.nu_rate(z, t_cmd, t_app)])
@@ -684,7 +729,15 @@ def _run_continuous(loop: _Loop, x0: np.ndarray, t_end: float, samples: int, rto
     status, message = "ok", "reached the end of the run"
     for a, b in zip(cuts[:-1], cuts[1:]):
         inside = times[(times >= a) & ((times < b) | (b == t_end))]
-        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+        try:
+            sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+        except _TooManyEvaluations as stop:  # this piece is not recorded, the pieces before it are
+            status = "failed"
+            message = (f"the continuous run took more than max_evaluations = {max_evaluations} right-hand-side "
+                       f"evaluations by t = {stop.t:.6g} s of {t_end:.6g} s: the closed loop is too stiff or "
+                       f"chatters (gains {_gains_text(loop.law)}); run it digitally (rate_hz, --rate-hz) "
+                       "or lower the gains")
+            break
         if not sol.success or not np.all(np.isfinite(sol.y)):
             status, message = "failed", f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}"
             inside = inside[inside <= sol.t[-1]]

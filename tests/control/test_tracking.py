@@ -13,6 +13,8 @@ Independent expectations used here:
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -27,7 +29,7 @@ from tens_ocp.control import (
     reference_from_solution,
     track,
 )
-from tens_ocp.errors import TensOcpError
+from tens_ocp.errors import OptionError, TensOcpError
 
 DELTA = 0.8  # plans keep a 20 % tension reserve for the feedback
 
@@ -489,3 +491,39 @@ def test_a_run_that_ends_off_the_plan_has_failed():
     off = SimpleNamespace(q_ref=q_ref, z=np.array([[0.0, 0.0], [-0.2001, 0.05]]))
     assert _off_plan(off, names) == ("the structure did not follow the plan: its final error 0.2 (upper.theta) "
                                      "is more than 10 % of the reference's whole motion 2 (rad or m)")
+
+
+@pytest.mark.parametrize("law, says", [
+    (ComputedTorque(kp=1e200), "kp = 1e+200"),
+    (ComputedTorque(kv=1e151), "kv = 1e+151"),
+    (RobustLyapunov(gain=-1e200), "|k_d| = 1e+200"),
+    (RobustLyapunov(lambda_rad_s=1e80, kappa_per_s=1e80), "lambda_rad_s * kappa_per_s = 1e+160"),
+    (RobustLyapunov(gain=-1e140, boundary_layer=1e-20), "|k_d| / boundary_layer = 1e+160"),
+])
+def test_explicit_gains_that_overflow_the_law_are_refused(plans, law, says):
+    """Gains given to the library, not derived from the bandwidth (whose check names
+    --bandwidth): the law multiplies errors by them and the allocation squares the torque,
+    so each factor must be within 1e150 (the problem files' REPRESENTABLE). Before:
+    ``ComputedTorque(kp=1e200)`` ran to "ok" with overflow warnings and 8e195 N commanded;
+    ``RobustLyapunov(gain=-1e200)`` ran for hours. Checked against the values given."""
+    prob, sol = plans["tensegrity-link"]
+    with pytest.raises(OptionError, match=r"^tensegrity-link.*: controller gain " + re.escape(says)):
+        track(prob, law, reference=sol)
+
+
+def test_a_continuous_run_that_chatters_stops_at_its_evaluation_budget(plans):
+    """A boundary-layer law with |k_d|/φ ~ 1e104 is a sign law: the continuous loop
+    chatters and DOP853 crawls (it had run for hours). With a budget of 20 000 evaluations
+    the run stops as "failed", naming the budget and the digital alternative, and the
+    record ends before the maneuver's end; the same law with its designed gain needs
+    fewer (5 874 measured on this plan; the named problems' worst is ~46 000)."""
+    prob, sol = plans["tensegrity-link"]
+    kw = dict(reference=sol, uncertainty=0.1, max_evaluations=20_000)
+    designed = track(prob, RobustLyapunov(), **kw)
+    assert designed.ok, designed.message
+    stuck = track(prob, RobustLyapunov(gain=-1e100), **kw)
+    assert stuck.status == "failed"
+    assert "max_evaluations = 20000" in stuck.message and "rate_hz" in stuck.message
+    assert stuck.t.size == 0 or stuck.t[-1] < sol.T
+    with pytest.raises(ValueError, match="max_evaluations"):
+        track(prob, reference=sol, max_evaluations=0)
