@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import linprog
+from .lp import linprog
 
 from .dynamics import PathDynamics
 from .linalg import range_and_null_space

@@ -14,7 +14,7 @@ import pytest
 from scipy.optimize import linprog
 
 from tens_ocp.linalg import range_and_null_space
-from tens_ocp.mintime.common import make_region
+from tens_ocp.mintime.common import make_region, region_of
 from tens_ocp.problem import load_problem
 from tens_ocp.region import HalfPlanes, top_of
 
@@ -416,3 +416,23 @@ def test_polygon_where_the_plane_only_touches_the_zonotope_is_bounded(kappa):
         if b_top > 0 and kappa != "level":  # half-way up the segment: a single acceleration
             lo_a, hi_a = hp.accel_bounds(0.5 * b_top)
             assert (lo_a, hi_a) == pytest.approx((0.5 * kappa * b_top,) * 2, rel=1e-7, abs=1e-7 * scale)
+
+
+def test_polygon_shrunk_to_a_point_is_not_taken_for_empty():
+    """A three-link arm on six cables where its polygon shrinks to the point (0, 0)
+    (``tests/mintime/data/arm3-clamped-held-at-rest.toml``, no gravity, s = 0.96211432).
+    The tensions t = 0 are in the box [0, f_y] and give G t = 0 = u·0 + v₂·0 + v₀ (v₀ = 0
+    without gravity), so the polygon holds (0, 0) by construction (the independent
+    check). HiGHS's presolve had called two of the support LPs infeasible there (status
+    2; optimal at (0, 0) without presolve), and the region reported "no admissible
+    tensions at any speed". Its top is at ṡ² ≈ 0 (to 1e-9: the LPs' round-off)."""
+    prob = load_problem(str(Path(__file__).parent / "mintime" / "data" / "arm3-clamped-held-at-rest.toml"))
+    region = region_of(prob)
+    s = 0.96211432
+    u, v2, v0, G = region.dynamics.at(s)
+    lo, hi = prob.tension_bounds()
+    assert np.all(v0 == 0.0) and np.all(lo <= 0.0) and np.all(hi >= 0.0)  # t = 0 is admissible at rest
+    hp = region.halfplanes(s)
+    assert hp.feasible, hp.reason
+    assert top_of(hp).b_max == pytest.approx(0.0, abs=1e-9)
+    assert hp_member(hp, 0.0, 0.0)

@@ -363,7 +363,7 @@ def _certify(E_all, k, w, B, status, iterations, ray) -> EpigraphSolution:
 
 def _highs_fallback(sol: EpigraphSolution, E_all, k, w) -> EpigraphSolution:
     """Re-solve the items whose certificate failed with HiGHS, one by one."""
-    from scipy.optimize import linprog
+    from ..lp import linprog
 
     idx = np.flatnonzero(sol.status == NOT_CONVERGED)
     logger.warning("exact min-max simplex did not certify %d of %d problems; re-solving them with HiGHS",

@@ -1403,7 +1403,7 @@ def _pretension_advice(t0: np.ndarray, G_perp: np.ndarray, min_tension_n: float,
     tendon further (a two-link arm on six cables, measured: a uniform 60 N target left a
     tendon at −4.2 N, 150 N at −9.5 N, "more pretension" the advice then).
     """
-    from scipy.optimize import linprog
+    from ..lp import linprog
 
     m, rho = G_perp.shape
     # variables (η, margin): maximize the margin

@@ -118,7 +118,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
+from ..lp import linprog
 
 from ..dynamics import PathDynamicsGrid
 from ..problem import Problem

@@ -1307,6 +1307,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
         # step at b = 0 (with the MVC well above: not a curve that met an MVC at zero speed)
         if arc.fired[1] or (arc.fired[0] and float(arc.dense(s_stop)[0]) <= 1e-12 * (1.0 + b_cur)
                             and not oracle.mvc(s_stop) <= 1e-9 * (1.0 + b_cur)):
+            _raise_if_held_at_rest(oracle, s_stop, grid)
             raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even "
                               "maximum deceleration brings the speed to zero there")
         if arc.fired[0] and s_stop > _EPS_END:
@@ -1360,6 +1361,45 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
     else:
         raise _too_many_curves(opts.max_arcs, s_cur)
     return sorted(pieces, key=lambda p: p.s0)
+
+
+#: An MVC at most this times its median along the path is zero (:func:`_raise_if_held_at_rest`).
+_ZERO_MVC = 1e-9
+
+
+def _raise_if_held_at_rest(oracle: _Oracle, s_stop: float, grid: np.ndarray) -> None:
+    """Where the deceleration curve stalled inside a stretch of zero MVC, raise the
+    stretch's start as the verdict: the tendons hold the structure there only at rest, so
+    it cannot move on from where the stretch begins, whichever way it is approached.
+
+    The stretch holds the search point (``grid``) nearest the stall on its left, where the
+    MVC is "zero": at most :data:`_ZERO_MVC` of its median over the search points left of
+    the stall; its start is located to 1e-13 between them by :func:`_boundary`. (The
+    stall point itself may lie where the MVC is unbounded, next to a zero-inertia end.) A
+    clamped straight three-link spline's MVC falls from 0.11 at s = 0.962 to ~1e-12 at
+    0.963 and stays below 2e-9 up to 1 − 1e-5 (its median 74 1/s²); its stall was reported
+    at s = 0.999998, next to its zero-inertia end where the MVC is unbounded, as "even
+    maximum deceleration brings the speed to zero", where the speed had been zero since
+    0.963. Returns (no zero stretch there) or raises :class:`_Infeasible`.
+    """
+    pts = grid[grid < s_stop]
+    if not pts.size:
+        return
+    with np.errstate(invalid="ignore"):
+        b = oracle.tops_many(pts)[0]
+    finite = b[np.isfinite(b)]
+    threshold = _ZERO_MVC * float(np.median(finite)) if finite.size else 0.0
+    zero = b <= threshold  # False where unbounded (inf) or NaN
+    if not zero[-1]:
+        return
+    k = pts.size - 1
+    while k > 0 and zero[k - 1]:
+        k -= 1
+    start = 0.0 if k == 0 else _boundary(lambda x: _as_big(oracle.tops_many(x)[0] - threshold, nan=-_BIG),
+                                         float(pts[k - 1]), float(pts[k]))
+    raise _Infeasible(start, f"the structure cannot move along the path from s = {start:.6g} on: the tendons "
+                      f"hold it there only at rest (its largest speed² is at most {float(b[k:].max()):.3g} 1/s² on "
+                      f"[{start:.6g}, {s_stop:.6g}], against a median {threshold / _ZERO_MVC:.4g} 1/s² along the path)")
 
 
 #: MVC values above this times the profile's largest speed² are a strip's, unbounded to

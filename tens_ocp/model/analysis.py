@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog
+from ..lp import linprog
 
 from ..gridmap import map_eval
 from ..linalg import numerical_rank

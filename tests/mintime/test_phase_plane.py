@@ -548,3 +548,41 @@ def test_kink_retries_are_capped_per_curve():
     assert sol.ok, sol.message
     assert sol.stats["kink_retries"] < 10 * _KINK_ARC_RETRIES
     assert sol.T == pytest.approx(solve(prob, method="convex", grid=4000).T, rel=1e-4)
+
+
+def test_a_stretch_where_the_tendons_hold_the_arm_only_at_rest_is_the_verdict():
+    """A three-link arm on six cables along a clamped straight spline, no gravity
+    (``data/arm3-clamped-held-at-rest.toml``, stress case y016): the MVC falls to zero at
+    s ≈ 0.962114 and stays zero to the end, so the arm can be held there but not moved.
+    The backward curve stalled at 0.999998, next to the zero-inertia end, and that point
+    was the verdict ("even maximum deceleration brings the speed to zero"); the verdict
+    is now the stretch's start, and it does not move with the grid (to 1e-9, measured
+    4e-13 between grids 100 and 1000). Checked against HiGHS LPs of the polygon's top,
+    max ṡ² over {G t = u s̈ + v₂ ṡ², 0 ≤ t ≤ f_y} with presolve off (independent of the
+    region code): positive 1e-6 left of the point, zero (to 1e-12, LP round-off) 1e-6
+    right of it."""
+    from scipy.optimize import linprog
+
+    from tens_ocp.mintime.common import path_dynamics
+
+    prob = load_problem(str(Path(__file__).parent / "data" / "arm3-clamped-held-at-rest.toml"))
+    points = []
+    for grid in (100, 1000):
+        sol = solve(prob, grid=grid)
+        assert sol.status is Status.INFEASIBLE
+        assert sol.message.startswith(f"the structure cannot move along the path from s = {sol.infeasible_at:.6g} on")
+        points.append(sol.infeasible_at)
+    assert points[0] == pytest.approx(points[1], abs=1e-9)
+    dyn = path_dynamics(prob)
+    lo, hi = prob.tension_bounds()
+
+    def top(s: float) -> float:
+        u, v2, v0, G = dyn.at(s)
+        m = G.shape[1]
+        res = linprog(np.r_[0.0, -1.0, np.zeros(m)], A_eq=np.hstack([-u[:, None], -v2[:, None], G]), b_eq=v0,
+                      bounds=[(None, None), (0.0, None), *zip(lo, hi)], method="highs", options={"presolve": False})
+        assert res.status == 0
+        return -res.fun
+
+    assert top(points[1] - 1e-6) > 1e-6
+    assert top(points[1] + 1e-6) == pytest.approx(0.0, abs=1e-12)
