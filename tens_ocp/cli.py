@@ -590,3 +590,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("tens-ocp: interrupted", file=sys.stderr)
         return 130
+
+
+if __name__ == "__main__":  # ``python -m tens_ocp.cli``, like ``python -m tens_ocp``
+    raise SystemExit(main())

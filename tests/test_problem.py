@@ -215,6 +215,18 @@ def test_python_dash_m_entry_point_runs():
     assert "tensegrity-link" in out.stdout
 
 
+def test_python_dash_m_cli_module_runs():
+    """``python -m tens_ocp.cli`` (the module that holds ``main``) ran nothing: it printed
+    nothing and exited 0, so a ``solve`` that way looked like a silent success."""
+    out = subprocess.run([sys.executable, "-m", "tens_ocp.cli", "list"], capture_output=True, text=True,
+                         cwd=REPO, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "tensegrity-link" in out.stdout
+    bad = subprocess.run([sys.executable, "-m", "tens_ocp.cli", "show", "nope"], capture_output=True,
+                         text=True, cwd=REPO, timeout=120)
+    assert bad.returncode == 2 and "unknown problem 'nope'" in bad.stderr
+
+
 # ---------------------------------------------------------------------------------------
 # min_tension_n against the upper tension limits (1 + delta) f_y/2 of the model's tendons
 # ---------------------------------------------------------------------------------------
