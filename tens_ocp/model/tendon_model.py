@@ -292,7 +292,9 @@ class TendonModel:
             return f"{ref.bar}.base"
         if ref.fraction == 1.0:
             return f"{ref.bar}.tip"
-        return f"{ref.bar}@{ref.fraction:g}"
+        # the shortest text that reads back as the same float: two fractions that differ
+        # name two nodes (":g" rounded to 6 digits and merged them)
+        return f"{ref.bar}@{ref.fraction!r}"
 
     def coordinate_slice(self, bar: str) -> slice:
         """Slice of ``q`` that holds the coordinates of bar ``bar``."""

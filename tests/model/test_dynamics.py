@@ -175,6 +175,30 @@ def test_G_equals_HCtD_and_minus_length_gradient(factory):
         np.testing.assert_allclose(G[:, list(model.cable_indices)], HCD, rtol=1e-12, atol=1e-12)
 
 
+def test_fraction_nodes_that_print_alike_stay_distinct():
+    """Cables at bar@0.1234567 and bar@0.1234571 (0.4 µm apart on a 1 m bar) were one node
+    'bar@0.123457' (the name printed the fraction with 6 digits, and the node's position
+    was rebuilt from that name): nodes() put both at 0.123457 m and H Cᵀ D differed from
+    G by 2.8e-7. Reference: the node positions computed here from the bar's direction, and
+    G (from the lengths' gradient, which always used the exact fractions) = H Cᵀ D."""
+    fa, fb = 0.1234567, 0.1234571
+    spec = ModelSpec(2, (0.0, 0.0), (Anchor("pin", (0, 0)), Anchor("a1", (-1, 1)), Anchor("a2", (1, 1))),
+                     (Bar("bar", "serial", 1.0, 1.0, base="pin"),),
+                     (Tendon("c1", "cable", 20.0, from_node=f"bar@{fa}", to_node="a1"),
+                      Tendon("c2", "cable", 20.0, from_node=f"bar@{fb}", to_node="a2")))
+    model = TendonModel(spec)
+    q = np.array([1.2])
+    beta = np.array([math.cos(1.2), math.sin(1.2)])
+    P = np.array(model.nodes(q))
+    for f in (fa, fb):
+        names = [nm for nm in model.node_names if nm.startswith("bar@")]
+        hits = [nm for nm in names if np.allclose(P[:, model.node_names.index(nm)], f * beta, rtol=0, atol=1e-15)]
+        assert len(hits) == 1, (f, model.node_names)  # a node of its own, at the exact point (round-off)
+    G = np.array(model.G(q))
+    HCD = np.array(model.H(q)) @ np.kron(model.C, np.eye(2)).T @ np.array(model.D(q))
+    np.testing.assert_allclose(G, HCD, rtol=1e-12, atol=1e-12)  # exact identity: round-off only
+
+
 def test_passive_motion_conserves_energy():
     """t = 0, no gravity: T must stay constant (to integrator tolerance)."""
     spec = mixed_3d().spec
