@@ -67,6 +67,15 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _pulley_text(t) -> str:
+    """The angle a joint tendon turns: its bar's, or its bar's relative to ``relative_to``
+    (then it turns both bars, in opposite senses)."""
+    angle = f"{t.bar}.{t.angle}"
+    if t.relative_to is not None:
+        angle = f"{angle} - {t.relative_to}.{t.angle}"
+    return f"pulley on {angle}"
+
+
 def show_data(name: str, samples: int = 101) -> dict[str, Any]:
     """The data ``tens-ocp show`` prints, as a dictionary."""
     from .mintime.common import RANK_RTOL, rank_loss, rank_scale
@@ -97,10 +106,12 @@ def show_data(name: str, samples: int = 101) -> dict[str, Any]:
             {
                 "name": t.name,
                 "kind": t.kind,
-                "between": [t.from_node, t.to_node] if t.kind == "cable" else f"pulley on {t.bar}.{t.angle}",
+                "between": [t.from_node, t.to_node] if t.kind == "cable" else _pulley_text(t),
                 "yield_force_n": t.yield_force_n,
                 "min_tension_n": float(lo[i]),
                 "max_tension_n": float(hi[i]),
+                **({} if t.kind == "cable" else {"radius_m": t.radius_m, "sign": t.sign,
+                                                 "relative_to": t.relative_to}),
             }
             for i, t in enumerate(spec.tendons)
         ],

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from tens_ocp.cli import main
@@ -25,6 +26,33 @@ def test_show_json_reports_rank_and_self_stress(capsys, name, dof, m):
     assert data["full_row_rank_along_path"] is True
     assert data["nullity_G"] == {"min": m - dof, "max": m - dof}
     assert all(v["exists"] for v in data["positive_self_stress"].values())
+
+
+def test_show_names_the_angles_a_joint_tendon_turns(capsys):
+    """two-link-pulley-arm's elbow tendons act on fore.theta - upper.theta, but show said
+    'pulley on fore.theta' (and gave neither radius nor sign). Reference: the coordinates
+    named must be exactly those the tendon's length depends on (central differences of the
+    model's lengths, here), with the radius and sign of that dependence."""
+    import re
+
+    from tens_ocp.problem import load_problem
+
+    assert main(["show", "two-link-pulley-arm", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    model = load_problem("two-link-pulley-arm").model
+    q, h = np.array([0.3, 1.1]), 1e-6
+    dl = np.array([(np.array(model.lengths(q + h * e)) - np.array(model.lengths(q - h * e))).ravel() / (2 * h)
+                   for e in np.eye(model.n)])  # (n, m): dℓ/dq
+    for j, t in enumerate(data["tendons"]):
+        named = re.findall(r"([\w-]+\.(?:theta|phi))", t["between"])
+        # ℓ = ℓ0 − sign r (angle): the lengths' slopes are ±r (round-off of the differences ~1e-10)
+        moved = [model.coordinate_names[i] for i in range(model.n) if abs(dl[i, j]) > 1e-8]
+        assert sorted(named) == sorted(moved), (t, moved)
+        own = model.coordinate_names.index(named[0])
+        assert t["radius_m"] == pytest.approx(abs(dl[own, j]), rel=1e-8)
+        assert t["sign"] == -np.sign(dl[own, j])
+    assert main(["show", "two-link-pulley-arm"]) == 0
+    assert "pulley on fore.theta - upper.theta" in capsys.readouterr().out
 
 
 def test_show_detects_rank_loss(problem_file, capsys):
