@@ -10,7 +10,7 @@ from scipy.optimize import brentq
 from ..dips import refined_zeros
 from ..dynamics import PathDynamics, PathDynamicsGrid
 from ..problem import Problem
-from ..region import AdmissibleRegion, HalfPlanes, PolygonStack, top_of
+from ..region import _GEOM_TOL, AdmissibleRegion, HalfPlanes, PolygonStack, top_of
 from ..solution import Solution, Status, SwitchingPoint
 
 __all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
@@ -276,7 +276,7 @@ def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
             continue
         b = v ** 2
         lo, hi = hp.accel_bounds(b)
-        if lo > hi:
+        if lo - hi > _section_slack(lo, hi, b):
             top = top_of(hp).b_max
             hint = (f"the largest admissible speed there is {np.sqrt(top):.6g} 1/s" if b > top else
                     f"no tensions within the limits hold the structure there at that speed with "
@@ -299,6 +299,17 @@ def _boundary_diagnosis(problem: Problem) -> tuple[float, str] | None:
 
 
 _ZERO = " (zero to round-off)"
+
+
+def _section_slack(lo: float, hi: float, b: float) -> float:
+    """How far the bounds of a polygon's section at speed² ``b`` may cross (lo > hi) and
+    still be one admissible point: the region's slack on its normalized rows,
+    ``_GEOM_TOL`` (1 + |b| + |a|). A section that is a single point, such as s̈ = 0 at rest
+    where no tendon can accelerate or brake (t = 0 only), comes out crossed by round-off
+    (2.6e-12 > -1.0e-12 on a tube-mcmp's end, which was then called a state that no
+    tensions hold)."""
+    size = max([abs(x) for x in (lo, hi) if np.isfinite(x)], default=0.0)
+    return _GEOM_TOL * (1.0 + abs(b) + size) if np.isfinite(lo) and np.isfinite(hi) else 0.0
 
 
 def _round_off(lo: float, hi: float) -> float:

@@ -311,3 +311,43 @@ def test_a_reversal_beside_a_rest_end_is_found():
         assert sol.status is Status.FAILED, (method, sol.message)
         assert sol.infeasible_at == pytest.approx(peak, abs=1e-7)
         assert "at rest in the coordinates" in sol.message
+
+
+TUBE_STALL = Path(__file__).parent / "data" / "tube-guys-at-the-tube.toml"
+
+
+def _rest_accel_range(prob, s: float) -> tuple[float, float]:
+    """Smallest and largest s̈ at rest at path point s, from an LP written here (scipy HiGHS
+    on G t = u s̈ + v₀, 0 ≤ t ≤ f_y), not from the project's polygons."""
+    from scipy.optimize import linprog
+
+    model = prob.model
+    q = np.asarray(prob.path(s), float).ravel()
+    G = np.asarray(model.G(q), float)
+    u = np.asarray(model.M(q), float) @ np.asarray(prob.path(s, 1), float).ravel()
+    g = np.asarray(model.g(q), float).ravel()
+    out = []
+    for sense in (1.0, -1.0):  # min s̈, then max s̈
+        res = linprog(np.r_[sense, np.zeros(model.m)], A_eq=np.column_stack([-u, G]), b_eq=g,
+                      bounds=[(None, None)] + [(0.0, f) for f in model.yield_forces], method="highs")
+        assert res.status == 0
+        out.append(float(res.x[0]))
+    return out[0], out[1]
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_an_end_held_by_zero_tensions_is_admissible(method):
+    """No gravity: at rest t = 0 holds the structure at both ends. At s = 1 the polygon's
+    section at rest is the single point s̈ = 0, computed as [2.6e-12, -1.0e-12]; every method
+    said "the end state ... is not admissible: no tensions within the limits hold the
+    structure there" at s = 1. What fails first is the start: from rest the tendons cannot
+    move it forward at s = 0 (largest s̈ 0, the LP here)."""
+    prob = load_problem(str(TUBE_STALL))
+    assert not any(prob.model_spec.gravity_m_per_s2)  # the premise: t = 0 holds it at rest
+    lo0, hi0 = _rest_accel_range(prob, 0.0)
+    lo1, hi1 = _rest_accel_range(prob, 1.0)
+    # HiGHS' primal feasibility tolerance 1e-7 on tensions of 50 N: bounds of ~1e-5 1/s² are 0
+    assert abs(hi0) < 1e-5 and abs(lo1) < 1e-5 and lo1 <= hi1
+    sol = solve(prob, method=method, grid=50)
+    assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0, sol.message
+    assert "cannot start from rest" in sol.message
