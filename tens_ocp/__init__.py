@@ -46,7 +46,7 @@ from .path import GeometricPath
 from .problem import Problem, list_problems, load_problem, problem_from_dict
 from .region import AdmissibleRegion
 from .resimulate import Resimulation, resimulate
-from .solution import Solution, Status, SwitchingPoint
+from .solution import AccelJumps, Solution, Status, SwitchingPoint
 
 __version__ = "0.1.0"
 

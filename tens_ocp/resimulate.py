@@ -1,7 +1,8 @@
 """Physical re-check of a solution: forward dynamics driven by its tension history.
 
 ``M(q) q̈ + V(q, q̇) q̇ + g(q) = G(q) t(t)`` is integrated open loop from the path's start
-state with the solution's tensions (piecewise linear in time between grid points) by
+state with the solution's tensions (piecewise linear in time between grid points, and
+through the jumps of s̈ the solution knows of, :class:`~tens_ocp.solution.AccelJumps`) by
 scipy's DOP853 at tight tolerances. A correct minimum-time solution ends at the path's
 end state and stays on the path; the errors measure the whole chain (model, path
 dynamics, region, solver, allocation) at once.
@@ -15,7 +16,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .errors import TensOcpError
-from .solution import Solution
+from .solution import AccelJumps, Solution
 
 __all__ = ["Resimulation", "resimulate"]
 
@@ -105,8 +106,9 @@ def resimulate(solution: Solution, *, rtol: float = 1e-10, atol: float = 1e-12) 
     def planned(k: int) -> np.ndarray:  # the plan's state at grid point k
         return np.concatenate([path(float(solution.s[k])), path(float(solution.s[k]), 1) * solution.sd[k]])
 
+    jumps = _jumps_by_interval(t_grid, *_tension_jumps(prob, solution.accel_jumps))
     ts_arr, X, message = _integrate(model.dynamics_parts, t_grid, tens, planned(0), 0, t_grid.size - 1,
-                                    rtol, atol)
+                                    rtol, atol, jumps)
     q, qd = X[:, :n], X[:, n:]
     if message:
         inf = float("inf")
@@ -119,7 +121,7 @@ def resimulate(solution: Solution, *, rtol: float = 1e-10, atol: float = 1e-12) 
     motion = float(np.ptp(path.evaluate(np.linspace(0.0, 1.0, 201))[0], axis=0).max())
     segment = float("nan")
     if worst > DIVERGED * max(motion, 1e-300):
-        segment = _segment_deviation(model.dynamics_parts, t_grid, tens, planned, n, rtol, atol)
+        segment = _segment_deviation(model.dynamics_parts, t_grid, tens, planned, n, rtol, atol, jumps)
     return Resimulation(
         t=ts_arr, q=q, qd=qd,
         end_position_error=float(np.abs(q[-1] - q_end).max()),
@@ -137,12 +139,49 @@ DIVERGED = 0.01
 SEGMENTS = 20
 
 
+def _tension_jumps(problem, jumps: AccelJumps | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times of the jumps of s̈ and the tensions just before and after each, allocated as
+    the solution's samples are (:func:`~tens_ocp.mintime.common.allocate_profile`, on the
+    path dynamics there): shapes (K,), (K, m), (K, m); empty without jumps."""
+    from .mintime.common import allocate_profile, path_dynamics
+
+    if jumps is None or not jumps.t.size:
+        return np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0))
+    K = jumps.t.size
+    dyn = path_dynamics(problem).evaluate(np.concatenate([jumps.s, jumps.s]))
+    tensions, _ = allocate_profile(problem, dyn, np.concatenate([jumps.sd, jumps.sd]),
+                                   np.concatenate([jumps.before, jumps.after]), problem.limits.allocation)
+    return jumps.t, tensions[:K], tensions[K:]
+
+
+def _jumps_by_interval(t_grid: np.ndarray, t_jump: np.ndarray, before: np.ndarray,
+                       after: np.ndarray) -> dict[int, list[tuple[float, np.ndarray, np.ndarray]]]:
+    """Tension jumps (times, tensions before and after, :func:`_tension_jumps`) by the grid
+    interval they fall in: ``{k: [(t, before, after), ...]}`` for ``t_grid[k] ≤ t <
+    t_grid[k + 1]`` (the last interval up to its end). A jump at a grid time (to 1e-12
+    of the interval) ends the interval before it with ``before`` and starts the one
+    after it with ``after`` (:func:`_integrate`)."""
+    out: dict[int, list] = {}
+    last = t_grid.size - 2
+    for t, b, a in zip(t_jump, before, after):
+        k = min(max(int(np.searchsorted(t_grid, t, side="right")) - 1, 0), last)
+        jump = (float(t), np.asarray(b, float), np.asarray(a, float))
+        out.setdefault(k, []).append(jump)
+        for j, end in ((k - 1, t_grid[k]), (k + 1, t_grid[min(k + 1, last + 1)])):  # on a grid time: both sides
+            if 0 <= j <= last and abs(t - end) <= 1e-12 * (t_grid[j + 1] - t_grid[j]):
+                out.setdefault(j, []).append(jump)
+    return {k: sorted(v, key=lambda x: x[0]) for k, v in out.items()}
+
+
 def _integrate(fd, t_grid: np.ndarray, tens: np.ndarray, x0: np.ndarray, k0: int, k1: int,
-               rtol: float, atol: float) -> tuple[np.ndarray, np.ndarray, str]:
+               rtol: float, atol: float, jumps: dict | None = None) -> tuple[np.ndarray, np.ndarray, str]:
     """The forward dynamics from state ``x0`` at grid point ``k0`` to ``k1`` with the
-    tensions linear in time on each grid interval, integrated interval by interval so that
-    the integrator never steps across a kink of the input. Returns the times and states at
-    the grid points reached, and "" or the integrator's failure."""
+    tensions linear in time between the grid points and the jumps inside their intervals
+    (``jumps``, :func:`_jumps_by_interval`: from the grid tension to the one before the
+    jump, then from the one after it to the next grid tension), integrated piece by
+    piece so that the integrator never steps across a kink or jump of the input.
+    Returns the times and states at the grid points reached, and "" or the integrator's
+    failure."""
     n = x0.size // 2
     x = np.asarray(x0, float)
     ts, xs = [float(t_grid[k0])], [x]
@@ -150,31 +189,43 @@ def _integrate(fd, t_grid: np.ndarray, tens: np.ndarray, x0: np.ndarray, k0: int
         ta, tb = float(t_grid[k]), float(t_grid[k + 1])
         if tb <= ta:
             continue
-        t_a, t_b = tens[k], tens[k + 1]
+        # nodes (time, tension from the left, tension to the right); linear between them
+        nodes = [(ta, tens[k], tens[k])]
+        for tj, before, after in (jumps or {}).get(k, []):
+            tj = min(max(tj, ta), tb)
+            nodes.append((tj, before, after))
+        nodes.append((tb, tens[k + 1], tens[k + 1]))
+        if len(nodes) > 2 and nodes[1][0] - ta <= 1e-12 * (tb - ta):  # a jump at ta: start with its after
+            nodes = [(ta, tens[k], nodes[1][2])] + nodes[2:]
+        if len(nodes) > 2 and tb - nodes[-2][0] <= 1e-12 * (tb - ta):  # at tb: end with its before
+            nodes = nodes[:-2] + [(tb, nodes[-2][1], tens[k + 1])]
+        for (t0, _, f0), (t1, f1, _) in zip(nodes[:-1], nodes[1:]):
+            if t1 <= t0:
+                continue
 
-        def rhs(t, y, ta=ta, tb=tb, t_a=t_a, t_b=t_b):
-            w = (t - ta) / (tb - ta)
-            Mv, f = fd(y[:n], y[n:], (1 - w) * t_a + w * t_b)
-            return np.concatenate([y[n:], np.linalg.solve(np.array(Mv), np.array(f).ravel())])
+            def rhs(t, y, t0=t0, t1=t1, f0=f0, f1=f1):
+                w = (t - t0) / (t1 - t0)
+                Mv, f = fd(y[:n], y[n:], (1 - w) * f0 + w * f1)
+                return np.concatenate([y[n:], np.linalg.solve(np.array(Mv), np.array(f).ravel())])
 
-        seg = solve_ivp(rhs, (ta, tb), x, method="DOP853", rtol=rtol, atol=atol, first_step=tb - ta)
-        if not seg.success:
-            return np.array(ts), np.array(xs), f"integration failed at t = {ta:.6g} s: {seg.message}"
-        x = seg.y[:, -1]
+            seg = solve_ivp(rhs, (t0, t1), x, method="DOP853", rtol=rtol, atol=atol, first_step=t1 - t0)
+            if not seg.success:
+                return np.array(ts), np.array(xs), f"integration failed at t = {t0:.6g} s: {seg.message}"
+            x = seg.y[:, -1]
         ts.append(tb)
         xs.append(x)
     return np.array(ts), np.array(xs), ""
 
 
 def _segment_deviation(fd, t_grid: np.ndarray, tens: np.ndarray, planned, n: int, rtol: float,
-                       atol: float) -> float:
+                       atol: float, jumps: dict | None = None) -> float:
     """Largest deviation of q from the plan at the ends of :data:`SEGMENTS` stretches of
     grid intervals, each re-simulated from the plan's state at its start (nan if one
     fails)."""
     cuts = np.unique(np.linspace(0, t_grid.size - 1, SEGMENTS + 1).round().astype(int))
     worst = 0.0
     for k0, k1 in zip(cuts[:-1], cuts[1:]):
-        _, X, message = _integrate(fd, t_grid, tens, planned(int(k0)), int(k0), int(k1), rtol, atol)
+        _, X, message = _integrate(fd, t_grid, tens, planned(int(k0)), int(k0), int(k1), rtol, atol, jumps)
         if message:
             return float("nan")
         worst = max(worst, float(np.abs(X[-1, :n] - planned(int(k1))[:n]).max()))

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Status", "Solution", "SwitchingPoint"]
+__all__ = ["AccelJumps", "Status", "Solution", "SwitchingPoint"]
 
 
 class Status(str, Enum):
@@ -48,6 +48,32 @@ class SwitchingPoint:
     kind: str
 
 
+@dataclass(frozen=True)
+class AccelJumps:
+    """Where a profile's path acceleration s̈ jumps between samples: its switches (seed
+    Theorem 2: bang-bang), across which the tensions jump by up to their whole range,
+    which no interpolation of the samples represents.
+
+    Attributes
+    ----------
+    t : ndarray, shape (K,)
+        Times of the jumps, seconds, increasing.
+    s : ndarray, shape (K,)
+        Their path points.
+    sd : ndarray, shape (K,)
+        ṡ there, 1/s (continuous).
+    before, after : ndarray, shape (K,)
+        s̈ just before and just after each jump, 1/s² (the limits from the left and from
+        the right).
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+
+
 @dataclass
 class Solution:
     """Minimum-time maneuver along a path, whatever method produced it.
@@ -84,6 +110,10 @@ class Solution:
         Method-specific solver statistics (``wall_s`` always; iterations, LP counts...).
     infeasible_at : float or None
         Path point where infeasibility was detected.
+    accel_jumps : AccelJumps or None
+        The jumps of s̈ between samples, where the method knows them (the phase plane: the
+        joints of its switching curves); :func:`~tens_ocp.resimulate.resimulate` drives
+        the forward dynamics through the tensions allocated on both sides of each.
     source : Problem or None
         The problem that was solved (for re-simulation and plots).
     """
@@ -107,6 +137,7 @@ class Solution:
     allocation: str = "inf"
     stats: dict[str, Any] = field(default_factory=dict)
     infeasible_at: float | None = None
+    accel_jumps: AccelJumps | None = field(default=None, repr=False, compare=False)
     source: Any = field(default=None, repr=False, compare=False)
 
     @property

@@ -100,3 +100,20 @@ def test_an_unstable_open_loop_is_also_resimulated_in_re_anchored_stretches():
             rs.SEGMENTS = old
     assert devs[0] > r.segment_deviation > devs[1]
     assert math.isnan(resimulate(solve(load_problem("tensegrity-link"), grid=200)).segment_deviation)
+
+
+@pytest.mark.parametrize("grid", [99, 100])
+def test_resimulation_follows_the_tensions_through_the_switch(grid):
+    """pulley-link in the horizontal plane: bang-bang with one switch at T/2 (closed
+    form: the symmetric rest-to-rest maneuver), the tensions constant on each side. At
+    grid 100 the switch falls between two samples, at grid 99 on one (s = 49/98 = 0.5);
+    the samples' linear interpolation across it had missed the end by 1.8e-5 and 2.1e-2
+    rad. Through the jump of s̈ the phase plane reports (``accel_jumps``) the tensions are
+    exact, so the end state is reached to the integrator's tolerance (rtol 1e-10 on
+    θ ~ 2 rad, 1e-12 atol: 1e-9 leaves a margin)."""
+    sol = solve(load_problem("pulley-link"), grid=grid)
+    jumps = sol.accel_jumps
+    assert jumps.t.size == 1 and jumps.t[0] == pytest.approx(sol.T / 2, rel=1e-12)
+    assert jumps.s[0] == pytest.approx(0.5, abs=1e-12) and jumps.before[0] > 0.0 > jumps.after[0]
+    r = resimulate(sol)
+    assert r.end_position_error < 1e-9 and r.end_velocity_error < 1e-9

@@ -463,7 +463,7 @@ def track(
         Budget of closed-loop right-hand-side evaluations of a continuous run; beyond it the
         run stops with status ``"failed"`` (recorded up to the last jump of q̈_d before it)
         instead of crawling on. A boundary-layer law whose ``|k_d|/φ`` makes it a sign
-        law chatters (``RobustLyapunov(gain=-1e100)`` on pulley-link had run for hours); the
+        law chatters (``RobustLyapunov(gain=-1e100)`` on pulley-link had not ended after 30 min); the
         named problems' runs take at most ~46 000 (helix-mcmp, robust law, 10 % mass error,
         5 % disturbance; two-link-arm ~27 000), 0.3–0.6 ms each.
 

@@ -11,7 +11,7 @@ from ..dips import refined_zeros
 from ..dynamics import PathDynamics, PathDynamicsGrid
 from ..problem import Problem
 from ..region import _GEOM_TOL, AdmissibleRegion, HalfPlanes, PolygonStack, top_of
-from ..solution import Solution, Status, SwitchingPoint
+from ..solution import AccelJumps, Solution, Status, SwitchingPoint
 
 __all__ = ["path_dynamics", "region_of", "make_region", "make_region_stack", "region_on_grid", "allocate_profile",
            "finish_solution", "violation_tolerance", "rank_loss", "RankLoss", "free_ends", "end_speed_band",
@@ -440,10 +440,12 @@ def finish_solution(
     stats: dict,
     region: AdmissibleRegion,
     checked: np.ndarray | None = None,
+    jumps: AccelJumps | None = None,
 ) -> Solution:
     """Allocate tensions along the profile, check the limits and build the Solution.
 
-    ``checked`` masks the grid points where the method enforces the limits (all by default).
+    ``checked`` masks the grid points where the method enforces the limits (all by default);
+    ``jumps``: the jumps of s̈ between the grid points, if the method knows them.
     """
     alloc = problem.limits.allocation
     tensions, viol = allocate_profile(problem, g, sd, sdd, alloc, checked)
@@ -460,4 +462,5 @@ def finish_solution(
         T=float(T) if ok else float("nan"), s=grid, t=t_grid, sd=sd, sdd=sdd, q=g.q,
         tensions=tensions, tension_lower=region.lower, tension_upper=region.upper, max_violation=viol,
         mvc=mvc, switching_points=switches, allocation=alloc, stats=stats, source=problem,
+        accel_jumps=jumps if ok else None,
     )

@@ -45,7 +45,7 @@ from scipy.integrate._ivp.rk import Dop853DenseOutput, rk_step
 
 from ..problem import Problem
 from ..region import _ALPHA_ZERO, RANK1_RTOL, AdmissibleRegion, HalfPlanes, Top, strip_section, top_of
-from ..solution import Solution, Status, SwitchingPoint
+from ..solution import AccelJumps, Solution, Status, SwitchingPoint
 from .arcs import ArcResult, integrate_arc
 from .compiled_bounds import ROW_C, CompiledBounds
 from .common import (boundary_diagnosis, end_speed_band, finish_solution, first_inadmissible, free_ends,
@@ -1700,6 +1700,39 @@ def _profile_accel(oracle: _Oracle, grid_bounds: Callable, grid: np.ndarray, b_g
     return a
 
 
+def _side_accel(oracle: _Oracle, s: float, b: float, kind: str, side: str, h: float = 1e-7) -> float:
+    """s̈ of a piece of ``kind`` at its end ``(s, b)`` on ``side`` ("left": the piece ends
+    there, "right": it begins there): the switching curve's own right-hand side
+    (:meth:`_Oracle.accel`), or half the MVC's one-sided slope on an MVC ride (as
+    :func:`_profile_accel` at grid points)."""
+    if kind == "mvc":
+        slopes = _slopes_left if side == "left" else _slopes_right
+        return 0.5 * float(slopes(oracle, np.array([s]), h)[0][0])
+    return oracle.accel(s, b, "max" if kind == "accel" else "min")
+
+
+def _accel_jumps(oracle: _Oracle, pieces: list[_Piece], joints: list[tuple[float, float]]) -> AccelJumps | None:
+    """The jumps of s̈ at the joints ``(s, t)`` of the profile's pieces where the kind
+    changes (its switches), inside (0, 1) and with s̈ finite on both sides (not next to a
+    zero-inertia end, where s̈ does not act); None without any. A joint whose s̈ cannot be
+    had is left out (the jumps only serve the re-simulation, never the verdict)."""
+    rows = []
+    for (s, t), left, right in zip(joints, pieces[:-1], pieces[1:]):
+        if left.kind == right.kind or not 0.0 < s < 1.0:
+            continue
+        b = left.b(s)
+        try:
+            before = _side_accel(oracle, s, b, left.kind, "left")
+            after = _side_accel(oracle, s, b, right.kind, "right")
+        except (_Unbounded, _NoTensions):
+            continue
+        if np.isfinite(before) and np.isfinite(after):
+            rows.append((t, s, np.sqrt(b), before, after))
+    if not rows:
+        return None
+    return AccelJumps(*(np.array(col, float) for col in zip(*rows)))
+
+
 def _grid_region(problem: Problem, grid: np.ndarray, compiled: bool = True):
     """The oracle, the path dynamics on the grid, the MVC there, the reasons of the grid
     points without admissible tensions and the acceleration bounds on the grid (a function
@@ -1816,6 +1849,7 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         t_grid = np.zeros(N)
         b_grid = np.zeros(N)
         kind = np.empty(N, object)
+        joints = []  # (s, t) where one piece ends and the next begins
         for p in pieces:
             inside = np.nonzero((grid >= p.s0) & (grid <= p.s1))[0]
             times = _piece_times(p, np.concatenate([grid[inside], [p.s1]]))
@@ -1824,8 +1858,10 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
                 b_grid[inside] = np.maximum(np.asarray(p.fn(grid[inside]), float).ravel(), 0.0)
             kind[inside] = p.kind
             T += float(times[-1])
+            joints.append((p.s1, T))
         t_grid[-1] = T
         a_grid = _profile_accel(oracle, grid_bounds, grid, b_grid, kind)
+        jumps = _accel_jumps(oracle, pieces, joints[:-1])
     except _Infeasible as exc:  # and _Failed (_Crossed, ...), a failure
         return verdict(Status.FAILED if isinstance(exc, _Failed) else Status.INFEASIBLE, exc.s, exc.message,
                        region_evaluations=oracle.evaluations)
@@ -1852,4 +1888,4 @@ def solve(problem: Problem, options: PhasePlaneOptions | None = None) -> Solutio
         "flagged_queries": oracle.fast.flagged if oracle.fast else 0,
     }
     return finish_solution(problem, "phase-plane", grid, dyn_grid, t_grid, np.sqrt(b_grid), a_grid, T,
-                           mvc_grid, switches, stats, region)
+                           mvc_grid, switches, stats, region, jumps=jumps)

@@ -505,7 +505,7 @@ def test_explicit_gains_that_overflow_the_law_are_refused(plans, law, says):
     --bandwidth): the law multiplies errors by them and the allocation squares the torque,
     so each factor must be within 1e150 (the problem files' REPRESENTABLE). Before:
     ``ComputedTorque(kp=1e200)`` ran to "ok" with overflow warnings and 8e195 N commanded;
-    ``RobustLyapunov(gain=-1e200)`` ran for hours. Checked against the values given."""
+    ``RobustLyapunov(gain=-1e200)`` had not ended after 5 min. Checked against the values given."""
     prob, sol = plans["tensegrity-link"]
     with pytest.raises(OptionError, match=r"^tensegrity-link.*: controller gain " + re.escape(says)):
         track(prob, law, reference=sol)
@@ -513,7 +513,7 @@ def test_explicit_gains_that_overflow_the_law_are_refused(plans, law, says):
 
 def test_a_continuous_run_that_chatters_stops_at_its_evaluation_budget(plans):
     """A boundary-layer law with |k_d|/φ ~ 1e104 is a sign law: the continuous loop
-    chatters and DOP853 crawls (it had run for hours). With a budget of 20 000 evaluations
+    chatters and DOP853 crawls (on pulley-link it had not ended after 30 min). With a budget of 20 000 evaluations
     the run stops as "failed", naming the budget and the digital alternative, and the
     record ends before the maneuver's end; the same law with its designed gain needs
     fewer (5 874 measured on this plan; the named problems' worst is ~46 000)."""
