@@ -840,8 +840,13 @@ def _record(loop: _Loop, times: np.ndarray, X: np.ndarray, controls: list | None
             tau_true = loop.law.ideal(z, zd, nu, v_ref, a_ref, v, M, V_all[k], g_all[k], Mh_all[k])
             Gh_pinv = pseudo_inverse(Gh)
             # what the plant receives beyond the robust part: the nominal tensions and the
-            # clipping, G(t_app − t_cmd), which adds to the total disturbance d_t
-            t_nom = t_app - Gh_pinv @ out.tau_robust
+            # clipping, G(t_app − t_cmd), which adds to the total disturbance d_t; clipping
+            # within the saturation tolerance is left out, as from the saturation metrics (a
+            # plan at δ = 1 grazes its limits between its samples: tensegrity-link with the
+            # exact model was clipped by 8e-6 N, and condition (5) with the designed
+            # k_d = 0 "failed" at 72 % of the samples)
+            grazing = np.abs(t_app - t_cmd) <= loop.clip_tol
+            t_nom = np.where(grazing, t_cmd, t_app) - Gh_pinv @ out.tau_robust
             req, g_bar, _ = gain_requirement(G, Gh_pinv, tau_true, t_nom, loop.d_w(float(tk)))
             cols["r"].append(out.r)
             cols["V"].append(0.5 * float(out.r @ M @ out.r))

@@ -527,3 +527,23 @@ def test_a_continuous_run_that_chatters_stops_at_its_evaluation_budget(plans):
     assert stuck.t.size == 0 or stuck.t[-1] < sol.T
     with pytest.raises(ValueError, match="max_evaluations"):
         track(prob, reference=sol, max_evaluations=0)
+
+
+def test_gain_condition_of_the_exact_model_holds_on_a_plan_that_grazes_its_limits():
+    """tensegrity-link at δ = 1 (no reserve), robust law, exact model: between its samples
+    the interpolated plan commands tensions a few 1e-6 N outside [0, f_y], and that
+    clipping had entered the total disturbance d_t, so condition (5) with the designed
+    k_d = 0 "failed" at 72 % of the samples (``tens-ocp track tensegrity-link --controller
+    robust``). With the exact model d_t is zero in exact arithmetic (τ̂ is the true τ and
+    G Ĝ⁺ = I, seed §6), so the requirement must be round-off: below 1e-9 of the peak
+    torque; the grazing stays within the saturation tolerance, where it is not counted
+    as saturation either."""
+    from tens_ocp.control.tracking import SATURATION_RTOL
+
+    prob = tens_ocp.load_problem("tensegrity-link")
+    run = track(prob, "robust", grid=400)
+    fy = float(prob.model.yield_forces.max())
+    assert 0.0 < run.metrics.max_clipped_n < SATURATION_RTOL * fy  # grazing, not saturating
+    assert run.gain.holds and run.gain.k_d == 0.0
+    # the torque scale: f_y times G's entries, below 1 m here (G₂ = a e sin θ c^(−1/2), ERRATA)
+    assert run.gain.run_required_max < 1e-9 * fy
