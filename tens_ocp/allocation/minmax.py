@@ -26,7 +26,10 @@ iterations, which cannot cycle), and each item leaves the loop when its basis is
 Optimality is then *certified* from a fresh factorization: the primal point ``η`` gives
 the objective ``θ(η)``, the basis multipliers ``λ ≥ 0`` give the lower bound ``λᵀk``
 (weak duality), and their difference is the reported ``gap``. Items whose certificate
-fails fall back to HiGHS (``scipy.optimize.linprog``), with a warning in the log.
+fails fall back to HiGHS (``scipy.optimize.linprog``), noted in the log at INFO level
+(``tens-ocp -v``): the answer is then HiGHS's, nothing for the user to do (a warning
+had printed on every such batch, several per solve on a structure mixing 1e6 N and
+1e-2 N tendons).
 
 For ``ρ = 1`` the Chebyshev problem is solved in closed form by
 :func:`chebyshev_1d`: the minimum of ``max_i |c_i η + b_i|`` is the largest value at which
@@ -366,7 +369,7 @@ def _highs_fallback(sol: EpigraphSolution, E_all, k, w) -> EpigraphSolution:
     from ..lp import linprog
 
     idx = np.flatnonzero(sol.status == NOT_CONVERGED)
-    logger.warning("exact min-max simplex did not certify %d of %d problems; re-solving them with HiGHS",
+    logger.info("exact min-max simplex did not certify %d of %d problems; re-solving them with HiGHS",
                    idx.size, sol.status.size)
     N, L, q = E_all.shape
     p = q - 1

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import brentq
@@ -51,6 +51,8 @@ class RankLoss:
     scale: float
     too_few_tendons: tuple[int, int] | None = None
     """``(m, n)`` when the network has fewer tendons than coordinates (rank lost everywhere)."""
+    mass_singular: bool = False
+    """M(q) is singular there too (by the same relative rule): the coordinates are."""
 
     @property
     def message(self) -> str:
@@ -64,8 +66,13 @@ class RankLoss:
             return (f"G loses rank everywhere: {m} tendon{'s' if m != 1 else ''} for {n} coordinates "
                     "(at least n tendons, and more for a self-stress, are needed to produce every "
                     "generalized force)")
-        return (f"G loses rank (smallest singular value {self.sigma_min:.3g} vs {self.scale:.3g} along "
+        text = (f"G loses rank (smallest singular value {self.sigma_min:.3g} vs {self.scale:.3g} along "
                 "the path): the tendons cannot produce every generalized force there")
+        if self.mass_singular:
+            text += ("; so does the mass matrix M(q): the coordinates are singular there, not the tendon "
+                     "network (a 3-D bar's θ has no effect at φ = ±90°, where its direction "
+                     "[cθ cφ, sθ cφ, −sφ] is vertical): choose a path or bar angles that avoid it")
+        return text
 
 
 def rank_loss(problem: Problem) -> RankLoss | None:
@@ -117,7 +124,17 @@ def _rank_loss(problem: Problem) -> RankLoss | None:
 
         found += [RankLoss(x, v, scale)
                   for x, v in refined_zeros(grid, smin, sigma_min, RANK_RTOL * scale, dip=_DIP * scale)]
-    return min(found, key=lambda r: r.s) if found else None
+    if not found:
+        return None
+    first = min(found, key=lambda r: r.s)
+    return replace(first, mass_singular=_mass_singular(problem, first.s))
+
+
+def _mass_singular(problem: Problem, s: float) -> bool:
+    """Is M(q(s)) singular, ``λ_min ≤ RANK_RTOL · λ_max`` (the rank rule of G)?"""
+    M = np.asarray(problem.model.M(problem.path(min(max(s, 0.0), 1.0))), float)
+    lam = np.linalg.eigvalsh(0.5 * (M + M.T))
+    return bool(np.all(np.isfinite(lam)) and lam[-1] > 0 and lam[0] <= RANK_RTOL * lam[-1])
 
 
 def interior_rest(problem: Problem) -> float | None:

@@ -172,7 +172,7 @@ def test_bland_rule_and_iteration_limit_give_the_same_optimum(m, p, caplog):
     basis = minmax._cold_chebyshev_basis(A, b)
     ref = minmax.epigraph_simplex(S, k, w, basis)
     bland = minmax.epigraph_simplex(S, k, w, basis, bland_after=0)
-    with caplog.at_level(logging.WARNING, logger="tens_ocp.allocation.minmax"):
+    with caplog.at_level(logging.INFO, logger="tens_ocp.allocation.minmax"):
         limited = minmax.epigraph_simplex(S, k, w, basis, max_iter=1)
     assert (ref.status == minmax.OPTIMAL).all() and (bland.status == minmax.OPTIMAL).all()
     assert (limited.status == minmax.OPTIMAL).all()

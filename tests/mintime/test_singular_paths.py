@@ -351,3 +351,22 @@ def test_an_end_held_by_zero_tensions_is_admissible(method):
     sol = solve(prob, method=method, grid=50)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == 0.0, sol.message
     assert "cannot start from rest" in sol.message
+
+
+def test_rank_loss_of_the_coordinates_is_told_apart_from_the_network(problem_file):
+    """A 3-D serial bar swung through φ = 90° (``data/bar3d-polar-coordinates.toml``):
+    its direction [cθ cφ, sθ cφ, −sφ] does not depend on θ there (closed form), so the
+    tendons' lengths do not either (G's θ row is zero) and neither does the kinetic
+    energy (M's θθ entry is zero): a singularity of the angles, which the message now
+    names, not of the tendon network. Control: the tensegrity link through θ = 180°,
+    where G = 0 with M = m a²/3 regular, keeps the plain reason."""
+    prob = load_problem(str(Path(__file__).parent / "data" / "bar3d-polar-coordinates.toml"))
+    sol = solve(prob, grid=100)
+    assert sol.status is Status.INFEASIBLE and sol.infeasible_at == pytest.approx(0.5, abs=1e-8)
+    assert "G loses rank" in sol.message and "the coordinates are singular there" in sol.message
+    q = prob.path(0.5)
+    assert np.degrees(q[1]) == pytest.approx(90.0, abs=1e-6)
+    assert np.asarray(prob.model.M(q), float)[0, 0] == pytest.approx(0.0, abs=1e-12)
+    through = load_problem(problem_file("tensegrity-link", ("end_deg = [150.0]", "end_deg = [187.0]")))
+    plain = solve(through, grid=100)
+    assert "G loses rank" in plain.message and "coordinates are singular" not in plain.message
