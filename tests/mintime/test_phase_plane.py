@@ -377,7 +377,8 @@ def test_a_dip_of_the_mvc_narrower_than_the_steps_fails_loudly():
 
 @pytest.mark.parametrize("name, toppra_grid", [("arm-no-tensions-stretch", 200),
                                                ("arm-no-tensions-between-grid-points", 200),
-                                               ("arm-no-tensions-before-the-end", 1000)])
+                                               ("arm-no-tensions-before-the-end", 1000),
+                                               ("tube-no-tensions-before-the-end", 200)])
 def test_the_first_point_without_admissible_tensions_is_refined_between_grid_points(name, toppra_grid):
     """Two-link arms along splines that no tensions hold, at any speed, from s ≈ 0.440989
     on (the first file), over a stretch from s ≈ 0.425868 that no grid-50 point falls in
@@ -389,7 +390,10 @@ def test_the_first_point_without_admissible_tensions_is_refined_between_grid_poi
     run into the stretch and ground for 146 s until DOP853's step fell below the spacing of
     floats, reporting 0.428028; an empty polygon met anywhere now ends the solve with the
     stretch's start. On the third, at grids 50 and 200, the backward pass from the end
-    met the stretch and reported its end, 0.914277. Checked against an independent LP
+    met the stretch and reported its end, 0.914277. The fourth, a tube-mcmp structure
+    (stress round 14), has no tensions from s ≈ 0.019539 and none at its end either: the
+    end check, which runs before every method, had reported s = 1; it now reports the
+    first stretch's start, found on the rank check's samples. Checked against an independent LP
     (scipy's HiGHS): some (s̈, ṡ² ≥ 0) and tensions in the box with
     G t = u s̈ + v₂ ṡ² + v₀ exist 1e-8 before the point and none 1e-8 after it."""
     from pathlib import Path
