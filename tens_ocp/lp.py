@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from scipy.optimize import OptimizeResult
 from scipy.optimize import linprog as _linprog
 
@@ -24,18 +25,22 @@ __all__ = ["linprog", "INFEASIBLE"]
 INFEASIBLE = 2
 
 
-def linprog(c, **kwargs: Any) -> OptimizeResult:
+def linprog(c: np.ndarray, **kwargs: Any) -> OptimizeResult:
     """``scipy.optimize.linprog(c, method="highs", **kwargs)``, an infeasible status
-    confirmed with presolve off (see the module docstring).
+    confirmed with presolve off (see the module docstring). Every argument after ``c``
+    is given by keyword, as scipy names them.
 
     Returns
     -------
     scipy.optimize.OptimizeResult
-        The first solve's result, or the second one's where the first was infeasible.
+        The first solve's result; where it was infeasible, the second one's if that is an
+        answer (optimal or unbounded: the LP is feasible), else the first (an iteration
+        limit or a numerical failure of the second solve does not replace the verdict).
     """
     kwargs.setdefault("method", "highs")
     res = _linprog(c, **kwargs)
-    if res.status != INFEASIBLE:
+    options = dict(kwargs.pop("options", None) or {})
+    if res.status != INFEASIBLE or options.get("presolve") is False:
         return res
-    options = dict(kwargs.pop("options", None) or {}, presolve=False)
-    return _linprog(c, options=options, **kwargs)
+    again = _linprog(c, options={**options, "presolve": False}, **kwargs)
+    return again if again.status in (0, 3) else res

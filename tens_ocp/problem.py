@@ -626,7 +626,7 @@ def _parse_helix_tube(tab: _Table, model: TendonModel) -> PathSpec:
     rc = (a * a + b * b) / a
     if not gamma < rc:
         raise tab.error("tube_radius_m", f"must be smaller than the helix's radius of curvature "
-                        f"(a^2 + b^2)/a = {rc:.6g} m, b = pitch/(2 pi) (got {gamma})")
+                        f"(a^2 + b^2)/a = {rc!r} m, b = pitch/(2 pi) (got {gamma!r})")
     if model.dimension != 3:
         raise tab.error("kind", f"'helix-tube' drives 3-D serial bars; the model is {model.dimension}-D")
     bars = {bar.name: bar for bar in model.spec.bars}

@@ -24,10 +24,10 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from .lp import linprog
 
 from .dynamics import PathDynamics
 from .linalg import range_and_null_space
+from .lp import linprog
 
 __all__ = ["HalfPlanes", "AdmissibleRegion", "Top", "PolygonStack"]
 

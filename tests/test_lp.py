@@ -42,3 +42,14 @@ def test_an_infeasible_lp_stays_infeasible():
     # x ≥ 1 and x ≤ 0 through an equality x + y = 0 with y ≥ 0: no solution
     res = linprog(np.zeros(2), A_eq=np.array([[1.0, 1.0]]), b_eq=np.zeros(1), bounds=[(1.0, None), (0.0, None)])
     assert res.status == INFEASIBLE
+
+
+def test_a_retry_that_gives_no_answer_keeps_the_verdict():
+    """The second solve (presolve off) replaces an infeasible status only with an answer:
+    here it stops at its iteration limit (status 1) on an LP that is infeasible by
+    construction (x₁ ≥ 1, x₂ ≥ 0 and x₁ + x₂ = 0 contradict each other); the verdict stays
+    infeasible, which the region and the allocation's fallback act on (a reviewer's case:
+    the retry's status 1 had been returned)."""
+    kw = dict(A_eq=np.array([[1.0, 1.0], [1.0, -1.0]]), b_eq=np.array([0.0, 5.0]),
+              bounds=[(1.0, None), (0.0, None)], options={"maxiter": 0})
+    assert linprog(np.zeros(2), **kw).status == INFEASIBLE

@@ -186,9 +186,12 @@ class _BoundRobust:
 
     def magnitudes(self) -> dict[str, float]:
         """The factors the law multiplies errors by: ``λ``, ``κ``, their product (``κ r``
-        holds ``κλz``), ``|k_d|`` and the boundary layer's gain ``|k_d|/φ``."""
-        return {"lambda_rad_s": self.lam, "kappa_per_s": self.kappa, "lambda_rad_s * kappa_per_s": self.lam * self.kappa,
-                "|k_d|": abs(self.k_d), "|k_d| / boundary_layer": abs(self.k_d) / self.phi}
+        holds ``κλz``), ``|k_d|`` and, for the boundary-layer law, its gain ``|k_d|/φ``."""
+        gains = {"lambda_rad_s": self.lam, "kappa_per_s": self.kappa,
+                 "lambda_rad_s * kappa_per_s": self.lam * self.kappa, "|k_d|": abs(self.k_d)}
+        if not self.sign:  # the sign law has no layer
+            gains["|k_d| / boundary_layer"] = abs(self.k_d) / self.phi
+        return gains
 
     def switching(self, r: np.ndarray) -> np.ndarray:
         return np.sign(r) if self.sign else np.clip(r / self.phi, -1.0, 1.0)

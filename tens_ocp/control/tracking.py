@@ -148,7 +148,9 @@ class TrackingResult:
         ``V₁ = ½ rᵀ M r`` with the true M (robust law; empty otherwise).
     required_gain : ndarray, shape (K,)
         ``‖d_t‖∞ / (1 − ḡ)`` along the run (robust law; empty otherwise), with the clipping
-        of the tensions counted in ``d_t``.
+        of the tensions counted in ``d_t`` where it exceeds the saturation tolerance
+        (:data:`SATURATION_RTOL` of the largest f_y, as in the saturation metrics: below
+        it a plan that uses its whole range grazes its limits between samples).
     gain_holds : ndarray of bool, shape (K,)
         Where ``|k_d|`` met ``required_gain`` (to round-off; robust law; empty otherwise).
     metrics : TrackingMetrics
@@ -556,7 +558,7 @@ def track(
     else:
         design, k_d = 0.0, 0.0
         loop.law = law_spec.bind(T)
-    _check_gains(prob.name, loop.law)
+    _check_gains(prob.name, loop.law, designed=isinstance(law_spec, RobustLyapunov) and law_spec.gain is None)
 
     if settle_s is None:
         settle_s = 0.25 * T if ref.end_at_rest else 0.0
@@ -606,7 +608,7 @@ def _check_size(what: str, values: np.ndarray, unit: str) -> None:
                           f"{REPRESENTABLE:g} in magnitude (larger values overflow the feedback law)")
 
 
-def _check_gains(name: str, law) -> None:
+def _check_gains(name: str, law, designed: bool = False) -> None:
     """Refuse a bound law whose gains (explicit ones, or the designed ``k_d``) exceed
     :data:`~tens_ocp.problem.REPRESENTABLE`, as the bandwidth check does for the default
     gains: the law multiplies errors by them, and the allocation squares the torque
@@ -615,11 +617,13 @@ def _check_gains(name: str, law) -> None:
     Raises
     ------
     OptionError
-        Naming the gain and its value.
+        Naming the gain and its value (and, for a designed ``k_d``, where it came from).
     """
     for key, value in law.magnitudes().items():
         if not _representable(np.array([value])):
-            raise OptionError(f"{name}: controller gain {key} = {value:g}: must be finite and at most "
+            how = (" (k_d designed from the gain condition (5): the model errors or the disturbance are too "
+                   "large for it)") if designed and "k_d" in key else ""
+            raise OptionError(f"{name}: controller gain {key} = {value:g}{how}: must be finite and at most "
                               f"{REPRESENTABLE:g} (larger gains overflow the feedback law)")
 
 

@@ -52,7 +52,8 @@ class RankLoss:
     too_few_tendons: tuple[int, int] | None = None
     """``(m, n)`` when the network has fewer tendons than coordinates (rank lost everywhere)."""
     mass_singular: bool = False
-    """M(q) is singular there too (by the same relative rule): the coordinates are."""
+    """M(q) is singular there too (relative to its largest eigenvalue along the path, as
+    G's rule): the coordinates are."""
 
     @property
     def message(self) -> str:
@@ -131,10 +132,16 @@ def _rank_loss(problem: Problem) -> RankLoss | None:
 
 
 def _mass_singular(problem: Problem, s: float) -> bool:
-    """Is M(q(s)) singular, ``λ_min ≤ RANK_RTOL · λ_max`` (the rank rule of G)?"""
-    M = np.asarray(problem.model.M(problem.path(min(max(s, 0.0), 1.0))), float)
-    lam = np.linalg.eigvalsh(0.5 * (M + M.T))
-    return bool(np.all(np.isfinite(lam)) and lam[-1] > 0 and lam[0] <= RANK_RTOL * lam[-1])
+    """Is M(q(s)) singular by the rank rule of G: ``λ_min ≤ RANK_RTOL ·`` the largest
+    eigenvalue of M along the path (on the rank check's samples; a path-wide scale, as
+    G's, so that one coordinate whose inertia vanishes counts too)?"""
+    from ..gridmap import map_eval
+
+    grid = np.append(np.linspace(0.0, 1.0, _RANK_SAMPLES), min(max(s, 0.0), 1.0))
+    M = map_eval(problem.model.M, problem.path.evaluate(grid)[0])[0]
+    lam = np.linalg.eigvalsh(0.5 * (M + np.swapaxes(M, 1, 2)))
+    scale = float(lam[:, -1].max())
+    return bool(np.all(np.isfinite(lam)) and scale > 0 and lam[-1, 0] <= RANK_RTOL * scale)
 
 
 def interior_rest(problem: Problem) -> float | None:

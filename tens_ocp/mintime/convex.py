@@ -118,9 +118,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
-from ..lp import linprog
 
 from ..dynamics import PathDynamicsGrid
+from ..lp import linprog
 from ..problem import Problem
 from ..solution import Solution, Status
 from .common import end_acceleration, finish_solution, free_ends, grid_rank_loss, path_dynamics

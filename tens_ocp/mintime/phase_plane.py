@@ -1307,7 +1307,7 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
         # step at b = 0 (with the MVC well above: not a curve that met an MVC at zero speed)
         if arc.fired[1] or (arc.fired[0] and float(arc.dense(s_stop)[0]) <= 1e-12 * (1.0 + b_cur)
                             and not oracle.mvc(s_stop) <= 1e-9 * (1.0 + b_cur)):
-            _raise_if_held_at_rest(oracle, s_stop, grid)
+            _raise_if_held_at_rest(oracle, s_stop)
             raise _Infeasible(s_stop, f"the end state cannot be reached from s < {s_stop:.6g}: even "
                               "maximum deceleration brings the speed to zero there")
         if arc.fired[0] and s_stop > _EPS_END:
@@ -1363,33 +1363,38 @@ def _backward(oracle: _Oracle, b_end: float, grid: np.ndarray, opts: PhasePlaneO
     return sorted(pieces, key=lambda p: p.s0)
 
 
-#: An MVC at most this times its median along the path is zero (:func:`_raise_if_held_at_rest`).
+#: An MVC at most this times its 90th percentile along the path is zero
+#: (:func:`_raise_if_held_at_rest`).
 _ZERO_MVC = 1e-9
 
 
-def _raise_if_held_at_rest(oracle: _Oracle, s_stop: float, grid: np.ndarray) -> None:
+def _raise_if_held_at_rest(oracle: _Oracle, s_stop: float) -> None:
     """Where the deceleration curve stalled inside a stretch of zero MVC, raise the
     stretch's start as the verdict: the tendons hold the structure there only at rest, so
     it cannot move on from where the stretch begins, whichever way it is approached.
 
-    The stretch holds the search point (``grid``) nearest the stall on its left, where the
-    MVC is "zero": at most :data:`_ZERO_MVC` of its median over the search points left of
-    the stall; its start is located to 1e-13 between them by :func:`_boundary`. (The
-    stall point itself may lie where the MVC is unbounded, next to a zero-inertia end.) A
-    clamped straight three-link spline's MVC falls from 0.11 at s = 0.962 to ~1e-12 at
-    0.963 and stays below 2e-9 up to 1 − 1e-5 (its median 74 1/s²); its stall was reported
-    at s = 0.999998, next to its zero-inertia end where the MVC is unbounded, as "even
-    maximum deceleration brings the speed to zero", where the speed had been zero since
-    0.963. Returns (no zero stretch there) or raises :class:`_Infeasible`.
+    Judged on the ``SEARCH_MIN_POINTS`` + 1 uniform search points, whatever the grid (on
+    the grid's points the verdict had changed with it: next to a zero-inertia end the MVC
+    is unbounded at some points and a few 1e-7 at others): the stretch holds the uniform
+    point nearest the stall on its left and the points left of it where the MVC is
+    "zero", at most :data:`_ZERO_MVC` of its 90th percentile over the points left of the
+    stall (the percentile, not the median, so that a path zero over most of its length
+    still has a scale); its start is located to 1e-13 between them by :func:`_boundary`.
+    A clamped straight three-link spline's MVC is 0.084 at s = 0.962 and zero at every
+    uniform point from 0.9648 to 0.9961 (its 90th percentile 6.8e3 1/s²); its stall, at
+    s = 0.999998 next to its zero-inertia end, was the verdict ("even maximum
+    deceleration brings the speed to zero"), where the speed had been zero since 0.9621.
+    Returns (no zero stretch there) or raises :class:`_Infeasible`.
     """
-    pts = grid[grid < s_stop]
+    pts = np.linspace(0.0, 1.0, SEARCH_MIN_POINTS + 1)
+    pts = pts[pts < s_stop]
     if not pts.size:
         return
     with np.errstate(invalid="ignore"):
         b = oracle.tops_many(pts)[0]
     finite = b[np.isfinite(b)]
-    threshold = _ZERO_MVC * float(np.median(finite)) if finite.size else 0.0
-    zero = b <= threshold  # False where unbounded (inf) or NaN
+    threshold = _ZERO_MVC * float(np.percentile(finite, 90)) if finite.size else 0.0
+    zero = np.isfinite(b) & (b <= threshold)
     if not zero[-1]:
         return
     k = pts.size - 1
@@ -1398,8 +1403,9 @@ def _raise_if_held_at_rest(oracle: _Oracle, s_stop: float, grid: np.ndarray) -> 
     start = 0.0 if k == 0 else _boundary(lambda x: _as_big(oracle.tops_many(x)[0] - threshold, nan=-_BIG),
                                          float(pts[k - 1]), float(pts[k]))
     raise _Infeasible(start, f"the structure cannot move along the path from s = {start:.6g} on: the tendons "
-                      f"hold it there only at rest (its largest speed² is at most {float(b[k:].max()):.3g} 1/s² on "
-                      f"[{start:.6g}, {s_stop:.6g}], against a median {threshold / _ZERO_MVC:.4g} 1/s² along the path)")
+                      f"hold it there only at rest (its largest speed² is at most {float(b[k:].max()):.3g} 1/s² "
+                      f"at the {pts.size - k} uniform samples in [{start:.6g}, {s_stop:.6g}], against "
+                      f"{threshold / _ZERO_MVC:.4g} 1/s², the 90th percentile along the path)")
 
 
 #: MVC values above this times the profile's largest speed² are a strip's, unbounded to
@@ -1713,12 +1719,16 @@ def _side_accel(oracle: _Oracle, s: float, b: float, kind: str, side: str, h: fl
 
 def _accel_jumps(oracle: _Oracle, pieces: list[_Piece], joints: list[tuple[float, float]]) -> AccelJumps | None:
     """The jumps of s̈ at the joints ``(s, t)`` of the profile's pieces where the kind
-    changes (its switches), inside (0, 1) and with s̈ finite on both sides (not next to a
-    zero-inertia end, where s̈ does not act); None without any. A joint whose s̈ cannot be
-    had is left out (the jumps only serve the re-simulation, never the verdict)."""
+    changes (its switches), inside (0, 1), with s̈ finite on both sides and differing by
+    more than the slopes' resolution (a tangent switch leaves the MVC with its slope:
+    5.8e-11 apart on two-link-pulley-arm); None without
+    any. Left out: joints between pieces of one kind (an MVC ride over a kink of the
+    MVC, where s̈ jumps too, is not a switch), joints with the ε-wide constant pieces at
+    a zero-inertia end (s̈ does not act there), and a joint whose s̈ cannot be had (the
+    jumps only serve the re-simulation, never the verdict)."""
     rows = []
     for (s, t), left, right in zip(joints, pieces[:-1], pieces[1:]):
-        if left.kind == right.kind or not 0.0 < s < 1.0:
+        if left.kind == right.kind or not _EPS_END < s < 1.0 - _EPS_END:
             continue
         b = left.b(s)
         try:
@@ -1726,7 +1736,9 @@ def _accel_jumps(oracle: _Oracle, pieces: list[_Piece], joints: list[tuple[float
             after = _side_accel(oracle, s, b, right.kind, "right")
         except (_Unbounded, _NoTensions):
             continue
-        if np.isfinite(before) and np.isfinite(after):
+        # beyond the one-sided difference slopes' resolution on an MVC ride (1e-6, as _exit_value)
+        jumps = abs(after - before) > 1e-6 * (1.0 + abs(before) + abs(after))
+        if np.isfinite(before) and np.isfinite(after) and jumps:
             rows.append((t, s, np.sqrt(b), before, after))
     if not rows:
         return None

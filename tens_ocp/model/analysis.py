@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from ..lp import linprog
 
 from ..gridmap import map_eval
 from ..linalg import numerical_rank
+from ..lp import linprog
 from ..path.base import GeometricPath
 from .tendon_model import TendonModel
 

@@ -172,7 +172,7 @@ class Tube:
         if rc is not None and not radius_m < rc:
             raise PathError(
                 f"tube around {curve.name!r}: radius {radius_m} m must be smaller than the "
-                f"curve's radius of curvature {rc:.6g} m (the tube would fold onto itself)"
+                f"curve's radius of curvature {rc!r} m (the tube would fold onto itself)"
             )
         self.curve = curve
         self.radius_m = float(radius_m)

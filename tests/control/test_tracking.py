@@ -511,8 +511,18 @@ def test_explicit_gains_that_overflow_the_law_are_refused(plans, law, says):
         track(prob, law, reference=sol)
 
 
+def test_the_sign_law_has_no_boundary_layer_to_check(plans):
+    """The sign law k_d sgn(r) never divides by φ, so a φ of 1e-300 given with it is no
+    overflow (a reviewer's case: |k_d|/φ = 5e299 had been refused on a valid digital run);
+    control: the run completes."""
+    prob, sol = plans["tensegrity-link"]
+    run = track(prob, RobustLyapunov(robust_input="sign", boundary_layer=1e-300), reference=sol,
+                uncertainty=0.1, rate_hz=2000.0, settle_s=0.0)
+    assert run.ok, run.message
+
+
 def test_a_continuous_run_that_chatters_stops_at_its_evaluation_budget(plans):
-    """A boundary-layer law with |k_d|/φ ~ 1e104 is a sign law: the continuous loop
+    """A boundary-layer law with |k_d|/φ ~ 2e101 is a sign law: the continuous loop
     chatters and DOP853 crawls (on pulley-link it had not ended after 30 min). With a budget of 20 000 evaluations
     the run stops as "failed", naming the budget and the digital alternative, and the
     record ends before the maneuver's end; the same law with its designed gain needs
@@ -524,7 +534,8 @@ def test_a_continuous_run_that_chatters_stops_at_its_evaluation_budget(plans):
     stuck = track(prob, RobustLyapunov(gain=-1e100), **kw)
     assert stuck.status == "failed"
     assert "max_evaluations = 20000" in stuck.message and "rate_hz" in stuck.message
-    assert stuck.t.size == 0 or stuck.t[-1] < sol.T
+    reached = float(re.search(r"by t = (\S+) s of", stuck.message).group(1))
+    assert reached < sol.T  # stopped inside the maneuver, not at its end
     with pytest.raises(ValueError, match="max_evaluations"):
         track(prob, reference=sol, max_evaluations=0)
 

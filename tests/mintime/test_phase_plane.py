@@ -560,8 +560,10 @@ def test_a_stretch_where_the_tendons_hold_the_arm_only_at_rest_is_the_verdict():
     s ≈ 0.962114 and stays zero to the end, so the arm can be held there but not moved.
     The backward curve stalled at 0.999998, next to the zero-inertia end, and that point
     was the verdict ("even maximum deceleration brings the speed to zero"); the verdict
-    is now the stretch's start, and it does not move with the grid (to 1e-9, measured
-    4e-13 between grids 100 and 1000). Checked against HiGHS LPs of the polygon's top,
+    is now the stretch's start, judged on the uniform search points, so the same at every
+    grid (bit for bit at 100 and 10001; on the grid's own points it had gone back to the
+    stall at 10001, where points next to the end have an unbounded MVC). Checked against
+    HiGHS LPs of the polygon's top,
     max ṡ² over {G t = u s̈ + v₂ ṡ², 0 ≤ t ≤ f_y} with presolve off (independent of the
     region code): positive 1e-6 left of the point, zero (to 1e-12, LP round-off) 1e-6
     right of it."""
@@ -571,12 +573,12 @@ def test_a_stretch_where_the_tendons_hold_the_arm_only_at_rest_is_the_verdict():
 
     prob = load_problem(str(Path(__file__).parent / "data" / "arm3-clamped-held-at-rest.toml"))
     points = []
-    for grid in (100, 1000):
+    for grid in (100, 10001):
         sol = solve(prob, grid=grid)
         assert sol.status is Status.INFEASIBLE
         assert sol.message.startswith(f"the structure cannot move along the path from s = {sol.infeasible_at:.6g} on")
         points.append(sol.infeasible_at)
-    assert points[0] == pytest.approx(points[1], abs=1e-9)
+    assert points[0] == points[1]
     dyn = path_dynamics(prob)
     lo, hi = prob.tension_bounds()
 

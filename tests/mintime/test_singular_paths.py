@@ -358,8 +358,11 @@ def test_rank_loss_of_the_coordinates_is_told_apart_from_the_network(problem_fil
     its direction [cθ cφ, sθ cφ, −sφ] does not depend on θ there (closed form), so the
     tendons' lengths do not either (G's θ row is zero) and neither does the kinetic
     energy (M's θθ entry is zero): a singularity of the angles, which the message now
-    names, not of the tendon network. Control: the tensegrity link through θ = 180°,
-    where G = 0 with M = m a²/3 regular, keeps the plain reason."""
+    names, not of the tendon network. Controls, where M is regular and G alone loses
+    rank, keep the plain reason: a two-link arm with its cables on the forearm tip only,
+    passing straight at s = 0.37 (``data/arm-straight-rank-loss.toml``; M of a straight
+    two-link arm is positive definite, its determinant m₁m₂-type terms > 0), and the
+    tensegrity link through θ = 180° (one coordinate, M = m a²/3)."""
     prob = load_problem(str(Path(__file__).parent / "data" / "bar3d-polar-coordinates.toml"))
     sol = solve(prob, grid=100)
     assert sol.status is Status.INFEASIBLE and sol.infeasible_at == pytest.approx(0.5, abs=1e-8)
@@ -367,6 +370,9 @@ def test_rank_loss_of_the_coordinates_is_told_apart_from_the_network(problem_fil
     q = prob.path(0.5)
     assert np.degrees(q[1]) == pytest.approx(90.0, abs=1e-6)
     assert np.asarray(prob.model.M(q), float)[0, 0] == pytest.approx(0.0, abs=1e-12)
-    through = load_problem(problem_file("tensegrity-link", ("end_deg = [150.0]", "end_deg = [187.0]")))
-    plain = solve(through, grid=100)
-    assert "G loses rank" in plain.message and "coordinates are singular" not in plain.message
+    for control in (load_problem(str(Path(__file__).parent / "data" / "arm-straight-rank-loss.toml")),
+                    load_problem(problem_file("tensegrity-link", ("end_deg = [150.0]", "end_deg = [187.0]")))):
+        plain = solve(control, grid=100)
+        assert "G loses rank" in plain.message and "coordinates are singular" not in plain.message
+        q = control.path(plain.infeasible_at)
+        assert np.linalg.eigvalsh(np.asarray(control.model.M(q), float))[0] > 1e-3  # kg m², regular

@@ -160,7 +160,7 @@ BAD = [
      r"\[path\] key 'helix_pitch_m': expected a number, got a string"),
     ("tube-too-wide", HELIX, [("tube_radius_m = 0.1\nstart", "tube_radius_m = 0.7\nstart")],
      r"\[path\] key 'tube_radius_m': must be smaller than the helix's radius of curvature "
-     r"\(a\^2 \+ b\^2\)/a = 0.613986 m"),
+     r"\(a\^2 \+ b\^2\)/a = 0.61398\d* m, .*\(got 0.7\)"),
     ("tube-other-helix", HELIX, [("helix_radius_m = 0.5\nhelix_pitch_m", "helix_radius_m = 0.6\nhelix_pitch_m")],
      r"\[path\]: bar 'c1s1' is based at anchor 'a1' \(.*\) but the tube starts at \(.*\) for cell 1; "
      r"give the same helix and tube radius and pitch as the model"),
