@@ -525,7 +525,9 @@ def track(
     else:
         _check_reference(prob, reference)
     if not reference.ok:
-        raise TensOcpError(f"{prob.name}: no reference to track: {reference.message}")
+        lim = reference.source.limits if isinstance(reference.source, Problem) else prob.limits
+        raise TensOcpError(f"{prob.name}: no reference to track (planned with delta = {lim.delta:g}, allocation "
+                           f"'{lim.allocation}'): {reference.message}")
     ref = reference_from_solution(reference)
     T = ref.T
     true = prob.model
@@ -567,7 +569,7 @@ def track(
                          f"at ṡ = {ref.end_speed:.4g} 1/s and the reference is not defined after T")
     t_end = T + float(settle_s)
     if rate_hz is not None:
-        _check_period(float(rate_hz), T, float(settle_s))
+        _check_period(prob.name, float(rate_hz), T, float(settle_s))
     q0, v0, _ = ref.at(0.0)
     x0 = np.concatenate([q0 + z0, v0, np.zeros(n)])
 
@@ -686,7 +688,7 @@ def _check_reference(prob: Problem, reference: Solution) -> None:
                              "solution of this problem (tens_ocp.solve(problem))")
 
 
-def _check_period(rate_hz: float, T: float, settle_s: float) -> None:
+def _check_period(name: str, rate_hz: float, T: float, settle_s: float) -> None:
     """Refuse a digital loop whose period is longer than the run it controls.
 
     Raises
@@ -698,7 +700,7 @@ def _check_period(rate_hz: float, T: float, settle_s: float) -> None:
     horizon = T + settle_s
     if 1.0 / rate_hz > horizon:
         raise OptionError(
-            f"rate_hz (--rate-hz) = {rate_hz:g} Hz: its sample period {1.0 / rate_hz:.6g} s is longer than "
+            f"{name}: rate_hz (--rate-hz) = {rate_hz:g} Hz: its sample period {1.0 / rate_hz:.6g} s is longer than "
             f"the run it controls, {horizon:.6g} s (the maneuver T = {T:.6g} s plus the settle time "
             f"{settle_s:.6g} s): the loop would hold its first command through the whole run; give a rate "
             f">= {1.0 / horizon:.6g} Hz")

@@ -51,7 +51,9 @@ def test_track_bad_input_exits_nonzero(capsys, argv, message):
 
 def test_track_infeasible_reference_exits_nonzero(capsys):
     assert main(["track", "two-link-arm", "--delta", "0.5"]) == 1
-    assert "no reference to track" in capsys.readouterr().err
+    # the limits the plan was made with are named (a tracking round's finding: a plan
+    # refused at --delta 0.8 spoke of "the limits" without saying which)
+    assert "no reference to track (planned with delta = 0.5, allocation 'inf')" in capsys.readouterr().err
 
 
 def test_track_rate_slower_than_the_run_is_a_bad_option(capsys):

@@ -421,8 +421,8 @@ def test_control_period_longer_than_the_run_is_a_bad_option(plans):
     from tens_ocp.errors import OptionError
 
     prob, sol = plans["tensegrity-link"]
-    with pytest.raises(OptionError, match=r"rate_hz \(--rate-hz\) = 0.01 Hz: its sample period 100 s is "
-                                          r"longer than the run it controls, 1.53"):
+    with pytest.raises(OptionError, match=r"^tensegrity-link.*: rate_hz \(--rate-hz\) = 0.01 Hz: its sample "
+                                          r"period 100 s is longer than the run it controls, 1.53"):
         track(prob, reference=sol, rate_hz=0.01)
     slowest = 1.0 / (1.25 * reference_from_solution(sol).T)
     run = track(prob, reference=sol, rate_hz=slowest * (1 + 1e-9))
