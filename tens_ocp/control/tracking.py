@@ -579,8 +579,9 @@ def track(
     else:
         rec, status, message = _run_digital(loop, x0, t_end, float(rate_hz), substeps, progress)
         mode = f"digital {rate_hz:g} Hz"
+    hold = _end_hold(plan) if settle_s > 0.0 else None
     result = _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, d_w,
-                       design, k_d, float(np.abs(tau_s).max()))
+                       design, k_d, float(np.abs(tau_s).max()), hold)
     result.stats.update(wall_s=time.perf_counter() - wall0, control_steps=loop.steps,
                         control_wall_s=loop.wall, allocation_wall_s=alloc.wall,
                         allocation_routes=str(alloc.rt.route_counts))
@@ -920,7 +921,7 @@ def _metrics(rec: _Record, fy: np.ndarray, names: tuple[str, ...]) -> TrackingMe
 
 
 def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, d_w, design, k_d,
-              tau_scale):
+              tau_scale, hold=None):
     gain, gain_holds = None, np.zeros(0, dtype=bool)
     if rec.required.size:
         # d_t is a difference of two torque evaluations; with the exact model it is
@@ -933,7 +934,7 @@ def _assemble(prob, law_spec, loop, rec, status, message, mode, reference, unc, 
                          g_bar_max=float(rec.g_bar.max()), holds_fraction=float(holds.mean()))
     metrics = _metrics(rec, loop.fy, loop.true.coordinate_names) if rec.t.size else None
     delta = reference.source.limits.delta if reference.source is not None else prob.limits.delta
-    warnings = _warnings(metrics, rec, float(delta)) if metrics is not None else ()
+    warnings = _warnings(metrics, rec, float(delta), hold) if metrics is not None else ()
     if status == "ok" and metrics is not None:
         off = _off_plan(rec, loop.true.coordinate_names)
         if off is not None:
@@ -980,9 +981,27 @@ def _off_plan(rec: "_Record", names: tuple[str, ...]) -> str | None:
             f"{100 * FOLLOW_RTOL:g} % of the reference's whole motion {motion:.3g} (rad or m)")
 
 
-def _warnings(m: TrackingMetrics, rec: "_Record", delta: float) -> tuple[str, ...]:
-    """The :attr:`TrackingResult.warnings` of a run."""
+def _end_hold(plan: Problem) -> tuple[float, float] | None:
+    """The s̈ the plan's limits admit at rest at the path's end, ``(lo, hi)``, where they
+    exclude 0 (the end configuration cannot be held statically: a minimum-time profile
+    may still arrive there at rest, decelerating), else None."""
+    from ..mintime.common import path_dynamics, region_of
+
+    hp = region_of(plan).halfplanes_from(*path_dynamics(plan).at(1.0))
+    if not hp.feasible:
+        return None
+    lo, hi = hp.accel_bounds(0.0)
+    return (float(lo), float(hi)) if lo <= hi and not lo <= 0.0 <= hi else None
+
+
+def _warnings(m: TrackingMetrics, rec: "_Record", delta: float,
+              hold: tuple[float, float] | None = None) -> tuple[str, ...]:
+    """The :attr:`TrackingResult.warnings` of a run (``hold``: :func:`_end_hold`)."""
     out = []
+    if hold is not None and m.saturated_fraction > 0.0:
+        out.append(f"the end configuration cannot be held at rest within the plan's limits (at rest there s̈ "
+                   f"must lie in [{hold[0]:.4g}, {hold[1]:.4g}] 1/s², not 0): the hold after T saturates whatever "
+                   "the feedback (track(..., settle_s=0) leaves it out)")
     if m.saturated_fraction > SATURATED_WARN:
         why = (" The plan (δ = 1) uses the whole tension range and leaves no reserve for the "
                "feedback: plan with δ < 1 (--delta, Problem.with_limits)." if delta >= 1.0 else

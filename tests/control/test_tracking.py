@@ -558,3 +558,29 @@ def test_gain_condition_of_the_exact_model_holds_on_a_plan_that_grazes_its_limit
     assert run.gain.holds and run.gain.k_d == 0.0
     # the torque scale: f_y times G's entries, below 1 m here (G₂ = a e sin θ c^(−1/2), ERRATA)
     assert run.gain.run_required_max < 1e-9 * fy
+
+
+def test_an_end_that_cannot_be_held_at_rest_is_named_when_the_hold_saturates():
+    """A tube-mcmp structure with allocation "2" (``data/tube-end-not-held.toml``, stress
+    round 14): its minimum-time profile arrives at the end at rest, decelerating, but at
+    rest there the admissible s̈ is [−252, −93] 1/s², so the static hold after T needs
+    tensions beyond the limits and the settling phase saturated 20 % of the run with the
+    exact model; the warning blamed only the plan's lack of reserve. Checked against the
+    closed form of Corollary 2's allocation at rest with s̈ = 0 (τ = v₀):
+    t = f_c + G⁺(τ − G f_c), f_c the box centre, which leaves the box. Control: without
+    the hold (settle_s = 0) there is no such warning."""
+    from pathlib import Path
+
+    from tens_ocp.mintime.common import path_dynamics
+
+    prob = tens_ocp.load_problem(str(Path(__file__).parent / "data" / "tube-end-not-held.toml"))
+    u, v2, v0, G = path_dynamics(prob).at(1.0)
+    lo, hi = prob.tension_bounds()
+    fc = 0.5 * (lo + hi)
+    t_hold = fc + np.linalg.pinv(G) @ (v0 - G @ fc)
+    assert np.any(t_hold > hi + 1e-9) or np.any(t_hold < lo - 1e-9)  # the hold is not admissible
+    run = track(prob, "computed-torque", grid=200)
+    said = [w for w in run.warnings if w.startswith("the end configuration cannot be held at rest")]
+    assert len(said) == 1 and run.metrics.saturated_fraction > 0.0
+    quiet = track(prob, "computed-torque", grid=200, settle_s=0.0)
+    assert not any(w.startswith("the end configuration") for w in quiet.warnings)
