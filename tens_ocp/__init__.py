@@ -80,6 +80,7 @@ __all__ = [
     "METHODS",
     "solve",
     "Solution",
+    "AccelJumps",
     "Status",
     "SwitchingPoint",
     "resimulate",

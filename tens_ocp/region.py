@@ -1127,6 +1127,13 @@ class AdmissibleRegion:
             interior = V.mean(axis=0)
         return None
 
+    def has_tensions(self, u: np.ndarray, v2: np.ndarray, v0: np.ndarray, G: np.ndarray) -> bool:
+        """Is there any (s̈, ṡ² ≥ 0) with tensions in the box at the path dynamics
+        ``(u, v2, v0, G)`` (allocation "inf": the polytope the polygon projects)? One
+        feasibility LP (:meth:`_support` with a zero direction), not the polygon; an LP
+        that does not conclude counts as having tensions."""
+        return self._support(np.zeros(2), u, v2, v0, G)[0] != "infeasible"
+
     def _support(self, d: np.ndarray, u, v2, v0, G) -> tuple[str, np.ndarray | None]:
         """max d·(a, b) over the polytope in (a, b, t); returns (status, argmax (a, b)).
 

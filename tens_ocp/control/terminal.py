@@ -1409,7 +1409,7 @@ def _pretension_advice(t0: np.ndarray, G_perp: np.ndarray, min_tension_n: float,
     # variables (η, margin): maximize the margin
     A_ub = np.vstack([np.hstack([-G_perp, np.ones((m, 1))]), np.hstack([G_perp, np.ones((m, 1))])])
     b_ub = np.concatenate([t0 - min_tension_n, fy - t0])
-    res = linprog(np.r_[np.zeros(rho), -1.0], A_ub=A_ub, b_ub=b_ub, bounds=[(None, None)] * rho + [(None, None)],
+    res = linprog(np.r_[np.zeros(rho), -1.0], A_ub=A_ub, b_ub=b_ub, bounds=[(None, None)] * (rho + 1),
                   method="highs")
     if res.status != 0 or res.x[-1] <= 0.0:
         return (f"No equilibrium here keeps every tendon above {min_tension_n:g} N and below its yield force (an "

@@ -333,11 +333,12 @@ def _first_without_tensions(problem: Problem, region: AdmissibleRegion, why: str
     sample before it lacks tensions (a stretch between samples, or the end alone).
 
     Each sample is one feasibility LP of ``G t = u s̈ + v₂ ṡ² + v₀`` with t in the box
-    (allocation "inf", :mod:`tens_ocp.lp`; the samples from the start up to the first
-    without, and the bisection on the same LP), or the closed-form polygons (allocation
-    "2"), not a whole polygon. Measured on tube-mcmp stress files (round 14): all methods had
-    reported "no admissible tensions at s = 1" where LPs find none from s = 0.0195, 0.0738
-    (and again tensions on [0.28, 0.88]) and 0.4633.
+    (allocation "inf", :meth:`~tens_ocp.region.AdmissibleRegion.has_tensions`; the
+    samples from the start up to the first without, and the bisection on the same LP),
+    or the closed-form polygons (allocation "2"), not a whole polygon. Measured on
+    tube-mcmp stress files (round 14): all methods had reported "no admissible tensions
+    at s = 1" where LPs find none from s = 0.0195, 0.0738 (and again tensions on
+    [0.28, 0.88]) and 0.4633.
     """
     grid = np.linspace(0.0, 1.0, _RANK_SAMPLES)
     pd = path_dynamics(problem)
@@ -347,7 +348,7 @@ def _first_without_tensions(problem: Problem, region: AdmissibleRegion, why: str
         k = int(np.argmax(empty[:-1])) if empty[:-1].any() else None
     else:  # from the start, up to the first sample without (an LP each, ~5 ms)
         k = next((j for j in range(grid.size - 1)
-                  if not _has_tensions(region, dyn.u[j], dyn.v2[j], dyn.v0[j], dyn.G[j])), None)
+                  if not region.has_tensions(dyn.u[j], dyn.v2[j], dyn.v0[j], dyn.G[j])), None)
     if k is None or k == 0:
         return (1.0, why) if k is None else (0.0, why)
     if region.allocation == "2":
@@ -355,22 +356,12 @@ def _first_without_tensions(problem: Problem, region: AdmissibleRegion, why: str
     lo, hi = float(grid[k - 1]), float(grid[k])  # bisected on the LP, as first_inadmissible on polygons
     while hi - lo > 1e-12:
         mid = 0.5 * (lo + hi)
-        if _has_tensions(region, *pd.at(mid)):
+        if region.has_tensions(*pd.at(mid)):
             lo = mid
         else:
             hi = mid
     hp = region.halfplanes(hi)
     return hi, (hp.reason if not hp.feasible and hp.reason else why)
-
-
-def _has_tensions(region: AdmissibleRegion, u: np.ndarray, v2: np.ndarray, v0: np.ndarray, G: np.ndarray) -> bool:
-    """Is there (s̈, ṡ² ≥ 0, t in the box) with ``G t = u s̈ + v₂ ṡ² + v₀`` (allocation "inf")?"""
-    from ..lp import linprog
-
-    m = G.shape[1]
-    res = linprog(np.zeros(m + 2), A_eq=np.hstack([-u[:, None], -v2[:, None], G]), b_eq=v0,
-                  bounds=[(None, None), (0.0, None), *zip(region.lower, region.upper)])
-    return res.status != 2
 
 
 def _section_slack(lo: float, hi: float, b: float) -> float:

@@ -120,7 +120,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..dynamics import PathDynamicsGrid
-from ..lp import linprog
+from ..lp import INFEASIBLE, linprog
 from ..problem import Problem
 from ..solution import Solution, Status
 from .common import end_acceleration, finish_solution, free_ends, grid_rank_loss, path_dynamics
@@ -633,7 +633,7 @@ def _lp_infeasible(data: ConvexData) -> tuple[_Run | None, dict]:
     res = linprog(np.zeros(data.nx), A_eq=data.A, b_eq=data.rhs, bounds=np.column_stack([lbx, ubx]),
                   method="highs")
     stats = {"lp_feasibility_s": time.perf_counter() - t0, "lp_status": int(res.status)}
-    if res.status != 2:
+    if res.status != INFEASIBLE:
         return None, stats
     stats.update(solver="highs", return_status="Infeasible", iterations=int(getattr(res, "nit", 0) or 0))
     return _Run(np.zeros(data.nx), dict(stats), Status.INFEASIBLE,

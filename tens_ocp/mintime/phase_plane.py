@@ -1397,9 +1397,8 @@ def _raise_if_held_at_rest(oracle: _Oracle, s_stop: float) -> None:
     zero = np.isfinite(b) & (b <= threshold)
     if not zero[-1]:
         return
-    k = pts.size - 1
-    while k > 0 and zero[k - 1]:
-        k -= 1
+    nonzero = np.flatnonzero(~zero)
+    k = int(nonzero[-1]) + 1 if nonzero.size else 0  # the zero run ending at the last point starts at k
     start = 0.0 if k == 0 else _boundary(lambda x: _as_big(oracle.tops_many(x)[0] - threshold, nan=-_BIG),
                                          float(pts[k - 1]), float(pts[k]))
     raise _Infeasible(start, f"the structure cannot move along the path from s = {start:.6g} on: the tendons "
@@ -1721,11 +1720,11 @@ def _accel_jumps(oracle: _Oracle, pieces: list[_Piece], joints: list[tuple[float
     """The jumps of s̈ at the joints ``(s, t)`` of the profile's pieces where the kind
     changes (its switches), inside (0, 1), with s̈ finite on both sides and differing by
     more than the slopes' resolution (a tangent switch leaves the MVC with its slope:
-    5.8e-11 apart on two-link-pulley-arm); None without
-    any. Left out: joints between pieces of one kind (an MVC ride over a kink of the
-    MVC, where s̈ jumps too, is not a switch), joints with the ε-wide constant pieces at
-    a zero-inertia end (s̈ does not act there), and a joint whose s̈ cannot be had (the
-    jumps only serve the re-simulation, never the verdict)."""
+    5.8e-11 apart on two-link-pulley-arm); None without any. Left out: joints between
+    pieces of one kind (an MVC ride over a kink of the MVC, where s̈ jumps too, is not a
+    switch), joints with the ε-wide constant pieces at a zero-inertia end (s̈ does not
+    act there), and a joint whose s̈ cannot be had (the jumps only serve the
+    re-simulation, never the verdict)."""
     rows = []
     for (s, t), left, right in zip(joints, pieces[:-1], pieces[1:]):
         if left.kind == right.kind or not _EPS_END < s < 1.0 - _EPS_END:
